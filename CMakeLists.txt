@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.25)
+project(foothold VERSION 0.1.0 LANGUAGES C CXX)
+
+# foothold: a real-time component framework for humanoid walking on non-planar ground
+# (Ramos, Mansard, Stasse, Soueres, Humanoids 2012). See README.md for the layout.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+# Everything the executor loads lands in one folder, so that plugins are found next to it.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(FOOTHOLD_PLUGIN_DIR ${CMAKE_LIBRARY_OUTPUT_DIRECTORY})
+
+# Warnings for our own code only (generated DDS code is compiled without -Werror-class flags).
+set(FOOTHOLD_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wno-psabi)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps 2.9 REQUIRED)
+find_package(tinyxml2 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark QUIET)
+find_program(FASTDDSGEN fastddsgen REQUIRED)
+
+enable_testing()
+include(GoogleTest)
+
+# `make bench` builds every benchmark and runs them one after the other (Release builds only
+# give figures worth quoting).
+add_custom_target(bench)
+
+include(cmake/FootholdPlugin.cmake)
+
+add_subdirectory(idl)
+add_subdirectory(interfaces)
+foreach(component_dir IN ITEMS joint_pd effort_limiter simbody_pendulum)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/components/${component_dir}/CMakeLists.txt)
+    add_subdirectory(components/${component_dir})
+  endif()
+endforeach()
+add_subdirectory(deploy)
+add_subdirectory(test)

@@ -1,0 +1,1 @@
+foothold_add_plugin(effort_limiter SOURCES effort_limiter.cpp)

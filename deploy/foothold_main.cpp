@@ -1,0 +1,522 @@
+// The `foothold` command: run and launch deployments, swap components at runtime, and look
+// at a running system through DDS (topics, echo, components). `foothold help` lists it all.
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <random>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/rtps/builtin/data/ReaderProxyData.h>
+#include <fastdds/rtps/builtin/data/WriterProxyData.h>
+#include <fastrtps/types/DynamicDataFactory.h>
+#include <fastrtps/types/DynamicDataHelper.hpp>
+#include <fastrtps/types/DynamicPubSubType.h>
+#include <fastrtps/types/TypeObjectFactory.h>
+
+#include "foothold/messages.hpp"
+#include "foothold/runtime/executor.hpp"
+
+namespace fdds = eprosima::fastdds::dds;
+using namespace foothold;
+using namespace foothold::runtime;
+
+namespace {
+
+std::atomic<Executor*> g_executor{nullptr};
+std::atomic<bool> g_interrupted{false};
+
+void on_signal(int) {
+  g_interrupted = true;
+  if (Executor* executor = g_executor.load()) executor->stop();
+}
+
+void usage() {
+  std::puts(
+      "usage: foothold COMMAND [options]\n"
+      "\n"
+      "  run [--process NAME] [--record FILE] [--ticks N] [--quiet] DEPLOYMENT.xml\n"
+      "      run a deployment (all its processes in this one executor, or one of them)\n"
+      "  launch [--record-dir DIR] [--quiet] DEPLOYMENT.xml\n"
+      "      one executor process per <process>, started and stopped together\n"
+      "  check DEPLOYMENT.xml        validate a deployment (parse, load plugins, wire)\n"
+      "  swap [--at-tick N] COMPONENT PLUGIN\n"
+      "      replace a running component's implementation between two ticks\n"
+      "  stop                        stop every executor on the domain\n"
+      "  topics [--wait S]           topics, types, writers and readers seen through DDS\n"
+      "  echo [--count N] [--wait S] TOPIC\n"
+      "                              print the samples of a topic (any foothold type)\n"
+      "  components [--wait S]       per component: plugin, state, period, update times\n"
+      "\n"
+      "common options: --domain N (default 0), --transport localhost|shm|lan (default\n"
+      "localhost). Plugins are searched in $FOOTHOLD_PLUGIN_PATH, then the build folder.");
+}
+
+struct Args {
+  std::vector<std::string> positional;
+  std::map<std::string, std::string> options;
+  std::set<std::string> flags;
+
+  std::string option(const std::string& name, const std::string& fallback) const {
+    auto found = options.find(name);
+    return found == options.end() ? fallback : found->second;
+  }
+  double number(const std::string& name, double fallback) const {
+    auto found = options.find(name);
+    if (found == options.end()) return fallback;
+    char* end = nullptr;
+    const double value = std::strtod(found->second.c_str(), &end);
+    if (*end != '\0') throw std::invalid_argument("--" + name + ": expected a number, got '" +
+                                                  found->second + "'");
+    return value;
+  }
+};
+
+Args parse_args(int argc, char** argv, int first, const std::set<std::string>& with_value,
+                const std::set<std::string>& flags) {
+  Args args;
+  for (int i = first; i < argc; ++i) {
+    std::string word = argv[i];
+    if (word.rfind("--", 0) == 0) {
+      const std::string name = word.substr(2);
+      if (with_value.count(name)) {
+        if (i + 1 >= argc) throw std::invalid_argument(word + " needs a value");
+        args.options[name] = argv[++i];
+      } else if (flags.count(name)) {
+        args.flags.insert(name);
+      } else {
+        throw std::invalid_argument("unknown option " + word);
+      }
+    } else {
+      args.positional.push_back(word);
+    }
+  }
+  return args;
+}
+
+const std::set<std::string> kCommonOptions = {"domain", "transport"};
+
+std::set<std::string> with_common(std::set<std::string> options) {
+  options.insert(kCommonOptions.begin(), kCommonOptions.end());
+  return options;
+}
+
+std::unique_ptr<DdsNode> tool_node(const Args& args, const std::string& name) {
+  return std::make_unique<DdsNode>(static_cast<int>(args.number("domain", 0)),
+                                   parse_transport(args.option("transport", "localhost")),
+                                   "foothold-tool/" + name);
+}
+
+int print_result(const RunResult& result, const Executor& executor) {
+  std::fprintf(stderr, "run: %llu ticks (%.3f s simulated), stopped by %s",
+               static_cast<unsigned long long>(result.ticks),
+               static_cast<double>(result.ticks) * executor.deployment().period,
+               result.stopped_by.c_str());
+  if (executor.deployment().mode == RunMode::realtime)
+    std::fprintf(stderr, ", %llu overruns, period error p50 %.1f us p99 %.1f us max %.1f us",
+                 static_cast<unsigned long long>(result.overruns),
+                 result.period_error.quantile(0.5) * 1e6,
+                 result.period_error.quantile(0.99) * 1e6, result.period_error.max() * 1e6);
+  std::fprintf(stderr, "\n");
+  if (!result.verdict.empty()) std::fprintf(stderr, "verdict: %s\n", result.verdict.c_str());
+  for (const auto& report : executor.reports())
+    std::fprintf(stderr, "  %-16s %-24s %-8s updates %-8llu p50 %7.1f us  p99 %7.1f us  max %7.1f us%s%s\n",
+                 report.name.c_str(), report.plugin.c_str(), to_string(report.state),
+                 static_cast<unsigned long long>(report.updates), report.update_p50 * 1e6,
+                 report.update_p99 * 1e6, report.update_max * 1e6,
+                 report.message.empty() ? "" : "  ", report.message.c_str());
+  if (result.failed) {
+    std::fprintf(stderr, "FAILED: %s\n", result.failure.c_str());
+    return 1;
+  }
+  return 0;
+}
+
+int command_run(const Args& args, bool check_only) {
+  if (args.positional.size() != 1) throw std::invalid_argument("run needs one deployment file");
+  Deployment deployment = load_deployment(args.positional[0]);
+  ExecutorOptions options;
+  options.process = args.option("process", "");
+  options.record_path = args.option("record", "");
+  options.max_ticks = static_cast<std::uint64_t>(args.number("ticks", 0));
+  options.verbose = !args.flags.count("quiet");
+  Executor executor(std::move(deployment), options);
+  executor.setup();
+  if (check_only) {
+    std::printf("%s: valid; execution order:", args.positional[0].c_str());
+    for (const auto& name : executor.execution_order()) std::printf(" %s", name.c_str());
+    std::printf("\n");
+    return 0;
+  }
+  g_executor = &executor;
+  const RunResult result = executor.run();
+  g_executor = nullptr;
+  return print_result(result, executor);
+}
+
+int command_launch(const Args& args, const char* self) {
+  if (args.positional.size() != 1)
+    throw std::invalid_argument("launch needs one deployment file");
+  const Deployment deployment = load_deployment(args.positional[0]);
+  const std::string record_dir = args.option("record-dir", "");
+  std::map<pid_t, std::string> children;
+  for (const auto& process : deployment.processes) {
+    std::vector<std::string> words = {self, "run", "--process", process.name};
+    if (!record_dir.empty()) {
+      words.push_back("--record");
+      words.push_back(record_dir + "/" + process.name + ".rec");
+    }
+    if (args.flags.count("quiet")) words.push_back("--quiet");
+    words.push_back(args.positional[0]);
+    const pid_t pid = fork();
+    if (pid < 0) throw std::runtime_error("launch: fork failed");
+    if (pid == 0) {
+      // No orphans: a child dies with the launcher.
+      prctl(PR_SET_PDEATHSIG, SIGTERM);
+      if (getppid() == 1) _exit(1);
+      std::vector<char*> argv;
+      for (auto& w : words) argv.push_back(w.data());
+      argv.push_back(nullptr);
+      execv("/proc/self/exe", argv.data());
+      std::perror("launch: exec");
+      _exit(127);
+    }
+    children[pid] = process.name;
+  }
+  int exit_code = 0;
+  bool terminating = false;
+  auto terminate_all = [&](int signal_number) {
+    for (const auto& [pid, name] : children) kill(pid, signal_number);
+  };
+  auto kill_deadline = std::chrono::steady_clock::time_point::max();
+  while (!children.empty()) {
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid > 0) {
+      const std::string name = children[pid];
+      children.erase(pid);
+      const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+      if (!ok) {
+        std::fprintf(stderr, "launch: process '%s' %s %d\n", name.c_str(),
+                     WIFSIGNALED(status) ? "killed by signal" : "exited with",
+                     WIFSIGNALED(status) ? WTERMSIG(status) : WEXITSTATUS(status));
+        if (!terminating || exit_code == 0) exit_code = 1;
+        if (!terminating) {
+          terminating = true;
+          terminate_all(SIGTERM);
+          kill_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+        }
+      }
+      continue;
+    }
+    if (g_interrupted && !terminating) {
+      terminating = true;
+      terminate_all(SIGTERM);
+      kill_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    }
+    if (std::chrono::steady_clock::now() > kill_deadline) terminate_all(SIGKILL);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return g_interrupted ? 130 : exit_code;
+}
+
+template <class T>
+bool wait_matched(fdds::DataWriter* writer, double seconds) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < deadline) {
+    fdds::PublicationMatchedStatus status;
+    writer->get_publication_matched_status(status);
+    if (status.current_count > 0) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
+int command_swap(const Args& args) {
+  if (args.positional.size() != 2) throw std::invalid_argument("swap needs COMPONENT PLUGIN");
+  auto node = tool_node(args, "swap");
+  QosSettings service;
+  service.kind = QosKind::service;
+  auto* reader = node->create_plain_reader(kReplyTopic,
+                                           MessageTraits<msg::ExecutorReply>::type_name,
+                                           service, nullptr);
+  auto* writer = node->create_plain_writer(kRequestTopic,
+                                           MessageTraits<msg::ExecutorRequest>::type_name,
+                                           service);
+  const double wait = args.number("wait", 10.0);
+  if (!wait_matched<msg::ExecutorRequest>(writer, wait)) {
+    std::fprintf(stderr, "swap: no executor found on the domain within %.1f s\n", wait);
+    return 2;
+  }
+  // Give the executors' reply writers time to match our reader as well.
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  msg::ExecutorRequest request;
+  std::random_device random;
+  request.request_id((static_cast<std::uint64_t>(random()) << 32) | random());
+  request.client("foothold-swap-" + std::to_string(getpid()));
+  request.kind(msg::REQUEST_SWAP);
+  request.component_name(args.positional[0]);
+  request.plugin(args.positional[1]);
+  request.at_tick(static_cast<std::uint64_t>(args.number("at-tick", 0)));
+  writer->write(&request);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait);
+  while (std::chrono::steady_clock::now() < deadline) {
+    msg::ExecutorReply reply;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&reply, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data || reply.request_id() != request.request_id()) continue;
+      std::printf("%s: %s (process %s, tick %llu)\n", reply.accepted() ? "swapped" : "refused",
+                  reply.message().c_str(), reply.process().c_str(),
+                  static_cast<unsigned long long>(reply.applied_tick()));
+      return reply.accepted() ? 0 : 1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::fprintf(stderr, "swap: no reply within %.1f s (is component '%s' running?)\n", wait,
+               args.positional[0].c_str());
+  return 2;
+}
+
+int command_stop(const Args& args) {
+  auto node = tool_node(args, "stop");
+  QosSettings service;
+  service.kind = QosKind::service;
+  auto* writer = node->create_plain_writer(kRequestTopic,
+                                           MessageTraits<msg::ExecutorRequest>::type_name,
+                                           service);
+  if (!wait_matched<msg::ExecutorRequest>(writer, args.number("wait", 5.0))) {
+    std::fprintf(stderr, "stop: no executor found on the domain\n");
+    return 2;
+  }
+  msg::ExecutorRequest request;
+  request.kind(msg::REQUEST_STOP);
+  request.client("foothold-stop");
+  writer->write(&request);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  std::puts("stop requested");
+  return 0;
+}
+
+/// Collects what DDS discovery tells about topics.
+class DiscoveryListener final : public fdds::DomainParticipantListener {
+ public:
+  struct TopicInfo {
+    std::string type;
+    std::set<std::string> writers, readers;
+  };
+  void on_participant_discovery(fdds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    std::lock_guard<std::mutex> lock(mutex);
+    std::ostringstream prefix;
+    prefix << info.info.m_guid.guidPrefix;
+    names[prefix.str()] = info.info.m_participantName.to_string();
+  }
+  void on_publisher_discovery(fdds::DomainParticipant*,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    if (info.status != eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERED_WRITER) return;
+    std::lock_guard<std::mutex> lock(mutex);
+    std::ostringstream prefix;
+    prefix << info.info.guid().guidPrefix;
+    auto& topic = topics[info.info.topicName().to_string()];
+    topic.type = info.info.typeName().to_string();
+    topic.writers.insert(prefix.str());
+  }
+  void on_subscriber_discovery(fdds::DomainParticipant*,
+                               eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    if (info.status != eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERED_READER) return;
+    std::lock_guard<std::mutex> lock(mutex);
+    std::ostringstream prefix;
+    prefix << info.info.guid().guidPrefix;
+    auto& topic = topics[info.info.topicName().to_string()];
+    topic.type = info.info.typeName().to_string();
+    topic.readers.insert(prefix.str());
+  }
+  std::string name_of(const std::string& prefix) {
+    auto found = names.find(prefix);
+    return found == names.end() ? prefix : found->second;
+  }
+  std::mutex mutex;
+  std::map<std::string, TopicInfo> topics;
+  std::map<std::string, std::string> names;
+};
+
+int command_topics(const Args& args) {
+  auto node = tool_node(args, "topics");
+  DiscoveryListener listener;
+  node->participant().set_listener(&listener, fdds::StatusMask::none());
+  std::this_thread::sleep_for(std::chrono::duration<double>(args.number("wait", 2.0)));
+  node->participant().set_listener(nullptr);
+  std::lock_guard<std::mutex> lock(listener.mutex);
+  std::printf("%-28s %-34s %s\n", "TOPIC", "TYPE", "WRITERS / READERS");
+  for (const auto& [name, topic] : listener.topics) {
+    std::string writers, readers;
+    for (const auto& w : topic.writers) writers += (writers.empty() ? "" : ", ") + listener.name_of(w);
+    for (const auto& r : topic.readers) readers += (readers.empty() ? "" : ", ") + listener.name_of(r);
+    std::printf("%-28s %-34s %zu w [%s] / %zu r [%s]\n", name.c_str(), topic.type.c_str(),
+                topic.writers.size(), writers.c_str(), topic.readers.size(), readers.c_str());
+  }
+  return 0;
+}
+
+int command_echo(const Args& args) {
+  if (args.positional.size() != 1) throw std::invalid_argument("echo needs a TOPIC");
+  const std::string topic = args.positional[0];
+  auto node = tool_node(args, "echo");
+  // Learn the topic's type from discovery, then read it as a dynamic type built from the
+  // TypeObject fastddsgen generated: one printer for every foothold type.
+  DiscoveryListener listener;
+  node->participant().set_listener(&listener, fdds::StatusMask::none());
+  const double wait = args.number("wait", 5.0);
+  std::string type_name;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait);
+  while (type_name.empty() && std::chrono::steady_clock::now() < deadline) {
+    {
+      std::lock_guard<std::mutex> lock(listener.mutex);
+      auto found = listener.topics.find(topic);
+      if (found != listener.topics.end() && !found->second.writers.empty())
+        type_name = found->second.type;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  node->participant().set_listener(nullptr);
+  if (type_name.empty()) {
+    std::fprintf(stderr, "echo: no writer of topic '%s' found within %.1f s\n", topic.c_str(), wait);
+    return 2;
+  }
+  const MessageType* type = find_message_type(type_name);
+  if (!type) {
+    std::fprintf(stderr, "echo: topic '%s' has type %s, which is not a foothold type\n",
+                 topic.c_str(), type_name.c_str());
+    return 2;
+  }
+  std::unique_ptr<fdds::TopicDataType> support(type->make_type_support());  // registers TypeObjects
+  auto* factory = eprosima::fastrtps::types::TypeObjectFactory::get_instance();
+  const auto* identifier = factory->get_type_identifier(type_name, true);
+  const auto* object = factory->get_type_object(type_name, true);
+  auto dynamic_type = factory->build_dynamic_type(type_name, identifier, object);
+  eprosima::fastrtps::types::DynamicPubSubType dynamic_support(dynamic_type);
+  QosSettings qos;
+  auto* reader = node->create_plain_reader(topic, type_name, qos, nullptr);
+  const long count = static_cast<long>(args.number("count", 0));
+  long printed = 0;
+  auto* data = eprosima::fastrtps::types::DynamicDataFactory::get_instance()->create_data(dynamic_type);
+  void* sample = support->createData();
+  while (!g_interrupted && (count == 0 || printed < count)) {
+    fdds::SampleInfo info;
+    if (reader->take_next_sample(sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      eprosima::fastrtps::rtps::SerializedPayload_t payload(support->getSerializedSizeProvider(sample)());
+      support->serialize(sample, &payload);
+      dynamic_support.deserialize(&payload, data);
+      std::printf("--- %s (%s)\n", topic.c_str(), type_name.c_str());
+      eprosima::fastrtps::types::DynamicDataHelper::print(data);
+      std::fflush(stdout);
+      ++printed;
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  support->deleteData(sample);
+  eprosima::fastrtps::types::DynamicDataFactory::get_instance()->delete_data(data);
+  return 0;
+}
+
+const char* state_name(msg::LifecycleState state) {
+  switch (state) {
+    case msg::STATE_UNCONFIGURED: return "unconfigured";
+    case msg::STATE_INACTIVE: return "inactive";
+    case msg::STATE_ACTIVE: return "active";
+    case msg::STATE_ERROR: return "error";
+    case msg::STATE_FINALIZED: return "finalized";
+  }
+  return "?";
+}
+
+int command_components(const Args& args) {
+  auto node = tool_node(args, "components");
+  QosSettings qos;
+  qos.kind = QosKind::status;
+  auto* reader = node->create_plain_reader(kStatusTopic,
+                                           MessageTraits<msg::ComponentStatus>::type_name, qos,
+                                           nullptr);
+  std::map<std::string, msg::ComponentStatus> latest;
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration<double>(args.number("wait", 2.0));
+  while (std::chrono::steady_clock::now() < deadline) {
+    msg::ComponentStatus status;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&status, &info) == ReturnCode_t::RETCODE_OK)
+      if (info.valid_data)
+        latest[status.process().to_string() + "/" + status.component_name().to_string()] = status;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (latest.empty()) {
+    std::fprintf(stderr, "components: no executor status received\n");
+    return 2;
+  }
+  std::printf("%-12s %-14s %-24s %-8s %9s %9s %9s %9s %8s %6s  %s\n", "PROCESS", "COMPONENT",
+              "PLUGIN", "STATE", "PERIOD", "P50", "P99", "MAX", "OVERRUNS", "ERRORS", "MESSAGE");
+  for (const auto& [key, s] : latest)
+    std::printf("%-12s %-14s %-24s %-8s %7.1fms %7.1fus %7.1fus %7.1fus %8llu %6llu  %s\n",
+                s.process().c_str(), s.component_name().c_str(), s.plugin().c_str(),
+                state_name(s.state()), s.period() * 1e3, s.update_p50() * 1e6,
+                s.update_p99() * 1e6, s.update_max() * 1e6,
+                static_cast<unsigned long long>(s.overruns()),
+                static_cast<unsigned long long>(s.errors()), s.message().c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::string(argv[1]) == "help" || std::string(argv[1]) == "--help") {
+    usage();
+    return argc < 2 ? 2 : 0;
+  }
+  struct sigaction action {};
+  action.sa_handler = on_signal;
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+  const std::string command = argv[1];
+  try {
+    if (command == "run")
+      return command_run(parse_args(argc, argv, 2, {"process", "record", "ticks"}, {"quiet"}),
+                         false);
+    if (command == "check") return command_run(parse_args(argc, argv, 2, {}, {"quiet"}), true);
+    if (command == "launch")
+      return command_launch(parse_args(argc, argv, 2, {"record-dir"}, {"quiet"}), argv[0]);
+    if (command == "swap")
+      return command_swap(parse_args(argc, argv, 2, with_common({"at-tick", "wait"}), {}));
+    if (command == "stop") return command_stop(parse_args(argc, argv, 2, with_common({"wait"}), {}));
+    if (command == "topics")
+      return command_topics(parse_args(argc, argv, 2, with_common({"wait"}), {}));
+    if (command == "echo")
+      return command_echo(parse_args(argc, argv, 2, with_common({"count", "wait"}), {}));
+    if (command == "components")
+      return command_components(parse_args(argc, argv, 2, with_common({"wait"}), {}));
+    std::fprintf(stderr, "foothold: unknown command '%s'\n", command.c_str());
+    usage();
+    return 2;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "foothold %s: %s\n", command.c_str(), error.what());
+    return 1;
+  }
+}

@@ -1,0 +1,36 @@
+# Topic types: generated from the IDL at build time by fastddsgen (never committed), built
+# into one shared library that the runtime, every plugin and every tool link.
+set(FOOTHOLD_IDL_FILES common robot contact walking hqp executor)
+set(generated_dir ${CMAKE_BINARY_DIR}/generated/foothold_msgs)
+file(MAKE_DIRECTORY ${generated_dir})
+
+set(generated_sources)
+set(idl_paths)
+foreach(idl IN LISTS FOOTHOLD_IDL_FILES)
+  list(APPEND idl_paths ${CMAKE_CURRENT_SOURCE_DIR}/${idl}.idl)
+endforeach()
+foreach(idl IN LISTS FOOTHOLD_IDL_FILES)
+  set(outputs
+    ${generated_dir}/${idl}.h ${generated_dir}/${idl}.cxx
+    ${generated_dir}/${idl}PubSubTypes.h ${generated_dir}/${idl}PubSubTypes.cxx
+    ${generated_dir}/${idl}TypeObject.h ${generated_dir}/${idl}TypeObject.cxx)
+  add_custom_command(
+    OUTPUT ${outputs}
+    COMMAND ${FASTDDSGEN} -typeobject -replace -I ${CMAKE_CURRENT_SOURCE_DIR}
+            -d ${generated_dir} ${CMAKE_CURRENT_SOURCE_DIR}/${idl}.idl
+    DEPENDS ${idl_paths}
+    COMMENT "fastddsgen ${idl}.idl"
+    VERBATIM)
+  list(APPEND generated_sources
+    ${generated_dir}/${idl}.cxx ${generated_dir}/${idl}PubSubTypes.cxx
+    ${generated_dir}/${idl}TypeObject.cxx)
+endforeach()
+
+add_library(foothold_msgs SHARED ${generated_sources})
+add_library(foothold::msgs ALIAS foothold_msgs)
+target_include_directories(foothold_msgs PUBLIC
+  ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(foothold_msgs PUBLIC fastrtps fastcdr)
+# The generated code is not ours to warn about.
+set_source_files_properties(${generated_sources} PROPERTIES COMPILE_OPTIONS "-w")
+target_compile_options(foothold_msgs PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${FOOTHOLD_WARNINGS}>)

@@ -1,0 +1,70 @@
+// A topic as seen by one executor: the in-process samples (TopicSlots) plus, when the topic
+// crosses a process boundary, its DDS writer or reader. Created through the message registry
+// so that every typed piece of code lives in the runtime library, never in a plugin.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace eprosima::fastdds::dds {
+class DataWriter;
+class DataReader;
+class TopicDataType;
+}  // namespace eprosima::fastdds::dds
+
+namespace foothold::runtime {
+
+class Channel {
+ public:
+  Channel(std::string topic, std::string type_name)
+      : topic_(std::move(topic)), type_name_(std::move(type_name)) {}
+  virtual ~Channel() = default;
+  Channel(const Channel&) = delete;
+  Channel& operator=(const Channel&) = delete;
+
+  const std::string& topic() const { return topic_; }
+  const std::string& type_name() const { return type_name_; }
+
+  /// The TopicSlots<T> that ports bind to.
+  virtual void* slots() = 0;
+  /// Newest sample with tick <= max_tick (nullptr if none) and its tick.
+  virtual const void* at_most(std::uint64_t max_tick, std::uint64_t* found_tick) const = 0;
+  /// Tick of the newest in-process sample; false when there is none.
+  virtual bool newest_tick(std::uint64_t* tick) const = 0;
+
+  /// Writes the newest sample to `writer`. Returns false if DDS refused it.
+  virtual bool write_newest(eprosima::fastdds::dds::DataWriter& writer) = 0;
+  /// Moves samples that arrived on `reader` into a preallocated queue, then makes visible
+  /// every queued sample with tick <= `visible_tick` (all of them when `respect_ticks` is
+  /// false). Returns the number of samples made visible. No allocation once warmed up.
+  virtual int receive(eprosima::fastdds::dds::DataReader& reader, std::uint64_t visible_tick,
+                      bool respect_ticks) = 0;
+  /// Serialized (CDR, with encapsulation) form of the newest sample, for recording.
+  virtual bool serialize_newest(std::vector<std::uint8_t>& out) = 0;
+
+  // DDS endpoints, owned by the DdsNode; null when the topic stays in-process.
+  eprosima::fastdds::dds::DataWriter* dds_writer = nullptr;
+  eprosima::fastdds::dds::DataReader* dds_reader = nullptr;
+  /// Readers matched to dds_writer (kept by the writer's listener).
+  std::atomic<int> matched_readers{0};
+
+ private:
+  std::string topic_;
+  std::string type_name_;
+};
+
+/// Everything the runtime needs to know about one topic type.
+struct MessageType {
+  std::string type_name;
+  std::unique_ptr<Channel> (*make_channel)(const std::string& topic);
+  eprosima::fastdds::dds::TopicDataType* (*make_type_support)();
+};
+
+/// The registry of foothold's topic types (all of idl/). Null when unknown.
+const MessageType* find_message_type(const std::string& type_name);
+std::vector<std::string> message_type_names();
+
+}  // namespace foothold::runtime

@@ -1,0 +1,77 @@
+// A deployment: which components run, in which processes, with which parameters and topic
+// names, at which period. Read from XML (schema: deploy/deployment.xsd).
+#pragma once
+
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "foothold/component.hpp"
+#include "foothold/runtime/dds_node.hpp"
+
+namespace foothold::runtime {
+
+/// A deployment error that knows where it is: "file:line: message".
+class DeploymentError : public std::runtime_error {
+ public:
+  DeploymentError(const std::string& file, int line, const std::string& message)
+      : std::runtime_error(file + ":" + std::to_string(line) + ": " + message),
+        file_(file), line_(line) {}
+  const std::string& file() const { return file_; }
+  int line() const { return line_; }
+
+ private:
+  std::string file_;
+  int line_;
+};
+
+struct ParameterValue {
+  std::string value;
+  int line = 0;
+};
+
+struct ComponentConfig {
+  std::string name;
+  std::string plugin;
+  int divisor = 1;                                  ///< runs every `divisor` base ticks
+  std::map<std::string, ParameterValue> parameters; ///< name -> text value
+  std::map<std::string, std::string> remaps;        ///< port -> topic
+  std::string process;
+  int line = 0;
+};
+
+struct ProcessConfig {
+  std::string name;
+  int priority = 0;             ///< SCHED_FIFO priority (0: do not ask for real-time)
+  int cpu = -1;                 ///< pin the loop thread to this CPU (-1: no pinning)
+  std::vector<ComponentConfig> components;
+  int line = 0;
+};
+
+struct Deployment {
+  std::string file;             ///< where it was read from ("" if built in code)
+  std::string name;
+  double period = 0.001;        ///< base period, s
+  RunMode mode = RunMode::lockstep;
+  double duration = 0.0;        ///< simulated s (0: until stopped)
+  int domain = 0;
+  Transport transport = Transport::localhost;
+  double lockstep_timeout = 10.0;   ///< s of wall time a lockstep input may be waited for
+  std::string root_directory;   ///< relative parameter paths resolve against it
+  std::vector<ProcessConfig> processes;
+
+  const ComponentConfig* find_component(const std::string& name) const;
+  const ProcessConfig* find_process(const std::string& name) const;
+  /// Number of ticks to run (0: until stopped).
+  std::uint64_t tick_count() const;
+};
+
+/// Parses and validates a deployment file. Throws DeploymentError (file:line and what was
+/// expected) on malformed XML, unknown elements or attributes, bad values, duplicate names.
+Deployment load_deployment(const std::string& path);
+/// The same, from text (`file_name` is used in messages).
+Deployment parse_deployment(const std::string& xml, const std::string& file_name,
+                            const std::string& root_directory);
+
+}  // namespace foothold::runtime

@@ -1,0 +1,187 @@
+// The fixed-period executor: runs the components of one process (or of the whole deployment)
+// in data-flow order on one thread, wired through topic channels, with DDS where a topic
+// crosses a process boundary or is watched from outside.
+//
+// Tick k (simulated time k * period):
+//   1. requests due at k are applied (component swap, stop);
+//   2. for each component due at k (k % divisor == 0), in data-flow order: its inputs are
+//      selected (the newest sample with tick <= k - delay; in lockstep a remote input is
+//      waited for until the sample of exactly the expected tick arrives), update() runs and
+//      its publications go to local readers and, when a DDS reader is matched, to DDS;
+//   3. realtime only: sleep until the next absolute deadline (CLOCK_MONOTONIC). A tick that
+//      ends after the following deadline is an overrun: the missed deadlines are skipped (no
+//      burst of catch-up ticks) and counted; the tick index still advances by one, so
+//      simulated time stays tick * period.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "foothold/component.hpp"
+#include "foothold/runtime/channel.hpp"
+#include "foothold/runtime/clock.hpp"
+#include "foothold/runtime/dds_node.hpp"
+#include "foothold/runtime/deployment.hpp"
+#include "foothold/runtime/plugin_loader.hpp"
+#include "foothold/runtime/statistics.hpp"
+
+namespace foothold::runtime {
+
+/// Builds a component in code instead of loading a plugin (tests, embedding).
+using ComponentFactory = std::function<std::unique_ptr<Component>()>;
+
+struct ExecutorOptions {
+  /// The <process> to run; empty: every component of the deployment in this one executor.
+  std::string process;
+  /// Plugins provided in code, by plugin name; looked up before dlopen.
+  std::map<std::string, ComponentFactory> builtin_plugins;
+  /// Extra plugin folders (searched after $FOOTHOLD_PLUGIN_PATH).
+  std::vector<std::string> plugin_dirs;
+  /// Time source (default: CLOCK_MONOTONIC).
+  std::shared_ptr<Clock> clock;
+  /// Record every sample published in this executor (topic, tick, CDR bytes) to this file.
+  std::string record_path;
+  /// Publish DDS at all (false: a purely in-process run, e.g. in benchmarks).
+  bool use_dds = true;
+  /// Seconds between two ComponentStatus publications (wall time).
+  double status_interval = 0.5;
+  /// Ticks to run; overrides the deployment's duration when non-zero.
+  std::uint64_t max_ticks = 0;
+  /// Print lifecycle notices on stderr.
+  bool verbose = true;
+  /// Called right before (true) and after (false) every update(), with the component name;
+  /// for instrumentation such as the allocation test. Leave empty in production.
+  std::function<void(const std::string& component, bool before)> update_observer;
+};
+
+/// Per-component figures, as published on foothold/status.
+struct ComponentReport {
+  std::string name;
+  std::string plugin;
+  LifecycleState state = LifecycleState::unconfigured;
+  int divisor = 1;
+  std::uint64_t updates = 0;
+  std::uint64_t errors = 0;
+  double update_p50 = 0, update_p99 = 0, update_max = 0;  // s
+  std::string message;
+};
+
+struct RunResult {
+  std::uint64_t ticks = 0;              ///< ticks executed
+  std::uint64_t overruns = 0;           ///< ticks that ended after the next deadline
+  std::uint64_t missed_deadlines = 0;   ///< deadlines skipped because of overruns
+  DurationHistogram period_error;       ///< |actual start - deadline| per tick (realtime)
+  std::string stopped_by;               ///< "duration", "component NAME", "request", "signal"
+  std::string verdict;                  ///< message of the component that stopped the run
+  bool failed = false;                  ///< a lockstep wait timed out or a component failed
+  std::string failure;
+};
+
+class Executor {
+ public:
+  Executor(Deployment deployment, ExecutorOptions options = {});
+  ~Executor();
+  Executor(const Executor&) = delete;
+  Executor& operator=(const Executor&) = delete;
+
+  /// Loads, declares, wires, configures and activates. Throws DeploymentError (file:line)
+  /// or std::runtime_error with what went wrong and where.
+  void setup();
+  /// Runs until the duration, a stop request, a component's stop or `stop()`.
+  RunResult run();
+  /// Thread-safe: ends the run after the current tick.
+  void stop();
+
+  /// Prepares a swap of `component` to `plugin` off the loop, to take effect at tick
+  /// `at_tick` (0: the next tick boundary). Blocks until applied or refused; returns the
+  /// reply (accepted, applied tick, message). Thread-safe; also reachable over DDS
+  /// (foothold/request) with `foothold swap`.
+  msg::ExecutorReply swap(const std::string& component, const std::string& plugin,
+                          std::uint64_t at_tick = 0);
+
+  std::vector<ComponentReport> reports() const;
+  const Deployment& deployment() const { return deployment_; }
+  /// Components of this executor in execution order.
+  std::vector<std::string> execution_order() const;
+  /// Current tick (the one running or the next one).
+  std::uint64_t current_tick() const { return tick_.load(); }
+  std::uint64_t overruns() const { return overruns_.load(); }
+
+ private:
+  struct BoundInput;
+  struct BoundOutput;
+  struct Instance;
+  struct PendingSwap;
+
+  ComponentHandle instantiate(const std::string& plugin);
+  void build_graph();
+  void bind_ports(Instance& instance);
+  void configure_instance(Instance& instance, const ComponentConfig& config,
+                          bool ignore_unknown_parameters, std::string* notes);
+  void wait_for_peers();
+  bool gather_inputs(Instance& instance, std::uint64_t tick);
+  void publish_outputs(Instance& instance);
+  void apply_due_swap(std::uint64_t tick);
+  void service_loop();
+  void handle_request(const msg::ExecutorRequest& request);
+  void publish_status();
+  void on_peer_event(const std::string& topic, const std::string& what);
+  void notice(const std::string& text) const;
+  void fail(RunResult& result, const std::string& why);
+  void broadcast_stop(std::uint64_t at_tick);
+
+  Deployment deployment_;
+  ExecutorOptions options_;
+  std::string process_label_;
+  std::shared_ptr<Clock> clock_;
+  PluginLoader loader_;
+  std::unique_ptr<DdsNode> dds_;
+
+  std::map<std::string, std::unique_ptr<Channel>> channels_;     // topic -> channel
+  std::vector<std::unique_ptr<Instance>> instances_;             // execution order
+  std::map<std::string, std::uint64_t> writer_divisor_;          // topic -> writer's divisor
+  std::map<std::string, std::string> writer_process_;            // topic -> writer's process
+  std::map<std::string, std::vector<std::string>> remote_reader_processes_;  // topic -> procs
+  std::vector<std::string> external_inputs_;                     // topics with no writer
+
+  // Loop <-> other threads.
+  std::atomic<bool> stop_requested_{false};
+  std::atomic<std::uint64_t> stop_at_tick_{~0ull};
+  std::atomic<std::uint64_t> tick_{0};
+  std::atomic<std::uint64_t> overruns_{0};
+  std::atomic<bool> running_{false};
+  std::mutex data_mutex_;                 // signalled when DDS samples arrive
+  std::condition_variable data_arrived_;
+  std::mutex peer_mutex_;
+  std::map<std::string, std::string> lost_peers_;   // topic -> what happened
+  mutable std::mutex stats_mutex_;        // guards Instance statistics and handles
+  std::mutex swap_mutex_;
+  std::condition_variable swap_done_;
+  std::unique_ptr<PendingSwap> pending_swap_;
+  std::vector<ComponentHandle> retired_;
+
+  // Service thread: requests, status.
+  std::thread service_thread_;
+  std::atomic<bool> service_running_{false};
+  std::mutex request_mutex_;
+  std::vector<msg::ExecutorRequest> requests_;
+  void* status_writer_ = nullptr;
+  void* reply_writer_ = nullptr;
+  void* request_reader_ = nullptr;
+  void* request_writer_ = nullptr;
+  std::unique_ptr<void, void (*)(void*)> request_listener_{nullptr, nullptr};
+
+  // Recording.
+  std::vector<std::uint8_t> record_scratch_;
+  std::string record_text_;
+};
+
+}  // namespace foothold::runtime

@@ -1,0 +1,128 @@
+#include "foothold/runtime/channel.hpp"
+
+#include <array>
+
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastrtps/rtps/common/SerializedPayload.h>
+
+#include "foothold/messages.hpp"
+#include "foothold/ports.hpp"
+
+namespace foothold::runtime {
+namespace {
+
+/// Samples received over DDS wait here until the tick that may see them (lockstep) comes.
+constexpr std::size_t kReceiveQueue = 16;
+
+template <class T>
+class TypedChannel final : public Channel {
+ public:
+  explicit TypedChannel(const std::string& topic)
+      : Channel(topic, MessageTraits<T>::type_name) {}
+
+  void* slots() override { return &slots_; }
+
+  const void* at_most(std::uint64_t max_tick, std::uint64_t* found_tick) const override {
+    return slots_.at_most(max_tick, found_tick);
+  }
+
+  bool newest_tick(std::uint64_t* tick) const override {
+    if (slots_.newest < 0) return false;
+    *tick = slots_.tick[slots_.newest];
+    return true;
+  }
+
+  bool write_newest(eprosima::fastdds::dds::DataWriter& writer) override {
+    if (slots_.newest < 0) return false;
+    return writer.write(&slots_.sample[slots_.newest]);
+  }
+
+  int receive(eprosima::fastdds::dds::DataReader& reader, std::uint64_t visible_tick,
+              bool respect_ticks) override {
+    // Take what arrived (bounded by the queue: the rest stays in the reader's history, which
+    // in lockstep back-pressures the writer through reliable KEEP_ALL QoS).
+    eprosima::fastdds::dds::SampleInfo info;
+    while (queued_ < kReceiveQueue) {
+      T& into = queue_[(head_ + queued_) % kReceiveQueue];
+      if (reader.take_next_sample(&into, &info) != ReturnCode_t::RETCODE_OK) break;
+      if (!info.valid_data) continue;
+      ++queued_;
+    }
+    int made_visible = 0;
+    while (queued_ > 0) {
+      T& next = queue_[head_];
+      if (respect_ticks && next.tick() > visible_tick) break;
+      T& slot = slots_.writable();
+      std::swap(slot, next);  // buffers change hands: no copy, no allocation
+      slots_.commit(slot.tick());
+      head_ = (head_ + 1) % kReceiveQueue;
+      --queued_;
+      ++made_visible;
+    }
+    return made_visible;
+  }
+
+  bool serialize_newest(std::vector<std::uint8_t>& out) override {
+    if (slots_.newest < 0) return false;
+    T& sample = slots_.sample[slots_.newest];
+    auto size_fn = support_.getSerializedSizeProvider(&sample);
+    const std::uint32_t size = size_fn();
+    eprosima::fastrtps::rtps::SerializedPayload_t payload(size);
+    if (!support_.serialize(&sample, &payload)) return false;
+    out.assign(payload.data, payload.data + payload.length);
+    return true;
+  }
+
+ private:
+  TopicSlots<T> slots_;
+  std::array<T, kReceiveQueue> queue_;
+  std::size_t head_ = 0;
+  std::size_t queued_ = 0;
+  typename MessageTraits<T>::PubSubType support_;
+};
+
+template <class T>
+MessageType message_type() {
+  return MessageType{
+      MessageTraits<T>::type_name,
+      [](const std::string& topic) -> std::unique_ptr<Channel> {
+        return std::make_unique<TypedChannel<T>>(topic);
+      },
+      []() -> eprosima::fastdds::dds::TopicDataType* {
+        auto* support = new typename MessageTraits<T>::PubSubType();
+        // The TypeObjects stay local (foothold echo builds dynamic types from them) and are
+        // not sent in discovery: Fast DDS 2.9 crashes while building dynamic types from
+        // discovered TypeObjects that hold sequences of structs.
+        support->auto_fill_type_object(false);
+        support->auto_fill_type_information(false);
+        return support;
+      }};
+}
+
+const std::vector<MessageType>& registry() {
+  static const std::vector<MessageType> types = {
+      message_type<msg::RobotState>(),      message_type<msg::JointCommand>(),
+      message_type<msg::ContactSet>(),      message_type<msg::WalkingCommand>(),
+      message_type<msg::WalkingReference>(), message_type<msg::HqpProblem>(),
+      message_type<msg::HqpSolution>(),     message_type<msg::ComponentStatus>(),
+      message_type<msg::ExecutorRequest>(), message_type<msg::ExecutorReply>()};
+  return types;
+}
+
+}  // namespace
+
+const MessageType* find_message_type(const std::string& type_name) {
+  for (const auto& type : registry())
+    if (type.type_name == type_name) return &type;
+  return nullptr;
+}
+
+std::vector<std::string> message_type_names() {
+  std::vector<std::string> names;
+  for (const auto& type : registry()) names.push_back(type.type_name);
+  return names;
+}
+
+}  // namespace foothold::runtime

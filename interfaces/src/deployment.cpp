@@ -1,0 +1,255 @@
+#include "foothold/runtime/deployment.hpp"
+
+#include <tinyxml2.h>
+
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace foothold::runtime {
+namespace {
+
+using tinyxml2::XMLElement;
+
+class Parser {
+ public:
+  explicit Parser(std::string file) : file_(std::move(file)) {}
+
+  [[noreturn]] void fail(int line, const std::string& message) const {
+    throw DeploymentError(file_, line, message);
+  }
+
+  void only_attributes(const XMLElement& element, std::set<std::string> allowed) const {
+    for (auto* a = element.FirstAttribute(); a; a = a->Next()) {
+      if (!allowed.count(a->Name())) {
+        std::string list;
+        for (const auto& name : allowed) list += (list.empty() ? "" : ", ") + name;
+        fail(element.GetLineNum(), "unknown attribute '" + std::string(a->Name()) + "' on <" +
+                                       element.Name() + ">; expected one of: " + list);
+      }
+    }
+  }
+
+  std::string required(const XMLElement& element, const char* attribute) const {
+    const char* value = element.Attribute(attribute);
+    if (!value || !*value)
+      fail(element.GetLineNum(), "<" + std::string(element.Name()) + "> needs attribute '" +
+                                     attribute + "'");
+    return value;
+  }
+
+  std::string optional(const XMLElement& element, const char* attribute,
+                       const std::string& fallback) const {
+    const char* value = element.Attribute(attribute);
+    return value ? value : fallback;
+  }
+
+  double positive_real(const XMLElement& element, const char* attribute, double fallback,
+                       bool allow_zero) const {
+    const char* value = element.Attribute(attribute);
+    if (!value) return fallback;
+    char* end = nullptr;
+    errno = 0;
+    const double number = std::strtod(value, &end);
+    if (end == value || *end != '\0' || errno == ERANGE || !std::isfinite(number) ||
+        number < 0.0 || (!allow_zero && number == 0.0))
+      fail(element.GetLineNum(), "attribute '" + std::string(attribute) + "' = '" + value +
+                                     "': expected a " +
+                                     (allow_zero ? "non-negative" : "positive") +
+                                     " number of seconds");
+    return number;
+  }
+
+  long integer(const XMLElement& element, const char* attribute, long fallback, long min,
+               long max) const {
+    const char* value = element.Attribute(attribute);
+    if (!value) return fallback;
+    char* end = nullptr;
+    errno = 0;
+    const long number = std::strtol(value, &end, 10);
+    if (end == value || *end != '\0' || errno == ERANGE || number < min || number > max)
+      fail(element.GetLineNum(), "attribute '" + std::string(attribute) + "' = '" + value +
+                                     "': expected an integer in [" + std::to_string(min) +
+                                     ", " + std::to_string(max) + "]");
+    return number;
+  }
+
+  void check_name(const XMLElement& element, const std::string& name, const char* what) const {
+    for (char c : name)
+      if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-'))
+        fail(element.GetLineNum(), std::string(what) + " name '" + name +
+                                       "': use letters, digits, '_' and '-' only");
+  }
+
+  void check_topic(const XMLElement& element, const std::string& topic) const {
+    if (topic.empty() || topic.front() == '/' || topic.back() == '/')
+      fail(element.GetLineNum(), "topic '" + topic + "': expected a non-empty name without "
+                                 "leading or trailing '/'");
+    for (char c : topic)
+      if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '/'))
+        fail(element.GetLineNum(), "topic '" + topic + "': use letters, digits, '_' and '/'");
+    if (topic.rfind("foothold/", 0) == 0)
+      fail(element.GetLineNum(), "topic '" + topic + "': the prefix foothold/ is reserved for "
+                                 "the executors' own topics");
+  }
+
+  ComponentConfig component(const XMLElement& element, double base_period) const {
+    only_attributes(element, {"name", "plugin", "divisor", "period"});
+    ComponentConfig config;
+    config.line = element.GetLineNum();
+    config.name = required(element, "name");
+    check_name(element, config.name, "component");
+    config.plugin = required(element, "plugin");
+    config.divisor = static_cast<int>(integer(element, "divisor", 1, 1, 1000000));
+    if (element.Attribute("period")) {
+      if (element.Attribute("divisor"))
+        fail(config.line, "component '" + config.name + "': give 'period' or 'divisor', not both");
+      const double period = positive_real(element, "period", base_period, false);
+      const double ratio = period / base_period;
+      if (std::fabs(ratio - std::round(ratio)) > 1e-9 * ratio || std::round(ratio) < 1)
+        fail(config.line, "component '" + config.name + "': period " + element.Attribute("period") +
+                              " is not a whole multiple of the deployment period");
+      config.divisor = static_cast<int>(std::round(ratio));
+    }
+    for (auto* child = element.FirstChildElement(); child; child = child->NextSiblingElement()) {
+      const std::string tag = child->Name();
+      if (tag == "param") {
+        only_attributes(*child, {"name", "value"});
+        const std::string name = required(*child, "name");
+        if (!child->Attribute("value"))
+          fail(child->GetLineNum(), "<param name=\"" + name + "\"> needs attribute 'value'");
+        if (config.parameters.count(name))
+          fail(child->GetLineNum(), "parameter '" + name + "' of component '" + config.name +
+                                        "' is given twice");
+        config.parameters[name] = {child->Attribute("value"), child->GetLineNum()};
+      } else if (tag == "remap") {
+        only_attributes(*child, {"port", "topic"});
+        const std::string port = required(*child, "port");
+        const std::string topic = required(*child, "topic");
+        check_topic(*child, topic);
+        if (config.remaps.count(port))
+          fail(child->GetLineNum(), "port '" + port + "' of component '" + config.name +
+                                        "' is remapped twice");
+        config.remaps[port] = topic;
+      } else {
+        fail(child->GetLineNum(), "unknown element <" + tag + "> in <component>; expected "
+                                  "<param> or <remap>");
+      }
+    }
+    return config;
+  }
+
+  Deployment deployment(const XMLElement& root, const std::string& root_directory) const {
+    if (std::string(root.Name()) != "deployment")
+      fail(root.GetLineNum(), "the root element is <" + std::string(root.Name()) +
+                                  ">; expected <deployment>");
+    only_attributes(root, {"name", "period", "mode", "duration", "domain", "transport",
+                           "lockstep_timeout", "root", "xmlns:xsi",
+                           "xsi:noNamespaceSchemaLocation"});
+    Deployment d;
+    d.file = file_;
+    d.name = required(root, "name");
+    check_name(root, d.name, "deployment");
+    d.period = positive_real(root, "period", 0.001, false);
+    const std::string mode = optional(root, "mode", "lockstep");
+    if (mode == "lockstep") d.mode = RunMode::lockstep;
+    else if (mode == "realtime") d.mode = RunMode::realtime;
+    else fail(root.GetLineNum(), "mode '" + mode + "': expected lockstep or realtime");
+    d.duration = positive_real(root, "duration", 0.0, true);
+    d.domain = static_cast<int>(integer(root, "domain", 0, 0, 232));
+    try {
+      d.transport = parse_transport(optional(root, "transport", "localhost"));
+    } catch (const std::invalid_argument& error) {
+      fail(root.GetLineNum(), error.what());
+    }
+    d.lockstep_timeout = positive_real(root, "lockstep_timeout", 10.0, false);
+    const std::string relative_root = optional(root, "root", ".");
+    d.root_directory = std::filesystem::weakly_canonical(
+        std::filesystem::path(root_directory) / relative_root).string();
+
+    std::set<std::string> component_names;
+    for (auto* child = root.FirstChildElement(); child; child = child->NextSiblingElement()) {
+      if (std::string(child->Name()) != "process")
+        fail(child->GetLineNum(), "unknown element <" + std::string(child->Name()) +
+                                      "> in <deployment>; expected <process>");
+      only_attributes(*child, {"name", "priority", "cpu"});
+      ProcessConfig process;
+      process.line = child->GetLineNum();
+      process.name = required(*child, "name");
+      check_name(*child, process.name, "process");
+      if (d.find_process(process.name))
+        fail(process.line, "process '" + process.name + "' is defined twice");
+      process.priority = static_cast<int>(integer(*child, "priority", 0, 0, 99));
+      process.cpu = static_cast<int>(integer(*child, "cpu", -1, -1, 1023));
+      for (auto* c = child->FirstChildElement(); c; c = c->NextSiblingElement()) {
+        if (std::string(c->Name()) != "component")
+          fail(c->GetLineNum(), "unknown element <" + std::string(c->Name()) +
+                                    "> in <process>; expected <component>");
+        ComponentConfig config = component(*c, d.period);
+        config.process = process.name;
+        if (!component_names.insert(config.name).second)
+          fail(config.line, "component '" + config.name + "' is defined twice");
+        process.components.push_back(std::move(config));
+      }
+      if (process.components.empty())
+        fail(process.line, "process '" + process.name + "' has no <component>");
+      d.processes.push_back(std::move(process));
+    }
+    if (d.processes.empty())
+      fail(root.GetLineNum(), "deployment '" + d.name + "' has no <process>");
+    return d;
+  }
+
+ private:
+  std::string file_;
+};
+
+}  // namespace
+
+const ComponentConfig* Deployment::find_component(const std::string& component) const {
+  for (const auto& process : processes)
+    for (const auto& c : process.components)
+      if (c.name == component) return &c;
+  return nullptr;
+}
+
+const ProcessConfig* Deployment::find_process(const std::string& process) const {
+  for (const auto& p : processes)
+    if (p.name == process) return &p;
+  return nullptr;
+}
+
+std::uint64_t Deployment::tick_count() const {
+  if (duration <= 0.0) return 0;
+  return static_cast<std::uint64_t>(std::llround(duration / period));
+}
+
+Deployment parse_deployment(const std::string& xml, const std::string& file_name,
+                            const std::string& root_directory) {
+  tinyxml2::XMLDocument document;
+  if (document.Parse(xml.c_str(), xml.size()) != tinyxml2::XML_SUCCESS) {
+    const char* detail = document.ErrorStr();
+    throw DeploymentError(file_name, document.ErrorLineNum(),
+                          std::string("malformed XML: ") + (detail ? detail : "parse error"));
+  }
+  const XMLElement* root = document.RootElement();
+  if (!root) throw DeploymentError(file_name, 1, "empty document; expected <deployment>");
+  return Parser(file_name).deployment(*root, root_directory);
+}
+
+Deployment load_deployment(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw DeploymentError(path, 0, "cannot read the deployment file");
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string directory =
+      std::filesystem::absolute(std::filesystem::path(path)).parent_path().string();
+  return parse_deployment(text.str(), path, directory);
+}
+
+}  // namespace foothold::runtime

@@ -1,0 +1,910 @@
+#include "foothold/runtime/executor.hpp"
+
+#include <sched.h>
+#include <sys/mman.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+
+#include "foothold/messages.hpp"
+
+namespace fdds = eprosima::fastdds::dds;
+
+namespace foothold::runtime {
+
+struct Executor::BoundInput {
+  PortDeclaration declaration;
+  Channel* channel = nullptr;
+  std::string topic;
+  std::uint64_t writer_divisor = 1;
+  bool remote = false;       // the writer is in another process (or outside the deployment)
+  bool waited = false;       // lockstep waits for the expected tick
+};
+
+struct Executor::BoundOutput {
+  PortDeclaration declaration;
+  Channel* channel = nullptr;
+  std::string topic;
+};
+
+struct Executor::Instance {
+  const ComponentConfig* config = nullptr;
+  std::string plugin;
+  ComponentHandle handle;
+  Declarations declarations;
+  std::vector<BoundInput> inputs;
+  std::vector<BoundOutput> outputs;
+  LifecycleState state = LifecycleState::unconfigured;
+  std::string message;
+  DurationHistogram update_time;
+  std::uint64_t updates = 0;
+  std::uint64_t errors = 0;
+  ConfigureContext context;
+};
+
+struct Executor::PendingSwap {
+  std::string component;
+  std::uint64_t at_tick = 0;
+  std::unique_ptr<Instance> replacement;
+  bool done = false;
+  msg::ExecutorReply reply;
+};
+
+namespace {
+
+class RequestListener final : public fdds::DataReaderListener {
+ public:
+  explicit RequestListener(std::function<void(const msg::ExecutorRequest&)> handler)
+      : handler_(std::move(handler)) {}
+  void on_data_available(fdds::DataReader* reader) override {
+    msg::ExecutorRequest request;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&request, &info) == ReturnCode_t::RETCODE_OK)
+      if (info.valid_data) handler_(request);
+  }
+
+ private:
+  std::function<void(const msg::ExecutorRequest&)> handler_;
+};
+
+msg::LifecycleState to_message(LifecycleState state) {
+  switch (state) {
+    case LifecycleState::unconfigured: return msg::STATE_UNCONFIGURED;
+    case LifecycleState::inactive: return msg::STATE_INACTIVE;
+    case LifecycleState::active: return msg::STATE_ACTIVE;
+    case LifecycleState::error: return msg::STATE_ERROR;
+    case LifecycleState::finalized: return msg::STATE_FINALIZED;
+  }
+  return msg::STATE_ERROR;
+}
+
+template <class Hook>
+bool guarded(const char* hook, const std::string& component, std::string& message, Hook&& run) {
+  try {
+    run();
+    return true;
+  } catch (const std::exception& error) {
+    message = std::string(hook) + " of component '" + component + "' failed: " + error.what();
+  } catch (...) {
+    message = std::string(hook) + " of component '" + component +
+              "' failed: unknown exception";
+  }
+  return false;
+}
+
+std::string hex(const std::vector<std::uint8_t>& bytes) {
+  static const char* digits = "0123456789abcdef";
+  std::string text(bytes.size() * 2, '0');
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
+    text[2 * i] = digits[bytes[i] >> 4];
+    text[2 * i + 1] = digits[bytes[i] & 15];
+  }
+  return text;
+}
+
+}  // namespace
+
+Executor::Executor(Deployment deployment, ExecutorOptions options)
+    : deployment_(std::move(deployment)), options_(std::move(options)),
+      loader_(options_.plugin_dirs) {
+  clock_ = options_.clock ? options_.clock : std::make_shared<MonotonicClock>();
+  if (!options_.process.empty() && !deployment_.find_process(options_.process))
+    throw std::runtime_error(deployment_.file + ": no <process name=\"" + options_.process +
+                             "\"> in deployment '" + deployment_.name + "'");
+  process_label_ = options_.process.empty() ? deployment_.name : options_.process;
+}
+
+Executor::~Executor() {
+  stop();
+  service_running_ = false;
+  if (service_thread_.joinable()) service_thread_.join();
+  // Deactivate and clean up what is still alive, then let DDS go before the plugins.
+  for (auto& instance : instances_) {
+    std::string message;
+    if (instance->state == LifecycleState::active)
+      guarded("deactivate", instance->config->name, message,
+              [&] { instance->handle->deactivate(); });
+    if (instance->state != LifecycleState::unconfigured)
+      guarded("cleanup", instance->config->name, message, [&] { instance->handle->cleanup(); });
+  }
+  dds_.reset();
+  instances_.clear();
+  retired_.clear();
+}
+
+void Executor::notice(const std::string& text) const {
+  if (options_.verbose) std::fprintf(stderr, "[%s] %s\n", process_label_.c_str(), text.c_str());
+}
+
+ComponentHandle Executor::instantiate(const std::string& plugin) {
+  auto builtin = options_.builtin_plugins.find(plugin);
+  if (builtin != options_.builtin_plugins.end())
+    return ComponentHandle::owned(builtin->second());
+  return loader_.create(plugin);
+}
+
+void Executor::build_graph() {
+  const bool all_processes = options_.process.empty();
+  // Declare every component of the deployment (also the other processes'), so that every
+  // executor sees the same graph: topic writers, their periods, cross-process edges.
+  struct Declared {
+    const ComponentConfig* config;
+    Declarations declarations;
+    bool local;
+  };
+  std::vector<Declared> declared;
+  for (const auto& process : deployment_.processes) {
+    const bool local = all_processes || process.name == options_.process;
+    for (const auto& config : process.components) {
+      Declared d{&config, {}, local};
+      ComponentHandle handle;
+      try {
+        handle = instantiate(config.plugin);
+        handle->declare(d.declarations);
+      } catch (const std::exception& error) {
+        throw DeploymentError(deployment_.file, config.line,
+                              "component '" + config.name + "': " + error.what());
+      }
+      for (const auto& [port, topic] : config.remaps) {
+        bool found = false;
+        for (const auto& p : d.declarations.ports()) found = found || p.name == port;
+        if (!found) {
+          std::string list;
+          for (const auto& p : d.declarations.ports()) list += (list.empty() ? "" : ", ") + p.name;
+          throw DeploymentError(deployment_.file, config.line,
+                                "component '" + config.name + "' (plugin " + config.plugin +
+                                    ") has no port '" + port + "' to remap; its ports: " + list);
+        }
+      }
+      if (local) {
+        auto instance = std::make_unique<Instance>();
+        instance->config = &config;
+        instance->plugin = config.plugin;
+        instance->handle = std::move(handle);
+        instance->declarations = d.declarations;
+        instances_.push_back(std::move(instance));
+      }
+      declared.push_back(std::move(d));
+    }
+  }
+
+  auto topic_of = [](const ComponentConfig& config, const PortDeclaration& port) {
+    auto remap = config.remaps.find(port.name);
+    return remap == config.remaps.end() ? port.name : remap->second;
+  };
+
+  // Writers and types, over the whole deployment.
+  std::map<std::string, std::string> topic_type;
+  std::map<std::string, const ComponentConfig*> topic_writer;
+  for (const auto& d : declared) {
+    for (const auto& port : d.declarations.ports()) {
+      const std::string topic = topic_of(*d.config, port);
+      if (!find_message_type(port.type_name))
+        throw DeploymentError(deployment_.file, d.config->line,
+                              "component '" + d.config->name + "': port '" + port.name +
+                                  "' has unknown type " + port.type_name);
+      auto known = topic_type.find(topic);
+      if (known != topic_type.end() && known->second != port.type_name)
+        throw DeploymentError(deployment_.file, d.config->line,
+                              "topic '" + topic + "' is used with two types: " +
+                                  known->second + " and " + port.type_name + " (port '" +
+                                  port.name + "' of component '" + d.config->name + "')");
+      topic_type[topic] = port.type_name;
+      if (!port.is_input) {
+        auto other = topic_writer.find(topic);
+        if (other != topic_writer.end())
+          throw DeploymentError(deployment_.file, d.config->line,
+                                "topic '" + topic + "' has two writers: component '" +
+                                    other->second->name + "' and component '" +
+                                    d.config->name + "'");
+        topic_writer[topic] = d.config;
+        writer_divisor_[topic] = static_cast<std::uint64_t>(d.config->divisor);
+        writer_process_[topic] = d.config->process;
+      }
+    }
+  }
+  for (const auto& d : declared) {
+    if (d.local) continue;
+    for (const auto& port : d.declarations.ports()) {
+      if (!port.is_input) continue;
+      const std::string topic = topic_of(*d.config, port);
+      auto& list = remote_reader_processes_[topic];
+      if (std::find(list.begin(), list.end(), d.config->process) == list.end())
+        list.push_back(d.config->process);
+    }
+  }
+
+  // Channels and port bindings of the local components.
+  for (auto& instance : instances_) {
+    for (const auto& port : instance->declarations.ports()) {
+      const std::string topic = topic_of(*instance->config, port);
+      auto& channel = channels_[topic];
+      if (!channel) channel = find_message_type(port.type_name)->make_channel(topic);
+      if (port.is_input) {
+        BoundInput input;
+        input.declaration = port;
+        input.channel = channel.get();
+        input.topic = topic;
+        auto writer = topic_writer.find(topic);
+        if (writer == topic_writer.end()) {
+          input.remote = true;   // fed from outside the deployment (a tool, another vendor)
+          input.waited = false;
+          if (std::find(external_inputs_.begin(), external_inputs_.end(), topic) ==
+              external_inputs_.end())
+            external_inputs_.push_back(topic);
+        } else {
+          input.writer_divisor = static_cast<std::uint64_t>(writer->second->divisor);
+          input.remote = !all_processes && writer->second->process != options_.process;
+          input.waited = port.options.synchronous;
+        }
+        instance->inputs.push_back(input);
+      } else {
+        instance->outputs.push_back({port, channel.get(), topic});
+      }
+    }
+  }
+
+  // Data-flow order: a component runs after the local writers of its delay-0 inputs.
+  std::map<std::string, Instance*> by_name;
+  for (auto& instance : instances_) by_name[instance->config->name] = instance.get();
+  std::vector<std::unique_ptr<Instance>> ordered;
+  std::set<const Instance*> placed;
+  while (ordered.size() < instances_.size()) {
+    bool progress = false;
+    for (auto& instance : instances_) {
+      if (!instance || placed.count(instance.get())) continue;
+      bool ready = true;
+      for (const auto& input : instance->inputs) {
+        if (input.remote || input.declaration.options.delay != 0) continue;
+        const Instance* writer = by_name[topic_writer[input.topic]->name];
+        if (writer != instance.get() && !placed.count(writer)) ready = false;
+      }
+      if (ready) {
+        placed.insert(instance.get());
+        ordered.push_back(std::move(instance));
+        progress = true;
+      }
+    }
+    if (!progress) {
+      std::string cycle;
+      for (auto& instance : instances_)
+        if (instance) cycle += (cycle.empty() ? "" : ", ") + instance->config->name;
+      throw DeploymentError(deployment_.file, deployment_.processes.front().line,
+                            "the data flow has a loop without delay among components: " + cycle +
+                                "; give one input of the loop delay 1");
+    }
+  }
+  instances_ = std::move(ordered);
+}
+
+void Executor::bind_ports(Instance& instance) {
+  // Ports are matched by declaration index: bind every declared port of this instance.
+  const auto& ports = instance.declarations.ports();
+  std::size_t in = 0, out = 0;
+  for (const auto& port : ports) {
+    if (port.is_input) {
+      port.port->bind(instance.inputs[in++].channel->slots());
+    } else {
+      port.port->bind(instance.outputs[out++].channel->slots());
+    }
+  }
+}
+
+void Executor::configure_instance(Instance& instance, const ComponentConfig& config,
+                                  bool ignore_unknown_parameters, std::string* notes) {
+  for (const auto& [name, value] : config.parameters) {
+    const ParameterSpec* spec = instance.declarations.find_parameter(name);
+    if (!spec) {
+      if (ignore_unknown_parameters) {
+        if (notes) *notes += "parameter '" + name + "' is not declared by " + instance.plugin +
+                             " and was ignored; ";
+        continue;
+      }
+      std::string list;
+      for (const auto& p : instance.declarations.parameters())
+        list += (list.empty() ? "" : ", ") + p.name;
+      throw DeploymentError(deployment_.file, value.line,
+                            "component '" + config.name + "' (plugin " + instance.plugin +
+                                ") has no parameter '" + name + "'; its parameters: " +
+                                (list.empty() ? "none" : list));
+    }
+    try {
+      assign_parameter(*spec, value.value);
+    } catch (const std::invalid_argument& error) {
+      throw DeploymentError(deployment_.file, value.line,
+                            "component '" + config.name + "': " + error.what());
+    }
+  }
+  instance.context.component_name = config.name;
+  instance.context.process_name = config.process;
+  instance.context.base_period = deployment_.period;
+  instance.context.divisor = config.divisor;
+  instance.context.mode = deployment_.mode;
+  instance.context.root_directory = deployment_.root_directory;
+  bind_ports(instance);
+  std::string message;
+  if (!guarded("configure", config.name, message,
+               [&] { instance.handle->configure(instance.context); })) {
+    instance.state = LifecycleState::error;
+    instance.message = message;
+    throw std::runtime_error(message);
+  }
+  instance.state = LifecycleState::inactive;
+}
+
+void Executor::setup() {
+  if (options_.use_dds) {
+    // Participants first: Fast DDS threads inherit the scheduling of their creator, so they
+    // must exist before the loop thread asks for real-time priority.
+    dds_ = std::make_unique<DdsNode>(deployment_.domain, deployment_.transport,
+                                     "foothold/" + deployment_.name + "/" + process_label_);
+  }
+  build_graph();
+  for (auto& instance : instances_)
+    configure_instance(*instance, *instance->config, false, nullptr);
+
+  if (dds_) {
+    QosSettings control;
+    control.mode = deployment_.mode;
+    control.lockstep_timeout = deployment_.lockstep_timeout;
+    for (auto& [topic, channel] : channels_) {
+      bool local_writer = false;
+      for (auto& instance : instances_)
+        for (auto& output : instance->outputs) local_writer = local_writer || output.topic == topic;
+      control.writer_period = deployment_.period * static_cast<double>(
+                                  writer_divisor_.count(topic) ? writer_divisor_[topic] : 1);
+      if (local_writer) {
+        dds_->create_writer(*channel, control);
+      } else {
+        dds_->create_reader(
+            *channel, control, [this] { data_arrived_.notify_all(); },
+            [this](const std::string& t, const std::string& what) { on_peer_event(t, what); });
+      }
+    }
+    QosSettings status;
+    status.kind = QosKind::status;
+    status_writer_ = dds_->create_plain_writer(kStatusTopic,
+                                               MessageTraits<msg::ComponentStatus>::type_name,
+                                               status);
+    QosSettings service;
+    service.kind = QosKind::service;
+    reply_writer_ = dds_->create_plain_writer(kReplyTopic,
+                                              MessageTraits<msg::ExecutorReply>::type_name,
+                                              service);
+    auto* listener = new RequestListener([this](const msg::ExecutorRequest& request) {
+      std::lock_guard<std::mutex> lock(request_mutex_);
+      requests_.push_back(request);
+    });
+    request_listener_ = std::unique_ptr<void, void (*)(void*)>(
+        listener, [](void* p) { delete static_cast<RequestListener*>(p); });
+    request_writer_ = dds_->create_plain_writer(
+        kRequestTopic, MessageTraits<msg::ExecutorRequest>::type_name, service);
+    request_reader_ = dds_->create_plain_reader(
+        kRequestTopic, MessageTraits<msg::ExecutorRequest>::type_name, service, listener);
+    if (deployment_.mode == RunMode::lockstep) wait_for_peers();
+  }
+  for (const auto& topic : external_inputs_)
+    notice("topic '" + topic + "' has no writer in the deployment: read as it comes "
+           "(not waited for in lockstep)");
+
+  for (auto& instance : instances_) {
+    std::string message;
+    if (!guarded("activate", instance->config->name, message,
+                 [&] { instance->handle->activate(); })) {
+      instance->state = LifecycleState::error;
+      instance->message = message;
+      throw std::runtime_error(message);
+    }
+    instance->state = LifecycleState::active;
+  }
+  service_running_ = true;
+  service_thread_ = std::thread([this] { service_loop(); });
+}
+
+void Executor::wait_for_peers() {
+  // In lockstep no sample may be lost: wait until every cross-process edge is matched.
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration<double>(deployment_.lockstep_timeout);
+  for (;;) {
+    std::string missing;
+    for (auto& [topic, channel] : channels_) {
+      if (channel->dds_writer) {
+        auto readers = remote_reader_processes_.find(topic);
+        const int needed = readers == remote_reader_processes_.end()
+                               ? 0
+                               : static_cast<int>(readers->second.size());
+        if (channel->matched_readers.load() < needed)
+          missing += " '" + topic + "' (readers in other processes)";
+      } else if (channel->dds_reader && writer_process_.count(topic)) {
+        fdds::SubscriptionMatchedStatus status;
+        channel->dds_reader->get_subscription_matched_status(status);
+        if (status.current_count < 1)
+          missing += " '" + topic + "' (writer in process " + writer_process_[topic] + ")";
+      }
+    }
+    if (missing.empty()) return;
+    if (std::chrono::steady_clock::now() > deadline)
+      throw std::runtime_error("lockstep: the peers of topics" + missing + " did not appear "
+                               "within " + std::to_string(deployment_.lockstep_timeout) +
+                               " s; are all processes of the deployment running?");
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+void Executor::on_peer_event(const std::string& topic, const std::string& what) {
+  {
+    std::lock_guard<std::mutex> lock(peer_mutex_);
+    lost_peers_[topic] = what;
+  }
+  if (running_) notice("topic '" + topic + "': " + what);
+  data_arrived_.notify_all();
+}
+
+bool Executor::gather_inputs(Instance& instance, std::uint64_t tick) {
+  const bool lockstep = deployment_.mode == RunMode::lockstep;
+  for (auto& input : instance.inputs) {
+    const auto delay = static_cast<std::uint64_t>(input.declaration.options.delay);
+    const bool has_expected = tick >= delay;
+    const std::uint64_t target = has_expected ? tick - delay : 0;
+    const std::uint64_t expected = (target / input.writer_divisor) * input.writer_divisor;
+    if (input.remote && input.channel->dds_reader) {
+      // Ticks only mean the same thing across processes in lockstep.
+      const bool respect_ticks = lockstep && input.waited;
+      input.channel->receive(*input.channel->dds_reader, target, respect_ticks);
+      if (lockstep && input.waited && has_expected) {
+        const auto start = std::chrono::steady_clock::now();
+        std::uint64_t newest = 0;
+        while (!input.channel->newest_tick(&newest) || newest < expected) {
+          if (stop_requested_ || tick >= stop_at_tick_) return false;
+          {
+            std::lock_guard<std::mutex> lock(peer_mutex_);
+            auto lost = lost_peers_.find(input.topic);
+            if (lost != lost_peers_.end() && lost->second.find("deadline") == std::string::npos)
+              throw std::runtime_error("lockstep: waiting for topic '" + input.topic +
+                                       "' tick " + std::to_string(expected) + ": " +
+                                       lost->second);
+          }
+          if (std::chrono::steady_clock::now() - start >
+              std::chrono::duration<double>(deployment_.lockstep_timeout))
+            throw std::runtime_error(
+                "lockstep: no sample of tick " + std::to_string(expected) + " on topic '" +
+                input.topic + "' (writer in process " + writer_process_[input.topic] +
+                ") within " + std::to_string(deployment_.lockstep_timeout) + " s");
+          std::unique_lock<std::mutex> lock(data_mutex_);
+          data_arrived_.wait_for(lock, std::chrono::milliseconds(20));
+          lock.unlock();
+          input.channel->receive(*input.channel->dds_reader, target, true);
+        }
+      }
+    }
+    std::uint64_t found = 0;
+    const void* sample = nullptr;
+    if (has_expected) {
+      const std::uint64_t max_tick =
+          input.remote && (!lockstep || !input.waited) ? ~0ull : target;
+      sample = input.channel->at_most(max_tick, &found);
+    }
+    input.declaration.port->set_current(sample, found, expected);
+  }
+  return true;
+}
+
+void Executor::publish_outputs(Instance& instance) {
+  for (auto& output : instance.outputs) {
+    if (!output.declaration.port->published()) continue;
+    Channel& channel = *output.channel;
+    if (channel.dds_writer && channel.matched_readers.load() > 0) {
+      if (!channel.write_newest(*channel.dds_writer))
+        notice("topic '" + output.topic + "': DDS write failed");
+    }
+    if (!options_.record_path.empty() && channel.serialize_newest(record_scratch_)) {
+      std::uint64_t tick = 0;
+      channel.newest_tick(&tick);
+      record_text_ += output.topic + " " + std::to_string(tick) + " " + hex(record_scratch_) + "\n";
+    }
+  }
+}
+
+void Executor::apply_due_swap(std::uint64_t tick) {
+  std::unique_lock<std::mutex> lock(swap_mutex_, std::try_to_lock);
+  if (!lock.owns_lock() || !pending_swap_ || pending_swap_->done) return;
+  PendingSwap& swap = *pending_swap_;
+  if (swap.at_tick != 0 && swap.at_tick != tick) return;
+  for (auto& slot : instances_) {
+    if (slot->config->name != swap.component) continue;
+    Instance& old_instance = *slot;
+    Instance& fresh = *swap.replacement;
+    std::string message;
+    std::string note;
+    SavedState state;
+    bool handed_over = false;
+    guarded("save_state", swap.component, message, [&] {
+      if (old_instance.handle->save_state(state))
+        handed_over = fresh.handle->restore_state(state);
+    });
+    if (!message.empty()) note = message + "; the new instance starts fresh. ";
+    message.clear();
+    if (!guarded("activate", swap.component, message, [&] { fresh.handle->activate(); })) {
+      swap.reply.accepted(false);
+      swap.reply.message(("swap refused, " + message + "; the old instance keeps running")
+                             .substr(0, 1000));
+      swap.done = true;
+      swap_done_.notify_all();
+      return;
+    }
+    fresh.state = LifecycleState::active;
+    fresh.updates = 0;
+    {
+      std::lock_guard<std::mutex> stats_lock(stats_mutex_);
+      std::swap(slot, swap.replacement);   // the old one is now in swap.replacement
+    }
+    swap.reply.accepted(true);
+    swap.reply.applied_tick(tick);
+    swap.reply.message((note + "component '" + swap.component + "' now runs plugin " +
+                        slot->plugin + (handed_over ? " (state handed over)" : " (fresh state)"))
+                           .substr(0, 1000));
+    swap.done = true;
+    swap_done_.notify_all();
+    return;
+  }
+}
+
+msg::ExecutorReply Executor::swap(const std::string& component, const std::string& plugin,
+                                  std::uint64_t at_tick) {
+  msg::ExecutorReply reply;
+  reply.process(process_label_);
+  reply.accepted(false);
+  auto refuse = [&](const std::string& why) {
+    reply.message(why.substr(0, 1000));
+    return reply;
+  };
+  Instance* current = nullptr;
+  for (auto& instance : instances_)
+    if (instance->config->name == component) current = instance.get();
+  if (!current) return refuse("no component '" + component + "' in process " + process_label_);
+  if (current->state != LifecycleState::active)
+    return refuse("component '" + component + "' is " + to_string(current->state));
+  if (at_tick != 0 && at_tick <= tick_.load())
+    return refuse("tick " + std::to_string(at_tick) + " has passed (now " +
+                  std::to_string(tick_.load()) + ")");
+
+  // Build and configure the replacement off the loop.
+  auto fresh = std::make_unique<Instance>();
+  fresh->config = current->config;
+  fresh->plugin = plugin;
+  std::string notes;
+  try {
+    fresh->handle = instantiate(plugin);
+    fresh->handle->declare(fresh->declarations);
+    const auto& old_ports = current->declarations.ports();
+    const auto& new_ports = fresh->declarations.ports();
+    bool same = old_ports.size() == new_ports.size();
+    for (std::size_t i = 0; same && i < old_ports.size(); ++i)
+      same = old_ports[i].name == new_ports[i].name &&
+             old_ports[i].type_name == new_ports[i].type_name &&
+             old_ports[i].is_input == new_ports[i].is_input &&
+             old_ports[i].options.delay == new_ports[i].options.delay;
+    if (!same)
+      return refuse("swap refused: plugin " + plugin + " does not declare the same ports as " +
+                    current->plugin + " (names, types, directions and delays must match)");
+    fresh->inputs = current->inputs;
+    fresh->outputs = current->outputs;
+    for (std::size_t i = 0, in = 0, out = 0; i < new_ports.size(); ++i) {
+      if (new_ports[i].is_input) fresh->inputs[in++].declaration.port = new_ports[i].port;
+      else fresh->outputs[out++].declaration.port = new_ports[i].port;
+    }
+    configure_instance(*fresh, *current->config, true, &notes);
+  } catch (const std::exception& error) {
+    return refuse(std::string("swap refused: ") + error.what() +
+                  "; the old instance keeps running");
+  }
+
+  std::unique_lock<std::mutex> lock(swap_mutex_);
+  if (pending_swap_ && !pending_swap_->done) return refuse("another swap is in progress");
+  pending_swap_ = std::make_unique<PendingSwap>();
+  pending_swap_->component = component;
+  pending_swap_->at_tick = at_tick;
+  pending_swap_->replacement = std::move(fresh);
+  pending_swap_->reply = reply;
+  while (!pending_swap_->done) {
+    if (!running_ && !service_running_) return refuse("the executor stopped before the swap");
+    swap_done_.wait_for(lock, std::chrono::milliseconds(50));
+    if (!running_ && tick_.load() > 0 && !pending_swap_->done) {
+      pending_swap_.reset();
+      return refuse("the run ended before the swap could take effect");
+    }
+  }
+  msg::ExecutorReply result = pending_swap_->reply;
+  if (!notes.empty()) result.message((result.message().to_string() + "; " + notes).substr(0, 1000));
+  // The replaced instance (or the refused replacement) is retired here, off the loop.
+  std::unique_ptr<Instance> retired = std::move(pending_swap_->replacement);
+  pending_swap_.reset();
+  lock.unlock();
+  if (retired && retired->state == LifecycleState::active) {
+    std::string message;
+    guarded("deactivate", component, message, [&] { retired->handle->deactivate(); });
+    guarded("cleanup", component, message, [&] { retired->handle->cleanup(); });
+  } else if (retired) {
+    std::string message;
+    guarded("cleanup", component, message, [&] { retired->handle->cleanup(); });
+  }
+  return result;
+}
+
+void Executor::handle_request(const msg::ExecutorRequest& request) {
+  const std::string component = request.component_name().to_string();
+  if (request.kind() == msg::REQUEST_STOP) {
+    if (component.empty() || deployment_.find_component(component)) {
+      const std::uint64_t at = request.at_tick() ? request.at_tick() : tick_.load();
+      std::uint64_t current = stop_at_tick_.load();
+      while (at < current && !stop_at_tick_.compare_exchange_weak(current, at)) {
+      }
+      data_arrived_.notify_all();
+    }
+    return;
+  }
+  bool local = false;
+  for (auto& instance : instances_) local = local || instance->config->name == component;
+  if (!local) return;  // another executor of the deployment answers
+  msg::ExecutorReply reply = swap(component, request.plugin().to_string(), request.at_tick());
+  reply.request_id(request.request_id());
+  reply.client(request.client());
+  reply.process(process_label_);
+  if (reply_writer_) static_cast<fdds::DataWriter*>(reply_writer_)->write(&reply);
+  notice(std::string("swap ") + component + " -> " + request.plugin().to_string() + ": " +
+         reply.message().to_string());
+}
+
+void Executor::publish_status() {
+  if (!status_writer_) return;
+  auto* writer = static_cast<fdds::DataWriter*>(status_writer_);
+  for (const auto& report : reports()) {
+    msg::ComponentStatus status;
+    status.tick(tick_.load());
+    status.sim_time(static_cast<double>(tick_.load()) * deployment_.period);
+    status.process(process_label_);
+    status.component_name(report.name);
+    status.plugin(report.plugin.substr(0, 63));
+    status.state(to_message(report.state));
+    status.divisor(static_cast<std::uint32_t>(report.divisor));
+    status.period(deployment_.period * report.divisor);
+    status.updates(report.updates);
+    status.update_p50(report.update_p50);
+    status.update_p99(report.update_p99);
+    status.update_max(report.update_max);
+    status.overruns(overruns_.load());
+    status.errors(report.errors);
+    status.message(report.message.substr(0, 255));
+    writer->write(&status);
+  }
+}
+
+void Executor::service_loop() {
+  auto next_status = std::chrono::steady_clock::now();
+  while (service_running_) {
+    std::vector<msg::ExecutorRequest> pending;
+    {
+      std::lock_guard<std::mutex> lock(request_mutex_);
+      pending.swap(requests_);
+    }
+    for (const auto& request : pending) handle_request(request);
+    if (std::chrono::steady_clock::now() >= next_status) {
+      publish_status();
+      next_status += std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+          std::chrono::duration<double>(options_.status_interval));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+std::vector<ComponentReport> Executor::reports() const {
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  std::vector<ComponentReport> out;
+  for (const auto& instance : instances_) {
+    ComponentReport report;
+    report.name = instance->config->name;
+    report.plugin = instance->plugin;
+    report.state = instance->state;
+    report.divisor = instance->config->divisor;
+    report.updates = instance->updates;
+    report.errors = instance->errors;
+    report.update_p50 = instance->update_time.quantile(0.5);
+    report.update_p99 = instance->update_time.quantile(0.99);
+    report.update_max = instance->update_time.max();
+    report.message = instance->message.empty() ? instance->handle->message() : instance->message;
+    out.push_back(report);
+  }
+  return out;
+}
+
+std::vector<std::string> Executor::execution_order() const {
+  std::vector<std::string> names;
+  for (const auto& instance : instances_) names.push_back(instance->config->name);
+  return names;
+}
+
+void Executor::stop() {
+  stop_requested_ = true;
+  data_arrived_.notify_all();
+}
+
+void Executor::fail(RunResult& result, const std::string& why) {
+  result.failed = true;
+  result.failure = why;
+  notice("run failed: " + why);
+  broadcast_stop(tick_.load());
+}
+
+void Executor::broadcast_stop(std::uint64_t at_tick) {
+  // The other executors of a multi-process deployment stop too instead of waiting for us.
+  if (!request_writer_) return;
+  msg::ExecutorRequest request;
+  request.kind(msg::REQUEST_STOP);
+  request.client(process_label_);
+  request.at_tick(at_tick == 0 ? 1 : at_tick);
+  static_cast<fdds::DataWriter*>(request_writer_)->write(&request);
+}
+
+RunResult Executor::run() {
+  RunResult result;
+  const bool realtime = deployment_.mode == RunMode::realtime;
+  const std::uint64_t ticks =
+      options_.max_ticks ? options_.max_ticks : deployment_.tick_count();
+  const ProcessConfig* process =
+      options_.process.empty() ? nullptr : deployment_.find_process(options_.process);
+
+  if (realtime) {
+    const int priority = process ? process->priority : 0;
+    if (priority > 0) {
+      sched_param param{};
+      param.sched_priority = priority;
+      if (sched_setscheduler(0, SCHED_FIFO, &param) != 0)
+        notice(std::string("notice: SCHED_FIFO priority ") + std::to_string(priority) +
+               " not granted (" + std::strerror(errno) + "); running with normal scheduling");
+      if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+        notice(std::string("notice: mlockall failed (") + std::strerror(errno) +
+               "); page faults may delay ticks");
+    } else {
+      notice("notice: no real-time priority requested (<process priority=\"N\">): running "
+             "with normal scheduling");
+    }
+    if (process && process->cpu >= 0) {
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      CPU_SET(process->cpu, &set);
+      if (sched_setaffinity(0, sizeof(set), &set) != 0)
+        notice("notice: cannot pin the loop to CPU " + std::to_string(process->cpu));
+    }
+  }
+
+  running_ = true;
+  const std::int64_t period_ns = static_cast<std::int64_t>(deployment_.period * 1e9 + 0.5);
+  const std::int64_t start_ns = clock_->now_ns();
+  std::int64_t deadline_ns = start_ns;
+  std::uint64_t tick = 0;
+  result.stopped_by = "duration";
+  try {
+    for (; ticks == 0 || tick < ticks; ++tick) {
+      if (stop_requested_) {
+        result.stopped_by = "request";
+        break;
+      }
+      if (tick >= stop_at_tick_.load()) {
+        result.stopped_by = "request";
+        break;
+      }
+      if (realtime) {
+        clock_->sleep_until(deadline_ns);
+        const std::int64_t late = clock_->now_ns() - deadline_ns;
+        result.period_error.add(late < 0 ? -late : late);
+      }
+      tick_ = tick;
+      apply_due_swap(tick);
+      const Tick info_base{tick, static_cast<double>(tick) * deployment_.period, 0.0};
+      bool stop_now = false;
+      for (auto& slot : instances_) {
+        Instance& instance = *slot;
+        if (instance.state != LifecycleState::active) continue;
+        if (tick % static_cast<std::uint64_t>(instance.config->divisor) != 0) continue;
+        if (!gather_inputs(instance, tick)) {
+          stop_now = true;
+          result.stopped_by = "request";
+          break;
+        }
+        for (auto& output : instance.outputs)
+          output.declaration.port->begin_tick(tick, info_base.time);
+        Tick info = info_base;
+        info.period = instance.context.period();
+        if (options_.update_observer) options_.update_observer(instance.config->name, true);
+        const std::int64_t t0 = clock_->now_ns();
+        const UpdateStatus status = instance.handle->update(info);
+        const std::int64_t t1 = clock_->now_ns();
+        if (options_.update_observer) options_.update_observer(instance.config->name, false);
+        {
+          std::lock_guard<std::mutex> lock(stats_mutex_);
+          instance.update_time.add(t1 - t0);
+          ++instance.updates;
+          if (status == UpdateStatus::error) ++instance.errors;
+        }
+        publish_outputs(instance);
+        if (status == UpdateStatus::error) {
+          std::lock_guard<std::mutex> lock(stats_mutex_);
+          instance.state = LifecycleState::error;
+          instance.message = instance.handle->message();
+          notice("component '" + instance.config->name + "' failed at tick " +
+                 std::to_string(tick) + ": " + instance.message);
+          if (!realtime)
+            throw std::runtime_error("component '" + instance.config->name +
+                                     "' failed at tick " + std::to_string(tick) + ": " +
+                                     instance.message);
+        } else if (status == UpdateStatus::stop_run) {
+          stop_now = true;
+          result.stopped_by = "component " + instance.config->name;
+          result.verdict = instance.handle->message();
+          broadcast_stop(tick + 1);
+        }
+      }
+      if (stop_now) {
+        ++tick;
+        break;
+      }
+      if (realtime) {
+        deadline_ns += period_ns;
+        const std::int64_t now = clock_->now_ns();
+        if (now > deadline_ns) {
+          // Overrun: skip the deadlines already missed instead of bursting to catch up.
+          const std::int64_t missed = (now - deadline_ns) / period_ns + 1;
+          ++result.overruns;
+          overruns_ = result.overruns;
+          result.missed_deadlines += static_cast<std::uint64_t>(missed);
+          deadline_ns += missed * period_ns;
+        }
+      }
+    }
+  } catch (const std::exception& error) {
+    fail(result, error.what());
+  }
+  result.ticks = tick;
+  tick_ = tick;
+  running_ = false;
+  swap_done_.notify_all();
+  publish_status();
+  if (!options_.record_path.empty()) {
+    std::ofstream out(options_.record_path);
+    out << record_text_;
+  }
+  return result;
+}
+
+}  // namespace foothold::runtime

@@ -1,0 +1,48 @@
+#!/bin/bash
+# foothold set-up on Debian 12, in one command (run as root, or with sudo):
+#
+#   ./setup.sh run    install the missing Debian packages, build, run the default deployment
+#   ./setup.sh test   install the missing Debian packages, build, run the whole test suite
+#   ./setup.sh bench  the same, Release build, then every benchmark
+#
+# BUILD_DIR (default: build) and JOBS (default: 2) may be set in the environment.
+set -euo pipefail
+cd "$(dirname "$0")"
+what=${1:-run}
+build_dir=${BUILD_DIR:-build}
+jobs=${JOBS:-2}
+
+packages=(build-essential cmake pkg-config
+  libeigen3-dev libfastrtps-dev libfastcdr-dev fastddsgen liburdfdom-dev libsimbody-dev libfcl-dev
+  libtinyxml2-dev libgtest-dev libgmock-dev libbenchmark-dev
+  # test-only: schema check, private network namespace for DDS tests, bc for timings
+  libxml2-utils iproute2 util-linux bc)
+
+missing=()
+for package in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" ||
+    missing+=("$package")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  if [ "$(id -u)" != 0 ]; then sudo=sudo; else sudo=; fi
+  $sudo apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+
+build_type=RelWithDebInfo
+[ "$what" = bench ] && build_type=Release
+cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE="$build_type" > "$build_dir.configure.log" 2>&1 ||
+  { cat "$build_dir.configure.log"; exit 1; }
+cmake --build "$build_dir" -j"$jobs"
+
+case "$what" in
+  run)
+    exec "$build_dir/bin/foothold" run deploy/pendulum_hold.xml ;;
+  test)
+    exec ctest --test-dir "$build_dir" --output-on-failure -j1 ;;
+  bench)
+    exec cmake --build "$build_dir" --target bench ;;
+  *)
+    echo "usage: ./setup.sh run|test|bench" >&2; exit 2 ;;
+esac

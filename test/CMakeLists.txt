@@ -1,0 +1,47 @@
+# Framework tests. Test plugins are built apart from the shipped ones, into test_plugins/.
+set(FOOTHOLD_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/test_plugins)
+foreach(kind IN ITEMS constant_effort bad_abi no_symbol)
+  string(TOUPPER ${kind} kind_upper)
+  add_library(foothold_test_${kind} MODULE plugins/test_plugins.cpp)
+  target_link_libraries(foothold_test_${kind} PRIVATE foothold::runtime)
+  target_compile_definitions(foothold_test_${kind} PRIVATE FOOTHOLD_TEST_PLUGIN_${kind_upper})
+  set_target_properties(foothold_test_${kind} PROPERTIES PREFIX "lib"
+    OUTPUT_NAME foothold_test_${kind}
+    LIBRARY_OUTPUT_DIRECTORY ${FOOTHOLD_TEST_PLUGIN_DIR} CXX_VISIBILITY_PRESET hidden)
+endforeach()
+
+add_executable(foothold_framework_tests deployment_test.cpp executor_test.cpp plugin_test.cpp)
+target_link_libraries(foothold_framework_tests PRIVATE foothold::runtime GTest::gtest_main)
+target_compile_options(foothold_framework_tests PRIVATE ${FOOTHOLD_WARNINGS} -Wno-mismatched-new-delete)
+target_compile_definitions(foothold_framework_tests PRIVATE
+  FOOTHOLD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FOOTHOLD_PLUGIN_DIR="${FOOTHOLD_PLUGIN_DIR}"
+  FOOTHOLD_TEST_PLUGIN_DIR="${FOOTHOLD_TEST_PLUGIN_DIR}")
+get_property(shipped_plugins GLOBAL PROPERTY FOOTHOLD_PLUGINS)
+add_dependencies(foothold_framework_tests ${shipped_plugins}
+  foothold_test_constant_effort foothold_test_bad_abi foothold_test_no_symbol)
+gtest_discover_tests(foothold_framework_tests TEST_PREFIX "framework."
+  PROPERTIES ENVIRONMENT "FOOTHOLD_PLUGIN_PATH=")
+
+# Whole-system tests through the `foothold` command, in a private network namespace.
+add_test(NAME system.one_vs_three_processes
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/multiprocess_test.sh
+          $<TARGET_FILE:foothold> ${CMAKE_CURRENT_SOURCE_DIR}/deployments/pipeline3.xml)
+add_test(NAME system.lost_peer_is_reported
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/lost_peer_test.sh
+          $<TARGET_FILE:foothold> ${CMAKE_CURRENT_SOURCE_DIR}/deployments/pendulum_realtime.xml)
+add_test(NAME system.default_deployment_runs
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh $<TARGET_FILE:foothold> run
+          ${PROJECT_SOURCE_DIR}/deploy/pendulum_hold.xml)
+set_tests_properties(system.one_vs_three_processes system.lost_peer_is_reported
+  system.default_deployment_runs PROPERTIES TIMEOUT 120)
+
+# The shipped schema accepts every shipped deployment (keeps the XSD honest).
+find_program(XMLLINT xmllint)
+if(XMLLINT)
+  file(GLOB shipped_deployments ${PROJECT_SOURCE_DIR}/deploy/*.xml
+       ${CMAKE_CURRENT_SOURCE_DIR}/deployments/*.xml)
+  add_test(NAME deploy.schema_accepts_shipped_deployments
+    COMMAND ${XMLLINT} --noout --schema ${PROJECT_SOURCE_DIR}/deploy/deployment.xsd
+            ${shipped_deployments})
+endif()

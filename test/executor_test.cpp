@@ -1,0 +1,248 @@
+// The executor with real plugins: lockstep determinism, data-flow order, runtime swap,
+// period/overrun accounting on an injected clock, and no allocation in update().
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdio>
+#include <cstring>
+#include <cstdlib>
+#include <fstream>
+#include <new>
+#include <sstream>
+#include <thread>
+
+#include "foothold/runtime/executor.hpp"
+
+using namespace foothold;
+using namespace foothold::runtime;
+
+// ---- allocation counter: every operator new of the process (plugins included) --------------
+namespace {
+std::atomic<bool> g_count_allocations{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  if (g_count_allocations.load(std::memory_order_relaxed)) ++g_allocations;
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+std::string source(const std::string& relative) {
+  return std::string(FOOTHOLD_SOURCE_DIR) + "/" + relative;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+struct Sample {
+  std::string topic;
+  std::uint64_t tick;
+  std::string hex;
+};
+
+std::vector<Sample> read_record(const std::string& path) {
+  std::vector<Sample> samples;
+  std::ifstream in(path);
+  Sample s;
+  while (in >> s.topic >> s.tick >> s.hex) samples.push_back(s);
+  return samples;
+}
+
+/// First effort of a recorded JointCommand (CDR little endian, after the encapsulation).
+double first_effort(const std::string& hex) {
+  std::vector<std::uint8_t> bytes(hex.size() / 2);
+  for (std::size_t i = 0; i < bytes.size(); ++i)
+    bytes[i] = static_cast<std::uint8_t>(std::stoi(hex.substr(2 * i, 2), nullptr, 16));
+  const std::uint8_t* body = bytes.data() + 4;
+  // tick (8) sim_time (8) mode (4) effort length (4) effort[0] (8, aligned to 8 -> offset 24)
+  double value;
+  std::memcpy(&value, body + 24, sizeof value);
+  return value;
+}
+
+ExecutorOptions quiet_local() {
+  ExecutorOptions options;
+  options.use_dds = false;
+  options.verbose = false;
+  return options;
+}
+
+}  // namespace
+
+TEST(Executor, DataFlowOrderPutsWritersBeforeTheirDirectReaders) {
+  Executor executor(load_deployment(source("test/deployments/pipeline3.xml")), quiet_local());
+  executor.setup();
+  // plant reads joint_command with delay 1, so the chain starts at the plant.
+  EXPECT_EQ(executor.execution_order(), (std::vector<std::string>{"plant", "controller", "limiter"}));
+}
+
+TEST(Executor, LockstepRunsAreBitIdentical) {
+  std::string records[2];
+  for (int run = 0; run < 2; ++run) {
+    ExecutorOptions options = quiet_local();
+    options.record_path = ::testing::TempDir() + "/determinism" + std::to_string(run) + ".rec";
+    options.max_ticks = 1500;
+    Executor executor(load_deployment(source("test/deployments/pipeline3.xml")), options);
+    executor.setup();
+    const RunResult result = executor.run();
+    EXPECT_FALSE(result.failed) << result.failure;
+    EXPECT_EQ(result.ticks, 1500u);
+    records[run] = read_file(options.record_path);
+  }
+  const auto samples = read_record(::testing::TempDir() + "/determinism0.rec");
+  EXPECT_EQ(samples.size(), 3u * 1500u - 0u);   // 3 topics, every tick
+  EXPECT_EQ(records[0], records[1]);
+}
+
+TEST(Executor, SwapMidRunMissesNoTickAndChangesTheOutputFromThatTick) {
+  ExecutorOptions options = quiet_local();
+  options.record_path = ::testing::TempDir() + "/swap.rec";
+  options.max_ticks = 20000;
+  Executor executor(load_deployment(source("deploy/pendulum_hold.xml")), options);
+  executor.setup();
+  msg::ExecutorReply reply;
+  std::thread swapper([&] {
+    while (executor.current_tick() < 200) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    // Refused swaps leave the old instance running.
+    const auto wrong_ports = executor.swap("controller", "effort_limiter");
+    EXPECT_FALSE(wrong_ports.accepted());
+    EXPECT_NE(wrong_ports.message().to_string().find("does not declare the same ports"), std::string::npos)
+        << wrong_ports.message();
+    const auto missing = executor.swap("controller", "no_such_plugin");
+    EXPECT_FALSE(missing.accepted());
+    EXPECT_NE(missing.message().to_string().find("libfoothold_no_such_plugin.so not found"), std::string::npos);
+    reply = executor.swap("controller", std::string(FOOTHOLD_TEST_PLUGIN_DIR) +
+                                            "/libfoothold_test_constant_effort.so");
+  });
+  const RunResult result = executor.run();
+  swapper.join();
+  ASSERT_FALSE(result.failed) << result.failure;
+  ASSERT_TRUE(reply.accepted()) << reply.message();
+  const std::uint64_t applied = reply.applied_tick();
+  EXPECT_GT(applied, 200u);
+  EXPECT_LT(applied, 20000u);
+  // Parameters of the deployment the new plugin does not declare are reported as ignored.
+  EXPECT_NE(reply.message().to_string().find("parameter 'kp' is not declared"), std::string::npos)
+      << reply.message();
+
+  std::uint64_t expected_tick = 0;
+  int constant_before = 0, constant_after = 0, commands_after = 0;
+  for (const auto& sample : read_record(options.record_path)) {
+    if (sample.topic != "joint_command") continue;
+    EXPECT_EQ(sample.tick, expected_tick) << "a tick was missed";
+    expected_tick = sample.tick + 1;
+    const bool constant = first_effort(sample.hex) == 0.25;
+    if (sample.tick < applied) constant_before += constant;
+    else {
+      constant_after += constant;
+      ++commands_after;
+    }
+  }
+  EXPECT_EQ(expected_tick, 20000u);
+  EXPECT_EQ(constant_before, 0);
+  EXPECT_EQ(constant_after, commands_after);
+  const auto reports = executor.reports();
+  EXPECT_NE(reports[1].plugin.find("test_constant_effort"), std::string::npos);
+}
+
+namespace {
+/// Spends a scripted amount of (manual) time in update().
+class Busy final : public Component {
+ public:
+  Busy(ManualClock& clock, std::int64_t normal_ns, std::int64_t slow_ns, int slow_every)
+      : clock_(clock), normal_ns_(normal_ns), slow_ns_(slow_ns), slow_every_(slow_every) {}
+  void declare(Declarations&) override {}
+  UpdateStatus update(const Tick& tick) noexcept override {
+    clock_.advance(tick.index % static_cast<std::uint64_t>(slow_every_) == 5 ? slow_ns_ : normal_ns_);
+    return UpdateStatus::ok;
+  }
+
+ private:
+  ManualClock& clock_;
+  std::int64_t normal_ns_, slow_ns_;
+  int slow_every_;
+};
+}  // namespace
+
+TEST(Executor, PeriodAndOverrunAccountingOnAnInjectedClock) {
+  const std::string xml =
+      "<deployment name=\"clocked\" period=\"0.001\" mode=\"realtime\" duration=\"1\">\n"
+      "<process name=\"p\"><component name=\"busy\" plugin=\"busy\"/></process>\n</deployment>";
+  auto clock = std::make_shared<ManualClock>();
+  ExecutorOptions options = quiet_local();
+  options.clock = clock;
+  // 0.3 ms per tick, 2.5 ms every 100th tick: each slow tick overruns and skips 2 deadlines.
+  options.builtin_plugins["busy"] = [clock] {
+    return std::make_unique<Busy>(*clock, 300000, 2500000, 100);
+  };
+  Executor executor(parse_deployment(xml, "clocked.xml", "/tmp"), options);
+  executor.setup();
+  const RunResult result = executor.run();
+  ASSERT_FALSE(result.failed) << result.failure;
+  EXPECT_EQ(result.ticks, 1000u);
+  EXPECT_EQ(result.overruns, 10u);
+  EXPECT_EQ(result.missed_deadlines, 20u);
+  // Ticks start exactly on their deadlines with this clock.
+  EXPECT_EQ(result.period_error.max(), 0.0);
+  // 1000 ticks of 1 ms plus 2 skipped deadlines per overrun.
+  EXPECT_EQ(clock->now_ns(), (1000 + 20) * 1000000LL - 1000000LL + 300000LL);
+  const auto reports = executor.reports();
+  ASSERT_EQ(reports.size(), 1u);
+  EXPECT_NEAR(reports[0].update_p50, 300e-6, 300e-6 * 0.06);
+  EXPECT_NEAR(reports[0].update_max, 2.5e-3, 1e-12);
+  EXPECT_EQ(reports[0].updates, 1000u);
+}
+
+TEST(Executor, ShippedComponentsDoNotAllocateInUpdate) {
+  ExecutorOptions options = quiet_local();
+  options.max_ticks = 3000;
+  std::map<std::string, long> allocations;
+  std::uint64_t updates = 0;
+  options.update_observer = [&](const std::string& component, bool before) {
+    if (before) {
+      g_allocations = 0;
+      // The first ticks may size buffers (first sample of each size): they are not counted.
+      g_count_allocations = ++updates > 30;
+    } else {
+      g_count_allocations = false;
+      allocations[component] += g_allocations.load();
+    }
+  };
+  Executor executor(load_deployment(source("test/deployments/pipeline3.xml")), options);
+  executor.setup();
+  const RunResult result = executor.run();
+  ASSERT_FALSE(result.failed) << result.failure;
+  ASSERT_EQ(allocations.size(), 3u);
+  EXPECT_EQ(allocations["controller"], 0) << "joint_pd allocated in update()";
+  EXPECT_EQ(allocations["limiter"], 0) << "effort_limiter allocated in update()";
+  // Known gap, measured and not hidden: Simbody's integrator allocates inside stepTo()
+  // (about 150 allocations per tick here). The humanoid plant must fix or isolate this.
+  std::printf("simbody_pendulum: %ld allocations in %llu updates (Simbody stepTo)\n",
+              allocations["plant"], static_cast<unsigned long long>(result.ticks - 10));
+  RecordProperty("plant_allocations", static_cast<int>(allocations["plant"]));
+}
+
+TEST(Executor, AComponentErrorStopsALockstepRunLoudly) {
+  // joint_pd configured for 3 joints fed by a 2-link plant: update() reports an error.
+  const std::string xml =
+      "<deployment name=\"mismatch\" duration=\"1\" root=\"" + std::string(FOOTHOLD_SOURCE_DIR) + "\">\n"
+      "<process name=\"p\">\n<component name=\"plant\" plugin=\"simbody_pendulum\"/>\n"
+      "<component name=\"pd\" plugin=\"joint_pd\"><param name=\"joints\" value=\"3\"/></component>\n"
+      "</process>\n</deployment>";
+  Executor executor(parse_deployment(xml, "m.xml", "/tmp"), quiet_local());
+  executor.setup();
+  const RunResult result = executor.run();
+  EXPECT_TRUE(result.failed);
+  EXPECT_NE(result.failure.find("component 'pd' failed at tick 0: robot_state has 2 joints"),
+            std::string::npos) << result.failure;
+  EXPECT_EQ(executor.reports()[1].state, LifecycleState::error);
+}
