@@ -27,13 +27,10 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/rtps/builtin/data/ReaderProxyData.h>
 #include <fastdds/rtps/builtin/data/WriterProxyData.h>
-#include <fastrtps/types/DynamicDataFactory.h>
-#include <fastrtps/types/DynamicDataHelper.hpp>
-#include <fastrtps/types/DynamicPubSubType.h>
-#include <fastrtps/types/TypeObjectFactory.h>
 
 #include "foothold/messages.hpp"
 #include "foothold/runtime/executor.hpp"
+#include "foothold/runtime/sample_printer.hpp"
 
 namespace fdds = eprosima::fastdds::dds;
 using namespace foothold;
@@ -266,8 +263,12 @@ int command_swap(const Args& args) {
     std::fprintf(stderr, "swap: no executor found on the domain within %.1f s\n", wait);
     return 2;
   }
-  // Give the executors' reply writers time to match our reader as well.
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // Let discovery settle: every executor's request reader and reply writer must match ours.
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  fdds::PublicationMatchedStatus matched;
+  writer->get_publication_matched_status(matched);
+  const int executors = matched.current_count;
+  int not_hosting = 0;
   msg::ExecutorRequest request;
   std::random_device random;
   request.request_id((static_cast<std::uint64_t>(random()) << 32) | random());
@@ -283,6 +284,14 @@ int command_swap(const Args& args) {
     fdds::SampleInfo info;
     while (reader->take_next_sample(&reply, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data || reply.request_id() != request.request_id()) continue;
+      if (!reply.hosted()) {
+        if (++not_hosting >= executors) {
+          std::fprintf(stderr, "swap: none of the %d executors on the domain runs component '%s'\n",
+                       executors, args.positional[0].c_str());
+          return 2;
+        }
+        continue;
+      }
       std::printf("%s: %s (process %s, tick %llu)\n", reply.accepted() ? "swapped" : "refused",
                   reply.message().c_str(), reply.process().c_str(),
                   static_cast<unsigned long long>(reply.applied_tick()));
@@ -306,6 +315,7 @@ int command_stop(const Args& args) {
     std::fprintf(stderr, "stop: no executor found on the domain\n");
     return 2;
   }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // every executor matched
   msg::ExecutorRequest request;
   request.kind(msg::REQUEST_STOP);
   request.client("foothold-stop");
@@ -407,27 +417,19 @@ int command_echo(const Args& args) {
                  topic.c_str(), type_name.c_str());
     return 2;
   }
-  std::unique_ptr<fdds::TopicDataType> support(type->make_type_support());  // registers TypeObjects
-  auto* factory = eprosima::fastrtps::types::TypeObjectFactory::get_instance();
-  const auto* identifier = factory->get_type_identifier(type_name, true);
-  const auto* object = factory->get_type_object(type_name, true);
-  auto dynamic_type = factory->build_dynamic_type(type_name, identifier, object);
-  eprosima::fastrtps::types::DynamicPubSubType dynamic_support(dynamic_type);
+  SamplePrinter printer(type_name);
+  std::unique_ptr<fdds::TopicDataType> support(type->make_type_support());
   QosSettings qos;
   auto* reader = node->create_plain_reader(topic, type_name, qos, nullptr);
   const long count = static_cast<long>(args.number("count", 0));
   long printed = 0;
-  auto* data = eprosima::fastrtps::types::DynamicDataFactory::get_instance()->create_data(dynamic_type);
   void* sample = support->createData();
   while (!g_interrupted && (count == 0 || printed < count)) {
     fdds::SampleInfo info;
     if (reader->take_next_sample(sample, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
-      eprosima::fastrtps::rtps::SerializedPayload_t payload(support->getSerializedSizeProvider(sample)());
-      support->serialize(sample, &payload);
-      dynamic_support.deserialize(&payload, data);
-      std::printf("--- %s (%s)\n", topic.c_str(), type_name.c_str());
-      eprosima::fastrtps::types::DynamicDataHelper::print(data);
+      std::printf("--- # %s (%s)\n%s", topic.c_str(), type_name.c_str(),
+                  printer.print(sample).c_str());
       std::fflush(stdout);
       ++printed;
     } else {
@@ -435,7 +437,6 @@ int command_echo(const Args& args) {
     }
   }
   support->deleteData(sample);
-  eprosima::fastrtps::types::DynamicDataFactory::get_instance()->delete_data(data);
   return 0;
 }
 

@@ -8,7 +8,8 @@ add_library(foothold_runtime SHARED
   src/deployment.cpp
   src/executor.cpp
   src/parameters.cpp
-  src/plugin_loader.cpp)
+  src/plugin_loader.cpp
+  src/sample_printer.cpp)
 add_library(foothold::runtime ALIAS foothold_runtime)
 target_include_directories(foothold_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(foothold_runtime PUBLIC foothold::msgs Threads::Threads

@@ -45,3 +45,9 @@ if(XMLLINT)
     COMMAND ${XMLLINT} --noout --schema ${PROJECT_SOURCE_DIR}/deploy/deployment.xsd
             ${shipped_deployments})
 endif()
+
+add_test(NAME system.dds_tools
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/tools_test.sh
+          $<TARGET_FILE:foothold> ${CMAKE_CURRENT_SOURCE_DIR}/deployments/pendulum_realtime.xml
+          ${FOOTHOLD_TEST_PLUGIN_DIR}/libfoothold_test_constant_effort.so)
+set_tests_properties(system.dds_tools PROPERTIES TIMEOUT 120)

@@ -7,6 +7,13 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastrtps/rtps/common/SerializedPayload.h>
 
+#include <foothold_msgs/commonTypeObject.h>
+#include <foothold_msgs/contactTypeObject.h>
+#include <foothold_msgs/executorTypeObject.h>
+#include <foothold_msgs/hqpTypeObject.h>
+#include <foothold_msgs/robotTypeObject.h>
+#include <foothold_msgs/walkingTypeObject.h>
+
 #include "foothold/messages.hpp"
 #include "foothold/ports.hpp"
 
@@ -117,6 +124,19 @@ const MessageType* find_message_type(const std::string& type_name) {
   for (const auto& type : registry())
     if (type.type_name == type_name) return &type;
   return nullptr;
+}
+
+void register_type_objects() {
+  static const bool registered = [] {
+    registercommonTypes();
+    registerrobotTypes();
+    registercontactTypes();
+    registerwalkingTypes();
+    registerhqpTypes();
+    registerexecutorTypes();
+    return true;
+  }();
+  (void)registered;
 }
 
 std::vector<std::string> message_type_names() {

@@ -463,11 +463,14 @@ void Executor::wait_for_peers() {
 }
 
 void Executor::on_peer_event(const std::string& topic, const std::string& what) {
+  bool repeated = false;
   {
     std::lock_guard<std::mutex> lock(peer_mutex_);
-    lost_peers_[topic] = what;
+    auto& last = lost_peers_[topic];
+    repeated = last == what;   // a silent writer misses every deadline: say it once
+    last = what;
   }
-  if (running_) notice("topic '" + topic + "': " + what);
+  if (running_ && !repeated) notice("topic '" + topic + "': " + what);
   data_arrived_.notify_all();
 }
 
@@ -676,13 +679,21 @@ void Executor::handle_request(const msg::ExecutorRequest& request) {
   }
   bool local = false;
   for (auto& instance : instances_) local = local || instance->config->name == component;
-  if (!local) return;  // another executor of the deployment answers
-  msg::ExecutorReply reply = swap(component, request.plugin().to_string(), request.at_tick());
+  msg::ExecutorReply reply;
+  if (local) {
+    reply = swap(component, request.plugin().to_string(), request.at_tick());
+    reply.hosted(true);
+  } else {
+    // Say so, so that a client learns at once when no executor hosts the component.
+    reply.hosted(false);
+    reply.accepted(false);
+    reply.message("no component '" + component + "' in process " + process_label_);
+  }
   reply.request_id(request.request_id());
   reply.client(request.client());
   reply.process(process_label_);
   if (reply_writer_) static_cast<fdds::DataWriter*>(reply_writer_)->write(&reply);
-  notice(std::string("swap ") + component + " -> " + request.plugin().to_string() + ": " +
+  if (local) notice(std::string("swap ") + component + " -> " + request.plugin().to_string() + ": " +
          reply.message().to_string());
 }
 

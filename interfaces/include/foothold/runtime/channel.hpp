@@ -66,5 +66,8 @@ struct MessageType {
 /// The registry of foothold's topic types (all of idl/). Null when unknown.
 const MessageType* find_message_type(const std::string& type_name);
 std::vector<std::string> message_type_names();
+/// Registers the TypeObjects of every foothold type with Fast DDS's TypeObjectFactory, so
+/// that dynamic types (generic printing) can be built from them. Idempotent.
+void register_type_objects();
 
 }  // namespace foothold::runtime
