@@ -40,7 +40,7 @@ include(cmake/FootholdPlugin.cmake)
 
 add_subdirectory(idl)
 add_subdirectory(interfaces)
-foreach(component_dir IN ITEMS joint_pd effort_limiter simbody_pendulum)
+foreach(component_dir IN ITEMS robot_model joint_pd effort_limiter simbody_pendulum)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/components/${component_dir}/CMakeLists.txt)
     add_subdirectory(components/${component_dir})
   endif()

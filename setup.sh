@@ -15,8 +15,9 @@ jobs=${JOBS:-2}
 packages=(build-essential cmake pkg-config
   libeigen3-dev libfastrtps-dev libfastcdr-dev fastddsgen liburdfdom-dev libsimbody-dev libfcl-dev
   libtinyxml2-dev libgtest-dev libgmock-dev libbenchmark-dev
-  # test-only: schema check, private network namespace for DDS tests, bc for timings
-  libxml2-utils iproute2 util-linux bc)
+  # test-only: schema check, private network namespace for DDS tests, bc for timings,
+  # Cyclone DDS as the other vendor of the interop test
+  libxml2-utils iproute2 util-linux bc cyclonedds-dev cyclonedds-tools)
 
 missing=()
 for package in "${packages[@]}"; do

@@ -51,3 +51,4 @@ add_test(NAME system.dds_tools
           $<TARGET_FILE:foothold> ${CMAKE_CURRENT_SOURCE_DIR}/deployments/pendulum_realtime.xml
           ${FOOTHOLD_TEST_PLUGIN_DIR}/libfoothold_test_constant_effort.so)
 set_tests_properties(system.dds_tools PROPERTIES TIMEOUT 120)
+add_subdirectory(cyclone)

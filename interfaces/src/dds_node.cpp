@@ -86,8 +86,10 @@ void apply_common(const QosSettings& settings, fdds::ReliabilityQosPolicy& relia
   reliability.kind = fdds::RELIABLE_RELIABILITY_QOS;
   // A writer that disappears is noticed within a second, not Fast DDS's default 20 s.
   liveliness.kind = fdds::AUTOMATIC_LIVELINESS_QOS;
-  liveliness.lease_duration = to_duration(1.0);
-  liveliness.announcement_period = to_duration(0.25);
+  if (!settings.foreign_writer) {
+    liveliness.lease_duration = to_duration(1.0);
+    liveliness.announcement_period = to_duration(0.25);
+  }
   switch (settings.kind) {
     case QosKind::control:
       if (settings.mode == RunMode::lockstep) {
@@ -101,7 +103,7 @@ void apply_common(const QosSettings& settings, fdds::ReliabilityQosPolicy& relia
       } else {
         history.kind = fdds::KEEP_LAST_HISTORY_QOS;
         history.depth = 1;
-        if (settings.writer_period > 0.0)
+        if (settings.writer_period > 0.0 && !settings.foreign_writer)
           deadline.period = to_duration(std::max(0.05, 20.0 * settings.writer_period));
       }
       break;

@@ -384,6 +384,7 @@ void Executor::setup() {
         for (auto& output : instance->outputs) local_writer = local_writer || output.topic == topic;
       control.writer_period = deployment_.period * static_cast<double>(
                                   writer_divisor_.count(topic) ? writer_divisor_[topic] : 1);
+      control.foreign_writer = !writer_divisor_.count(topic);
       if (local_writer) {
         dds_->create_writer(*channel, control);
       } else {
@@ -481,10 +482,11 @@ bool Executor::gather_inputs(Instance& instance, std::uint64_t tick) {
     const bool has_expected = tick >= delay;
     const std::uint64_t target = has_expected ? tick - delay : 0;
     const std::uint64_t expected = (target / input.writer_divisor) * input.writer_divisor;
+    int arrived = 0;
     if (input.remote && input.channel->dds_reader) {
       // Ticks only mean the same thing across processes in lockstep.
       const bool respect_ticks = lockstep && input.waited;
-      input.channel->receive(*input.channel->dds_reader, target, respect_ticks);
+      arrived = input.channel->receive(*input.channel->dds_reader, target, respect_ticks);
       if (lockstep && input.waited && has_expected) {
         const auto start = std::chrono::steady_clock::now();
         std::uint64_t newest = 0;
@@ -518,7 +520,13 @@ bool Executor::gather_inputs(Instance& instance, std::uint64_t tick) {
           input.remote && (!lockstep || !input.waited) ? ~0ull : target;
       sample = input.channel->at_most(max_tick, &found);
     }
-    input.declaration.port->set_current(sample, found, expected);
+    if (input.remote && (!lockstep || !input.waited)) {
+      // Unsynchronised input: its ticks are the writer's own; "fresh" means "arrived since
+      // the previous update".
+      input.declaration.port->set_current(sample, found, arrived > 0 ? found : found + 1);
+    } else {
+      input.declaration.port->set_current(sample, found, expected);
+    }
   }
   return true;
 }

@@ -97,6 +97,8 @@ class InputPort final : public PortBase {
   /// when nothing has been published yet.
   const T* get() const { return static_cast<const T*>(current_); }
   /// True when `get()` is the sample of exactly the expected tick (not an older one held).
+  /// For an input written outside the deployment, or from another process in realtime mode,
+  /// ticks are the writer's own: true when the sample arrived since the previous update.
   bool fresh() const { return current_ != nullptr && current_tick_ == expected_tick_; }
   /// Tick of the sample returned by `get()`.
   std::uint64_t sample_tick() const { return current_tick_; }

@@ -41,6 +41,10 @@ struct QosSettings {
   RunMode mode = RunMode::realtime;
   double writer_period = 0.0;       ///< s; sets deadline QoS in realtime (0: none)
   double lockstep_timeout = 10.0;   ///< s; writer blocking time in lockstep
+  /// A reader of a topic written outside the deployment (a tool, another vendor's DDS):
+  /// no deadline and no liveliness lease are requested, since a foreign writer offers the
+  /// DDS defaults (infinite) and a stricter request would not match it.
+  bool foreign_writer = false;
 };
 
 /// Called from DDS threads when a remote writer of a topic is lost (liveliness) or late

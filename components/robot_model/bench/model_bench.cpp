@@ -1,0 +1,204 @@
+// Per-tick cost of the model algorithms (Release, one core). Run:
+//   foothold_robot_model_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <sstream>
+
+#include "foothold/model/robot_model.hpp"
+#ifdef FOOTHOLD_HAVE_SIMBODY
+#include "foothold/model/simbody_model.hpp"
+#endif
+
+namespace fm = foothold::model;
+
+namespace {
+
+std::string jvrc1Path() {
+  const char* env = std::getenv("FOOTHOLD_SHARED_DIR");
+  const std::string shared = env != nullptr && *env != '\0' ? std::string(env) : std::string(FOOTHOLD_SOURCE_DIR) + "/../shared";
+  const std::string path = shared + "/robots/jvrc1/jvrc1.urdf";
+  return std::ifstream(path).good() ? path : std::string();
+}
+
+/// Synthetic humanoid: 6+6 legs, 2 chest, 2 neck, 7+7 arms = 30 joints (nv = 36).
+std::string syntheticHumanoidUrdf() {
+  std::ostringstream os;
+  auto link = [&](const std::string& name, double mass) {
+    os << "<link name=\"" << name << "\"><inertial><origin xyz=\"0.01 0.005 -0.05\" rpy=\"0.1 0 0\"/><mass value=\""
+       << mass << "\"/><inertia ixx=\"0.02\" ixy=\"0.001\" ixz=\"0\" iyy=\"0.025\" iyz=\"0\" izz=\"0.01\"/></inertial></link>\n";
+  };
+  auto joint = [&](const std::string& name, const std::string& parent, const std::string& child, const char* xyz,
+                   const char* axis) {
+    os << "<joint name=\"" << name << "\" type=\"revolute\"><parent link=\"" << parent << "\"/><child link=\"" << child
+       << "\"/><origin xyz=\"" << xyz << "\" rpy=\"0 0 0\"/><axis xyz=\"" << axis
+       << "\"/><limit lower=\"-1.5\" upper=\"1.5\" effort=\"100\" velocity=\"10\"/></joint>\n";
+  };
+  const char* axes[] = {"0 0 1", "1 0 0", "0 1 0"};
+  auto chain = [&](const std::string& prefix, const std::string& root, int n, const char* first_offset) {
+    std::string parent = root;
+    for (int k = 0; k < n; ++k) {
+      const std::string child = prefix + std::to_string(k);
+      link(child, 1.5);
+      joint(child + "_joint", parent, child, k == 0 ? first_offset : "0 0 -0.15", axes[k % 3]);
+      parent = child;
+    }
+  };
+  os << "<robot name=\"synthetic36\">\n";
+  link("pelvis", 10.0);
+  chain("rleg", "pelvis", 6, "0 -0.1 -0.1");
+  chain("lleg", "pelvis", 6, "0 0.1 -0.1");
+  chain("chest", "pelvis", 2, "0 0 0.1");
+  chain("neck", "chest1", 2, "0 0 0.3");
+  chain("rarm", "chest1", 7, "0 -0.2 0.25");
+  chain("larm", "chest1", 7, "0 0.2 0.25");
+  os << "</robot>\n";
+  return os.str();
+}
+
+struct Fixture {
+  std::unique_ptr<fm::RobotModel> model;
+  fm::RobotData data;
+  Eigen::VectorXd q, v;
+  std::vector<fm::FrameIndex> contact_frames;
+  Eigen::MatrixXd J;
+};
+
+Fixture& fixture(bool jvrc1) {
+  static std::unique_ptr<Fixture> fixtures[2];
+  std::unique_ptr<Fixture>& f = fixtures[jvrc1 ? 1 : 0];
+  if (!f) {
+    f = std::make_unique<Fixture>();
+    if (jvrc1) {
+      f->model = std::make_unique<fm::RobotModel>(fm::RobotModel::fromUrdfFile(jvrc1Path()));
+      for (const char* name : {"R_ANKLE_P_S", "L_ANKLE_P_S", "R_WRIST_Y_S", "L_WRIST_Y_S"}) {
+        f->contact_frames.push_back(f->model->frameIndex(name));
+      }
+    } else {
+      f->model = std::make_unique<fm::RobotModel>(fm::RobotModel::fromUrdfString(syntheticHumanoidUrdf(), "synthetic36"));
+      for (const char* name : {"rleg5", "lleg5", "rarm6", "larm6"}) f->contact_frames.push_back(f->model->frameIndex(name));
+    }
+    f->data = fm::make_data(*f->model);
+    std::mt19937_64 rng(5);
+    f->q = fm::random_configuration(*f->model, rng);
+    f->v = fm::random_velocity(*f->model, rng);
+    f->J.resize(6, f->model->nv());
+  }
+  return *f;
+}
+
+bool skipIfMissing(benchmark::State& state, bool jvrc1) {
+  if (jvrc1 && jvrc1Path().empty()) {
+    state.SkipWithError("jvrc1.urdf not found (set FOOTHOLD_SHARED_DIR)");
+    return true;
+  }
+  return false;
+}
+
+void BM_PerTickSet(benchmark::State& state) {
+  const bool jvrc1 = state.range(0) != 0;
+  if (skipIfMissing(state, jvrc1)) return;
+  Fixture& f = fixture(jvrc1);
+  const fm::RobotModel& model = *f.model;
+  for (auto _ : state) {
+    fm::forward_kinematics(model, f.data, f.q, f.v);
+    fm::crba(model, f.data, f.q);
+    fm::nonlinear_effects(model, f.data, f.q, f.v);
+    for (fm::FrameIndex frame : f.contact_frames) {
+      fm::frame_jacobian(model, f.data, frame, fm::ReferenceFrame::LocalWorldAligned, f.J);
+      benchmark::DoNotOptimize(fm::frame_drift(model, f.data, frame, fm::ReferenceFrame::LocalWorldAligned));
+      benchmark::ClobberMemory();
+    }
+    fm::com_jacobian(model, f.data);
+    fm::com_drift(model, f.data);
+    benchmark::DoNotOptimize(f.data.A.data());
+    benchmark::DoNotOptimize(f.data.b.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetLabel(std::string(jvrc1 ? "jvrc1" : "synthetic") + " nv=" + std::to_string(model.nv()));
+}
+
+void BM_Crba(benchmark::State& state) {
+  const bool jvrc1 = state.range(0) != 0;
+  if (skipIfMissing(state, jvrc1)) return;
+  Fixture& f = fixture(jvrc1);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(fm::crba(*f.model, f.data, f.q).data());
+    benchmark::ClobberMemory();
+  }
+}
+
+void BM_Rnea(benchmark::State& state) {
+  const bool jvrc1 = state.range(0) != 0;
+  if (skipIfMissing(state, jvrc1)) return;
+  Fixture& f = fixture(jvrc1);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(fm::nonlinear_effects(*f.model, f.data, f.q, f.v).data());
+    benchmark::ClobberMemory();
+  }
+}
+
+void BM_FrameJacobian(benchmark::State& state) {
+  const bool jvrc1 = state.range(0) != 0;
+  if (skipIfMissing(state, jvrc1)) return;
+  Fixture& f = fixture(jvrc1);
+  fm::forward_kinematics(*f.model, f.data, f.q, f.v);
+  for (auto _ : state) {
+    fm::frame_jacobian(*f.model, f.data, f.contact_frames[0], fm::ReferenceFrame::LocalWorldAligned, f.J);
+    benchmark::DoNotOptimize(f.J.data());
+    benchmark::ClobberMemory();
+  }
+}
+
+void BM_ForwardKinematics(benchmark::State& state) {
+  const bool jvrc1 = state.range(0) != 0;
+  if (skipIfMissing(state, jvrc1)) return;
+  Fixture& f = fixture(jvrc1);
+  for (auto _ : state) {
+    fm::forward_kinematics(*f.model, f.data, f.q, f.v);
+    benchmark::ClobberMemory();
+  }
+}
+
+void BM_ForwardDynamics(benchmark::State& state) {
+  const bool jvrc1 = state.range(0) != 0;
+  if (skipIfMissing(state, jvrc1)) return;
+  Fixture& f = fixture(jvrc1);
+  const Eigen::VectorXd tau = Eigen::VectorXd::Zero(f.model->nv());
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(fm::forward_dynamics(*f.model, f.data, f.q, f.v, tau).data());
+    benchmark::ClobberMemory();
+  }
+}
+
+#ifdef FOOTHOLD_HAVE_SIMBODY
+void BM_SimbodyCalcM(benchmark::State& state) {
+  const bool jvrc1 = state.range(0) != 0;
+  if (skipIfMissing(state, jvrc1)) return;
+  Fixture& f = fixture(jvrc1);
+  fm::SimbodyRobot simbody(*f.model);
+  simbody.setState(f.q, f.v);
+  SimTK::Matrix M;
+  simbody.matter().calcM(simbody.state(), M);
+  for (auto _ : state) {
+    simbody.matter().calcM(simbody.state(), M);
+    benchmark::DoNotOptimize(&M(0, 0));
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_SimbodyCalcM)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+#endif
+
+}  // namespace
+
+// Arg 0: synthetic 36-DoF humanoid, Arg 1: jvrc1 (50 DoF).
+BENCHMARK(BM_PerTickSet)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Crba)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Rnea)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FrameJacobian)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ForwardKinematics)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ForwardDynamics)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+BENCHMARK_MAIN();

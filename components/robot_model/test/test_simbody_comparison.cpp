@@ -1,0 +1,55 @@
+// Cross-check against Simbody 3.7 built from the same RobotModel (foothold_simbody_model).
+#include "foothold/model/simbody_model.hpp"
+#include "test_support.hpp"
+
+namespace foothold::model {
+namespace {
+
+constexpr int kSamples = 100;
+constexpr double kRelTol = 1e-9;
+
+double relativeError(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return (a - b).norm() / std::max(1.0, b.norm());
+}
+
+class SimbodyComparison : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SimbodyComparison, MassMatrixBiasCenterOfMassAndPoses) {
+  if (GetParam() == "jvrc1" && test::jvrc1Path().empty()) GTEST_SKIP() << "jvrc1.urdf not found";
+  const RobotModel model = test::loadNamed(GetParam());
+  SimbodyRobot simbody(model);
+  RobotData data = make_data(model);
+  std::mt19937_64 rng(31);
+  const int samples = GetParam() == "jvrc1" ? 30 : kSamples;  // keep the suite fast
+  for (int s = 0; s < samples; ++s) {
+    const Eigen::VectorXd q = random_configuration(model, rng);
+    const Eigen::VectorXd v = random_velocity(model, rng, 1.5);
+    const Eigen::VectorXd vdot = random_velocity(model, rng, 3.0);
+    simbody.setState(q, v);
+
+    forward_kinematics(model, data, q, v);
+    for (int i = 0; i < model.nbodies(); ++i) {
+      const SE3 X = simbody.bodyPlacement(i);
+      ASSERT_LT((X.rotation - data.oMi[static_cast<std::size_t>(i)].rotation).norm(), 1e-12) << "body " << i;
+      ASSERT_LT((X.translation - data.oMi[static_cast<std::size_t>(i)].translation).norm(), 1e-12) << "body " << i;
+    }
+    ASSERT_LT((simbody.centerOfMass() - center_of_mass(model, data)).norm(), 1e-12);
+    ASSERT_LT(relativeError(crba(model, data, q), simbody.massMatrix()), kRelTol) << "sample " << s;
+    ASSERT_LT(relativeError(nonlinear_effects(model, data, q, v), simbody.inverseDynamics(Eigen::VectorXd::Zero(model.nv()))),
+              kRelTol)
+        << "sample " << s;
+    ASSERT_LT(relativeError(rnea(model, data, q, v, vdot), simbody.inverseDynamics(vdot)), kRelTol) << "sample " << s;
+    // State read-back (the Simbody plant's path): same placement (quaternion up to sign), same v.
+    const Eigen::VectorXd q_back = simbody.footholdConfiguration();
+    ASSERT_LT((base_placement(q_back).rotation - base_placement(q).rotation).norm(), 1e-12);
+    ASSERT_LT((q_back.head<3>() - q.head<3>()).norm(), 1e-12);
+    ASSERT_LT((q_back.tail(model.nj()) - q.tail(model.nj())).norm(), 1e-12);
+    ASSERT_LT((simbody.footholdVelocity() - v).norm(), 1e-12);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, SimbodyComparison, ::testing::Values("pendulum", "tree", "jvrc1"),
+                         [](const auto& info) { return info.param; });
+
+}  // namespace
+}  // namespace foothold::model

@@ -1,0 +1,210 @@
+// URDF loading: structure, ordering, frames, limits, merged inertia and malformed inputs.
+#include <cmath>
+
+#include "test_support.hpp"
+
+namespace foothold::model {
+namespace {
+
+using test::kPendulumUrdf;
+using test::kTreeUrdf;
+
+TEST(UrdfLoading, PendulumStructure) {
+  const RobotModel model = RobotModel::fromUrdfString(kPendulumUrdf, "pendulum");
+  EXPECT_EQ(model.name(), "pendulum");
+  EXPECT_EQ(model.nj(), 2);
+  EXPECT_EQ(model.nq(), 9);
+  EXPECT_EQ(model.nv(), 8);
+  EXPECT_EQ(model.nbodies(), 3);
+  EXPECT_EQ(model.jointNames(), (std::vector<std::string>{"shoulder", "elbow"}));
+  EXPECT_NEAR(model.totalMass(), 3.7, 1e-12);
+  EXPECT_EQ(model.joints()[1].idx_q, 8);
+  EXPECT_EQ(model.joints()[1].idx_v, 7);
+  EXPECT_DOUBLE_EQ(model.lowerPositionLimits()[1], -1.5);
+  EXPECT_DOUBLE_EQ(model.upperPositionLimits()[1], 2.5);
+  EXPECT_DOUBLE_EQ(model.velocityLimits()[0], 5.0);
+  EXPECT_DOUBLE_EQ(model.effortLimits()[1], 30.0);
+  EXPECT_NEAR(model.bodies()[2].axis.norm(), 1.0, 1e-15);  // axis normalized
+}
+
+TEST(UrdfLoading, TreeMergesFixedJointsAndKeepsFrames) {
+  const RobotModel model = RobotModel::fromUrdfString(kTreeUrdf, "tree");
+  // Depth-first from the root, siblings in joint-name order: at the pelvis imu_joint < r_hip <
+  // torso_fixed, so the leg comes before the arm hanging below the (fixed) chest.
+  EXPECT_EQ(model.jointNames(),
+            (std::vector<std::string>{"r_hip", "r_knee", "r_ankle", "l_shoulder", "l_telescope", "l_spin"}));
+  EXPECT_EQ(model.nbodies(), 7);
+  EXPECT_EQ(model.nv(), 12);
+  EXPECT_NEAR(model.totalMass(), 5.0 + 8.0 + 1.5 + 0.8 + 0.3 + 3.0 + 2.0 + 1.0, 1e-12);
+  // The chest (fixed) is merged into the base body.
+  EXPECT_NEAR(model.bodies()[0].inertia.mass, 13.0, 1e-12);
+  EXPECT_EQ(model.bodies()[0].name, "pelvis");
+  for (const char* name : {"pelvis", "imu", "chest", "head_camera", "l_upper", "l_slide", "l_wheel", "r_thigh",
+                           "r_shank", "r_foot", "r_sole", "imu_joint", "torso_fixed", "r_knee"}) {
+    EXPECT_TRUE(model.hasFrame(name)) << name;
+  }
+  const Frame& camera = model.frames()[static_cast<std::size_t>(model.frameIndex("head_camera"))];
+  EXPECT_EQ(camera.body, 0);
+  EXPECT_EQ(camera.type, FrameType::Link);
+  const Frame& sole = model.frames()[static_cast<std::size_t>(model.frameIndex("r_sole"))];
+  EXPECT_EQ(model.bodies()[static_cast<std::size_t>(sole.body)].name, "r_foot");
+  EXPECT_NEAR((sole.placement.translation - Eigen::Vector3d(0.05, 0, -0.06)).norm(), 0.0, 1e-15);
+  // Continuous joint: unbounded.
+  const JointInfo& spin = model.joints()[static_cast<std::size_t>(model.jointIndex("l_spin"))];
+  EXPECT_EQ(spin.type, JointType::Continuous);
+  EXPECT_TRUE(std::isinf(spin.lower_position) && std::isinf(spin.upper_position));
+  EXPECT_EQ(model.joints()[4].type, JointType::Prismatic);
+  EXPECT_THROW(model.frameIndex("nope"), ModelError);
+  EXPECT_THROW(model.jointIndex("imu_joint"), ModelError);
+}
+
+TEST(UrdfLoading, Jvrc1) {
+  FOOTHOLD_REQUIRE_JVRC1(path);
+  const RobotModel model = RobotModel::fromUrdfFile(path);
+  EXPECT_EQ(model.nj(), 44);
+  EXPECT_EQ(model.nq(), 51);
+  EXPECT_EQ(model.nv(), 50);
+  EXPECT_EQ(model.bodies()[0].name, "base_link");
+  EXPECT_GT(model.totalMass(), 30.0);
+  EXPECT_EQ(model.nframes(), 60 + 59);  // every link + every joint
+  for (const auto& joint : model.joints()) {
+    EXPECT_LT(joint.lower_position, joint.upper_position) << joint.name;
+  }
+  EXPECT_TRUE(model.hasFrame("R_ANKLE_P_S"));
+  EXPECT_TRUE(model.hasFrame("L_ANKLE_P_S"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Malformed descriptions: the message must name the offending link / joint.
+// ---------------------------------------------------------------------------------------------
+std::string loadError(const std::string& xml) {
+  try {
+    RobotModel::fromUrdfString(xml, "sample.urdf");
+  } catch (const ModelError& e) {
+    return e.what();
+  }
+  return "<no error>";
+}
+
+std::string link(const std::string& name, const std::string& inertial = "<inertial><mass value=\"1\"/>"
+                                                                         "<inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial>") {
+  return "<link name=\"" + name + "\">" + inertial + "</link>";
+}
+std::string joint(const std::string& name, const std::string& type, const std::string& parent, const std::string& child,
+                  const std::string& axis = "0 0 1") {
+  return "<joint name=\"" + name + "\" type=\"" + type + "\"><parent link=\"" + parent + "\"/><child link=\"" +
+         child + "\"/><axis xyz=\"" + axis + "\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>";
+}
+std::string robot(const std::string& body) { return "<robot name=\"bad\">" + body + "</robot>"; }
+
+TEST(UrdfLoading, SingleRigidBody) {
+  // No joints at all: a free-floating rigid body, A is its spatial inertia.
+  const RobotModel model = RobotModel::fromUrdfString(robot(link("solo")), "solo");
+  EXPECT_EQ(model.nj(), 0);
+  EXPECT_EQ(model.nv(), 6);
+  RobotData data = make_data(model);
+  const Eigen::VectorXd q = neutral_configuration(model);
+  const Eigen::MatrixXd A = crba(model, data, q);
+  EXPECT_LT((A - model.bodies()[0].inertia.matrix()).norm(), 1e-15);
+  EXPECT_NEAR(generalized_gravity(model, data, q)[2], 9.81, 1e-12);  // holds its weight
+  Eigen::MatrixXd J(6, 6);
+  forward_kinematics(model, data, q);
+  frame_jacobian(model, data, model.frameIndex("solo"), ReferenceFrame::LocalWorldAligned, J);
+  EXPECT_LT((J - Eigen::MatrixXd::Identity(6, 6)).norm(), 1e-15);
+}
+
+TEST(UrdfLoading, RejectsLinkWithTwoParents) {
+  const std::string msg = loadError(robot(link("a") + link("b") + link("c") + joint("j1", "revolute", "a", "b") +
+                                          joint("j2", "revolute", "a", "c") + joint("j3", "revolute", "b", "c")));
+  EXPECT_NE(msg.find("sample.urdf"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("'c'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("not a tree"), std::string::npos) << msg;
+}
+
+TEST(UrdfLoading, RejectsCycle) {
+  // a -> b -> c -> b is caught as two parents of b; a pure cycle has no root (urdfdom).
+  const std::string cyc = loadError(robot(link("a") + link("b") + joint("j1", "revolute", "a", "b") +
+                                          joint("j2", "revolute", "b", "a")));
+  EXPECT_NE(cyc.find("sample.urdf"), std::string::npos) << cyc;
+  EXPECT_NE(cyc.find("root"), std::string::npos) << cyc;
+  // Disconnected cycle next to a valid root.
+  const std::string off = loadError(robot(link("root") + link("x") + link("y") + joint("jx", "revolute", "x", "y") +
+                                          joint("jy", "revolute", "y", "x")));
+  EXPECT_NE(off.find("not connected to the root"), std::string::npos) << off;
+}
+
+TEST(UrdfLoading, RejectsMissingParentLink) {
+  const std::string msg = loadError(robot(link("a") + link("b") + joint("j1", "revolute", "ghost", "b")));
+  EXPECT_NE(msg.find("ghost"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("j1"), std::string::npos) << msg;
+}
+
+TEST(UrdfLoading, RejectsBadMass) {
+  const std::string zero = loadError(robot(
+      link("a") + link("b", "<inertial><mass value=\"0\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial>") +
+      joint("j", "revolute", "a", "b")));
+  EXPECT_NE(zero.find("link 'b'"), std::string::npos) << zero;
+  EXPECT_NE(zero.find("mass"), std::string::npos) << zero;
+  const std::string negative = loadError(robot(
+      link("a") + link("b", "<inertial><mass value=\"-2\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial>") +
+      joint("j", "revolute", "a", "b")));
+  EXPECT_NE(negative.find("link 'b'"), std::string::npos) << negative;
+}
+
+TEST(UrdfLoading, RejectsBadInertia) {
+  const std::string indefinite = loadError(robot(
+      link("a") + link("b", "<inertial><mass value=\"1\"/><inertia ixx=\"1\" ixy=\"2\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial>") +
+      joint("j", "revolute", "a", "b")));
+  EXPECT_NE(indefinite.find("link 'b'"), std::string::npos) << indefinite;
+  EXPECT_NE(indefinite.find("positive definite"), std::string::npos) << indefinite;
+  const std::string triangle = loadError(robot(
+      link("a") + link("b", "<inertial><mass value=\"1\"/><inertia ixx=\"0.1\" ixy=\"0\" ixz=\"0\" iyy=\"0.1\" iyz=\"0\" izz=\"1\"/></inertial>") +
+      joint("j", "revolute", "a", "b")));
+  EXPECT_NE(triangle.find("link 'b'"), std::string::npos) << triangle;
+  EXPECT_NE(triangle.find("triangle"), std::string::npos) << triangle;
+}
+
+TEST(UrdfLoading, MasslessLinks) {
+  // A massless leaf on a fixed joint is fine (becomes a frame).
+  EXPECT_NO_THROW(RobotModel::fromUrdfString(robot(link("a") + link("tip", "") + joint("f", "fixed", "a", "tip"))));
+  // A massless leaf on a moving joint makes A singular: rejected, naming the joint.
+  const std::string leaf = loadError(robot(link("a") + link("tip", "") + joint("spin", "revolute", "a", "tip")));
+  EXPECT_NE(leaf.find("joint 'spin'"), std::string::npos) << leaf;
+  EXPECT_NE(leaf.find("singular"), std::string::npos) << leaf;
+  // A massless intermediate link is fine when the subtree has inertia on every axis.
+  EXPECT_NO_THROW(RobotModel::fromUrdfString(robot(link("a") + link("mid", "") + link("c") +
+                                                   joint("j1", "revolute", "a", "mid") +
+                                                   joint("j2", "revolute", "mid", "c", "1 0 0"))));
+  // ... but two collinear axes moving the same body through a massless link are singular.
+  const std::string collinear = loadError(robot(link("a") + link("mid", "") + link("c") +
+                                                joint("j1", "revolute", "a", "mid") + joint("j2", "revolute", "mid", "c")));
+  EXPECT_NE(collinear.find("joint 'j2'"), std::string::npos) << collinear;
+  // Massless root without any massive link: no mass at all.
+  const std::string none = loadError(robot(link("a", "") + link("b", "") + joint("f", "fixed", "a", "b")));
+  EXPECT_NE(none.find("no mass"), std::string::npos) << none;
+}
+
+TEST(UrdfLoading, RejectsFloatingPlanarAndUnknownJoints) {
+  for (const char* type : {"floating", "planar"}) {
+    const std::string msg = loadError(robot(link("a") + link("b") + joint("weird", type, "a", "b")));
+    EXPECT_NE(msg.find("joint 'weird'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find(type), std::string::npos) << msg;
+  }
+  const std::string unknown = loadError(robot(link("a") + link("b") + joint("weird", "helical", "a", "b")));
+  EXPECT_NE(unknown.find("sample.urdf"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("weird"), std::string::npos) << unknown;
+}
+
+TEST(UrdfLoading, WrapsParserAndFileErrors) {
+  const std::string xml = loadError("<robot name=\"x\"><link name=\"a\"></robot>");
+  EXPECT_NE(xml.find("sample.urdf"), std::string::npos) << xml;
+  try {
+    RobotModel::fromUrdfFile("/nonexistent/robot.urdf");
+    FAIL() << "expected ModelError";
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/robot.urdf"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace foothold::model
