@@ -32,10 +32,6 @@ find_program(FASTDDSGEN fastddsgen REQUIRED)
 enable_testing()
 include(GoogleTest)
 
-# `make bench` builds every benchmark and runs them one after the other (Release builds only
-# give figures worth quoting).
-add_custom_target(bench)
-
 include(cmake/FootholdPlugin.cmake)
 
 add_subdirectory(idl)
@@ -47,3 +43,6 @@ foreach(component_dir IN ITEMS robot_model joint_pd effort_limiter simbody_pendu
 endforeach()
 add_subdirectory(deploy)
 add_subdirectory(test)
+
+# `make bench` builds every benchmark and runs them one after the other.
+foothold_define_bench_target()

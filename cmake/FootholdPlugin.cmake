@@ -15,3 +15,28 @@ function(foothold_add_plugin name)
     CXX_VISIBILITY_PRESET hidden)
   set_property(GLOBAL APPEND PROPERTY FOOTHOLD_PLUGINS ${target})
 endfunction()
+
+# foothold_add_benchmark(NAME SOURCES... [LIBRARIES ...] [ARGS ...])
+#
+# A Google Benchmark executable that `make bench` builds and runs (figures on stdout).
+function(foothold_add_benchmark name)
+  cmake_parse_arguments(BENCH "" "" "SOURCES;LIBRARIES;ARGS" ${ARGN})
+  if(NOT TARGET benchmark::benchmark)
+    return()
+  endif()
+  add_executable(${name} ${BENCH_SOURCES})
+  target_link_libraries(${name} PRIVATE benchmark::benchmark ${BENCH_LIBRARIES})
+  target_compile_options(${name} PRIVATE ${FOOTHOLD_WARNINGS})
+  set_property(GLOBAL APPEND PROPERTY FOOTHOLD_BENCHMARKS ${name})
+endfunction()
+
+# Defines `bench` (call once, after every benchmark is declared): builds and runs them all.
+function(foothold_define_bench_target)
+  get_property(benchmarks GLOBAL PROPERTY FOOTHOLD_BENCHMARKS)
+  set(commands)
+  foreach(name IN LISTS benchmarks)
+    list(APPEND commands COMMAND $<TARGET_FILE:${name}>)
+  endforeach()
+  add_custom_target(bench ${commands} DEPENDS ${benchmarks} USES_TERMINAL VERBATIM
+    COMMENT "running the benchmarks (Release builds give figures worth quoting)")
+endfunction()

@@ -17,3 +17,6 @@ target_link_libraries(foothold_runtime PUBLIC foothold::msgs Threads::Threads
 target_compile_definitions(foothold_runtime PRIVATE
   FOOTHOLD_DEFAULT_PLUGIN_DIR="${FOOTHOLD_PLUGIN_DIR}")
 target_compile_options(foothold_runtime PRIVATE ${FOOTHOLD_WARNINGS})
+
+foothold_add_benchmark(foothold_framework_bench SOURCES bench/framework_bench.cpp
+  LIBRARIES foothold::runtime)

@@ -798,8 +798,11 @@ void Executor::broadcast_stop(std::uint64_t at_tick) {
 RunResult Executor::run() {
   RunResult result;
   const bool realtime = deployment_.mode == RunMode::realtime;
-  const std::uint64_t ticks =
-      options_.max_ticks ? options_.max_ticks : deployment_.tick_count();
+  // A run continues where the previous one stopped: max_ticks more ticks, or up to the
+  // deployment's duration.
+  const std::uint64_t first_tick = next_tick_;
+  const std::uint64_t end_tick =
+      options_.max_ticks ? first_tick + options_.max_ticks : deployment_.tick_count();
   const ProcessConfig* process =
       options_.process.empty() ? nullptr : deployment_.find_process(options_.process);
 
@@ -831,10 +834,10 @@ RunResult Executor::run() {
   const std::int64_t period_ns = static_cast<std::int64_t>(deployment_.period * 1e9 + 0.5);
   const std::int64_t start_ns = clock_->now_ns();
   std::int64_t deadline_ns = start_ns;
-  std::uint64_t tick = 0;
+  std::uint64_t tick = first_tick;
   result.stopped_by = "duration";
   try {
-    for (; ticks == 0 || tick < ticks; ++tick) {
+    for (; end_tick == 0 || tick < end_tick; ++tick) {
       if (stop_requested_) {
         result.stopped_by = "request";
         break;
@@ -914,7 +917,8 @@ RunResult Executor::run() {
   } catch (const std::exception& error) {
     fail(result, error.what());
   }
-  result.ticks = tick;
+  result.ticks = tick - first_tick;
+  next_tick_ = tick;
   tick_ = tick;
   running_ = false;
   swap_done_.notify_all();

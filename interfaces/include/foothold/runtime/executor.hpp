@@ -53,7 +53,7 @@ struct ExecutorOptions {
   bool use_dds = true;
   /// Seconds between two ComponentStatus publications (wall time).
   double status_interval = 0.5;
-  /// Ticks to run; overrides the deployment's duration when non-zero.
+  /// Ticks to run per run() call; overrides the deployment's duration when non-zero.
   std::uint64_t max_ticks = 0;
   /// Print lifecycle notices on stderr.
   bool verbose = true;
@@ -95,7 +95,9 @@ class Executor {
   /// Loads, declares, wires, configures and activates. Throws DeploymentError (file:line)
   /// or std::runtime_error with what went wrong and where.
   void setup();
-  /// Runs until the duration, a stop request, a component's stop or `stop()`.
+  /// Runs until the duration, a stop request, a component's stop or `stop()`; with
+  /// ExecutorOptions::max_ticks, that many ticks. A second call continues from the tick the
+  /// previous one stopped at (stepping a simulation, benchmarks).
   RunResult run();
   /// Thread-safe: ends the run after the current tick.
   void stop();
@@ -156,6 +158,7 @@ class Executor {
   std::atomic<bool> stop_requested_{false};
   std::atomic<std::uint64_t> stop_at_tick_{~0ull};
   std::atomic<std::uint64_t> tick_{0};
+  std::uint64_t next_tick_ = 0;
   std::atomic<std::uint64_t> overruns_{0};
   std::atomic<bool> running_{false};
   std::mutex data_mutex_;                 // signalled when DDS samples arrive
