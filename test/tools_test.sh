@@ -17,6 +17,8 @@ cat "$work/topics"
 grep -Eq "^robot_state +foothold::msg::RobotState +1 w .*sim.* / 1 r .*control" "$work/topics" ||
   fail "topics does not show robot_state written by sim and read by control"
 grep -q "^foothold/status" "$work/topics" || fail "no status topic"
+grep -q "^_fastdds_statistics_history2history_latency" "$work/topics" ||
+  fail "Fast DDS statistics topics are not published (statistics=\"true\")"
 
 "$foothold" echo --count 1 robot_state > "$work/echo" || fail "echo"
 cat "$work/echo"

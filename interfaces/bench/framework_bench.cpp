@@ -81,9 +81,11 @@ class NoOp final : public Component {
   UpdateStatus update(const Tick&) noexcept override { return UpdateStatus::ok; }
 };
 
-Deployment deployment_of(const std::string& components, const char* mode = "lockstep") {
+Deployment deployment_of(const std::string& components, const char* mode = "lockstep",
+                         int priority = 0) {
   return parse_deployment("<deployment name=\"bench\" period=\"0.001\" mode=\"" +
-                              std::string(mode) + "\">\n<process name=\"p\">\n" + components +
+                              std::string(mode) + "\">\n<process name=\"p\" priority=\"" +
+                              std::to_string(priority) + "\">\n" + components +
                               "</process>\n</deployment>\n",
                           "bench.xml", "/tmp");
 }
@@ -188,7 +190,9 @@ void BM_CrossProcessShmHop(benchmark::State& state) {
 }
 BENCHMARK(BM_CrossProcessShmHop)->Unit(benchmark::kMicrosecond)->UseManualTime()->Iterations(3000)->Repetitions(3);
 
-/// 1 kHz realtime loop with 5 no-op components for FOOTHOLD_RT_SECONDS (default 60) s.
+/// 1 kHz realtime loop with 5 no-op components for FOOTHOLD_RT_SECONDS (default 60) s. The
+/// period error is |tick start - its absolute deadline|; this VM shows millisecond maxima,
+/// so p99 is the figure to judge.
 void BM_Realtime1kHzPeriodError(benchmark::State& state) {
   const char* env = std::getenv("FOOTHOLD_RT_SECONDS");
   const double seconds = env ? std::atof(env) : 60.0;
@@ -201,7 +205,9 @@ void BM_Realtime1kHzPeriodError(benchmark::State& state) {
     std::string components;
     for (int i = 0; i < 5; ++i)
       components += "<component name=\"c" + std::to_string(i) + "\" plugin=\"noop\"/>\n";
-    Executor executor(deployment_of(components, "realtime"), options);
+    // SCHED_FIFO 80 + mlockall when permitted (a notice says when not).
+    options.verbose = true;
+    Executor executor(deployment_of(components, "realtime", 80), options);
     executor.setup();
     const RunResult result = executor.run();
     state.counters["p50_us"] = result.period_error.quantile(0.5) * 1e6;

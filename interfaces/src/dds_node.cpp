@@ -120,9 +120,17 @@ void apply_common(const QosSettings& settings, fdds::ReliabilityQosPolicy& relia
 
 }  // namespace
 
-DdsNode::DdsNode(int domain, Transport transport, const std::string& name) {
+DdsNode::DdsNode(int domain, Transport transport, const std::string& name, bool statistics) {
   fdds::DomainParticipantQos qos;
   qos.name(name);
+  if (statistics) {
+    qos.properties().properties().emplace_back(
+        "fastdds.statistics",
+        "HISTORY_LATENCY_TOPIC;NETWORK_LATENCY_TOPIC;PUBLICATION_THROUGHPUT_TOPIC;"
+        "SUBSCRIPTION_THROUGHPUT_TOPIC;RTPS_SENT_TOPIC;RTPS_LOST_TOPIC;RESENT_DATAS_TOPIC;"
+        "HEARTBEAT_COUNT_TOPIC;ACKNACK_COUNT_TOPIC;DATA_COUNT_TOPIC;DISCOVERY_TOPIC;"
+        "PHYSICAL_DATA_TOPIC");
+  }
   // A process that is killed is forgotten after 3 s instead of 20 s.
   qos.wire_protocol().builtin.discovery_config.leaseDuration = to_duration(3.0);
   qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =

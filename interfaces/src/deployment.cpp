@@ -149,7 +149,7 @@ class Parser {
       fail(root.GetLineNum(), "the root element is <" + std::string(root.Name()) +
                                   ">; expected <deployment>");
     only_attributes(root, {"name", "period", "mode", "duration", "domain", "transport",
-                           "lockstep_timeout", "root", "xmlns:xsi",
+                           "lockstep_timeout", "root", "statistics", "xmlns:xsi",
                            "xsi:noNamespaceSchemaLocation"});
     Deployment d;
     d.file = file_;
@@ -168,6 +168,10 @@ class Parser {
       fail(root.GetLineNum(), error.what());
     }
     d.lockstep_timeout = positive_real(root, "lockstep_timeout", 10.0, false);
+    const std::string statistics = optional(root, "statistics", "false");
+    if (statistics != "true" && statistics != "false")
+      fail(root.GetLineNum(), "statistics '" + statistics + "': expected true or false");
+    d.statistics = statistics == "true";
     const std::string relative_root = optional(root, "root", ".");
     d.root_directory = std::filesystem::weakly_canonical(
         std::filesystem::path(root_directory) / relative_root).string();

@@ -368,7 +368,8 @@ void Executor::setup() {
     // Participants first: Fast DDS threads inherit the scheduling of their creator, so they
     // must exist before the loop thread asks for real-time priority.
     dds_ = std::make_unique<DdsNode>(deployment_.domain, deployment_.transport,
-                                     "foothold/" + deployment_.name + "/" + process_label_);
+                                     "foothold/" + deployment_.name + "/" + process_label_,
+                                     deployment_.statistics);
   }
   build_graph();
   for (auto& instance : instances_)
@@ -803,11 +804,17 @@ RunResult Executor::run() {
   const std::uint64_t first_tick = next_tick_;
   const std::uint64_t end_tick =
       options_.max_ticks ? first_tick + options_.max_ticks : deployment_.tick_count();
+  // The scheduling of the process this executor runs; when it runs several <process>es
+  // merged, the highest priority asked for and no CPU pinning.
   const ProcessConfig* process =
-      options_.process.empty() ? nullptr : deployment_.find_process(options_.process);
+      !options_.process.empty()          ? deployment_.find_process(options_.process)
+      : deployment_.processes.size() == 1 ? &deployment_.processes.front()
+                                          : nullptr;
 
   if (realtime) {
-    const int priority = process ? process->priority : 0;
+    int priority = process ? process->priority : 0;
+    if (!process)
+      for (const auto& p : deployment_.processes) priority = std::max(priority, p.priority);
     if (priority > 0) {
       sched_param param{};
       param.sched_priority = priority;

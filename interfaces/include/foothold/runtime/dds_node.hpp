@@ -53,8 +53,11 @@ using PeerEventHandler = std::function<void(const std::string& topic, const std:
 
 class DdsNode {
  public:
-  /// Creates the participant. `name` shows in discovery (e.g. "foothold/sim").
-  DdsNode(int domain, Transport transport, const std::string& name);
+  /// Creates the participant. `name` shows in discovery (e.g. "foothold/sim"). With
+  /// `statistics`, Fast DDS publishes its statistics topics (latency, throughput, resent
+  /// data, discovery, ...) for eProsima's Fast DDS Monitor; the FASTDDS_STATISTICS
+  /// environment variable works as well.
+  DdsNode(int domain, Transport transport, const std::string& name, bool statistics = false);
   ~DdsNode();
   DdsNode(const DdsNode&) = delete;
   DdsNode& operator=(const DdsNode&) = delete;

@@ -58,6 +58,7 @@ struct Deployment {
   int domain = 0;
   Transport transport = Transport::localhost;
   double lockstep_timeout = 10.0;   ///< s of wall time a lockstep input may be waited for
+  bool statistics = false;      ///< publish Fast DDS statistics topics (Fast DDS Monitor)
   std::string root_directory;   ///< relative parameter paths resolve against it
   std::vector<ProcessConfig> processes;
 
