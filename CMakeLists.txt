@@ -28,6 +28,16 @@ find_package(Threads REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
+find_package(Simbody REQUIRED)
+
+# Simbody 3.7 (Debian) + NDEBUG in the code that includes its headers crashes inside
+# State::updU (inline StateImpl code out of step with the library; reproduced with a
+# 20-line program). Everything that uses Simbody links this target, which undefines NDEBUG.
+add_library(foothold_simbody INTERFACE)
+add_library(foothold::simbody ALIAS foothold_simbody)
+target_include_directories(foothold_simbody SYSTEM INTERFACE ${Simbody_INCLUDE_DIR})
+target_link_libraries(foothold_simbody INTERFACE ${Simbody_LIBRARIES})
+target_compile_options(foothold_simbody INTERFACE -UNDEBUG)
 
 enable_testing()
 include(GoogleTest)

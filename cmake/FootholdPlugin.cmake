@@ -11,8 +11,10 @@ function(foothold_add_plugin name)
   target_link_libraries(${target} PRIVATE foothold::runtime ${PLUGIN_LIBRARIES})
   target_compile_options(${target} PRIVATE ${FOOTHOLD_WARNINGS})
   set_target_properties(${target} PROPERTIES PREFIX "lib" OUTPUT_NAME foothold_${name}
-    LIBRARY_OUTPUT_DIRECTORY ${FOOTHOLD_PLUGIN_DIR}
-    CXX_VISIBILITY_PRESET hidden)
+    LIBRARY_OUTPUT_DIRECTORY ${FOOTHOLD_PLUGIN_DIR})
+  # Default symbol visibility on purpose: hidden template instantiations give a plugin its
+  # own typeinfo for library types (e.g. Simbody's cache Value<T>), and the library's
+  # dynamic_casts then fail on them. RTLD_LOCAL keeps plugins' symbols apart anyway.
   set_property(GLOBAL APPEND PROPERTY FOOTHOLD_PLUGINS ${target})
 endfunction()
 

@@ -52,3 +52,8 @@ add_test(NAME system.dds_tools
           ${FOOTHOLD_TEST_PLUGIN_DIR}/libfoothold_test_constant_effort.so)
 set_tests_properties(system.dds_tools PROPERTIES TIMEOUT 120)
 add_subdirectory(cyclone)
+
+add_test(NAME system.launch_leaves_no_orphans
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/launch_orphans_test.sh
+          $<TARGET_FILE:foothold> ${CMAKE_CURRENT_SOURCE_DIR}/deployments/pendulum_realtime.xml)
+set_tests_properties(system.launch_leaves_no_orphans PROPERTIES TIMEOUT 60)

@@ -2,7 +2,9 @@
 // period/overrun accounting on an injected clock, and no allocation in update().
 #include <gtest/gtest.h>
 
+#include <array>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <cstdlib>
@@ -245,4 +247,93 @@ TEST(Executor, AComponentErrorStopsALockstepRunLoudly) {
   EXPECT_NE(result.failure.find("component 'pd' failed at tick 0: robot_state has 2 joints"),
             std::string::npos) << result.failure;
   EXPECT_EQ(executor.reports()[1].state, LifecycleState::error);
+}
+
+namespace {
+/// A JointCommand source whose efforts are NaN on every 7th tick, 0.5 N m otherwise.
+class SometimesNaN final : public Component {
+ public:
+  void declare(Declarations& d) override { d.output(out_, "joint_command"); }
+  void activate() override {
+    out_.preallocate([](msg::JointCommand& c) { c.effort().reserve(msg::MAX_JOINTS); });
+  }
+  UpdateStatus update(const Tick& tick) noexcept override {
+    msg::JointCommand& c = out_.sample();
+    c.mode(msg::COMMAND_EFFORT);
+    c.effort().assign(2, tick.index % 7 == 3 ? std::nan("") : 0.5);
+    out_.publish();
+    return UpdateStatus::ok;
+  }
+
+ private:
+  OutputPort<msg::JointCommand> out_;
+};
+
+/// Joint positions of every recorded RobotState (2 joints), by tick.
+std::vector<std::array<double, 2>> recorded_positions(const std::string& path) {
+  std::vector<std::array<double, 2>> positions;
+  for (const auto& sample : read_record(path)) {
+    if (sample.topic != "robot_state") continue;
+    std::vector<std::uint8_t> bytes(sample.hex.size() / 2);
+    for (std::size_t i = 0; i < bytes.size(); ++i)
+      bytes[i] = static_cast<std::uint8_t>(std::stoi(sample.hex.substr(2 * i, 2), nullptr, 16));
+    // After the encapsulation: tick, sim_time, pose (7), two Vector3 = 15 doubles, then the
+    // joint_position length (4 bytes) padded to 8, then the values.
+    const std::uint8_t* body = bytes.data() + 4 + 15 * 8 + 8;
+    std::array<double, 2> q;
+    std::memcpy(q.data(), body, sizeof q);
+    positions.push_back(q);
+  }
+  return positions;
+}
+}  // namespace
+
+TEST(Executor, NaNCommandsAreNotAppliedAndAreCounted) {
+  const std::string xml =
+      "<deployment name=\"nan\" duration=\"0.1\">\n<process name=\"p\">\n"
+      "<component name=\"plant\" plugin=\"simbody_pendulum\"><param name=\"initial_position\" value=\"0.3 0\"/></component>\n"
+      "<component name=\"source\" plugin=\"nan_source\"/>\n</process>\n</deployment>";
+  ExecutorOptions options = quiet_local();
+  options.builtin_plugins["nan_source"] = [] { return std::make_unique<SometimesNaN>(); };
+  options.record_path = ::testing::TempDir() + "/nan.rec";
+  Executor executor(parse_deployment(xml, "nan.xml", "/tmp"), options);
+  executor.setup();
+  const RunResult result = executor.run();
+  ASSERT_FALSE(result.failed) << result.failure;
+  const auto reports = executor.reports();
+  // 100 ticks, NaN published at ticks 3, 10, ..., post-applied one tick later: 14 rejected.
+  EXPECT_EQ(reports[0].name, "plant");
+  EXPECT_NE(reports[0].message.find("rejected (NaN or Inf value): holding the last valid one; 14 rejected so far"),
+            std::string::npos) << reports[0].message;
+  for (const auto& q : recorded_positions(options.record_path)) {
+    EXPECT_TRUE(std::isfinite(q[0]) && std::isfinite(q[1]));
+  }
+}
+
+TEST(Executor, SwapHandsTheSavedStateOver) {
+  // Replace the running plant by a fresh instance of the same plugin: with its saved state
+  // (q, u, held torque) it continues the motion instead of restarting from its initial pose.
+  ExecutorOptions options = quiet_local();
+  options.record_path = ::testing::TempDir() + "/handover.rec";
+  options.max_ticks = 20000;
+  Executor executor(load_deployment(source("deploy/pendulum_hold.xml")), options);
+  executor.setup();
+  msg::ExecutorReply reply;
+  std::thread swapper([&] {
+    while (executor.current_tick() < 300) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    reply = executor.swap("plant", "simbody_pendulum");
+  });
+  const RunResult result = executor.run();
+  swapper.join();
+  ASSERT_FALSE(result.failed) << result.failure;
+  ASSERT_TRUE(reply.accepted()) << reply.message();
+  EXPECT_NE(reply.message().to_string().find("(state handed over)"), std::string::npos) << reply.message();
+  const auto q = recorded_positions(options.record_path);
+  ASSERT_EQ(q.size(), 20000u);
+  const std::uint64_t at = reply.applied_tick();
+  // No jump at the swap: the step across it is like its neighbours (1 ms of motion).
+  const double across = std::fabs(q[at][0] - q[at - 1][0]);
+  const double before = std::fabs(q[at - 1][0] - q[at - 2][0]);
+  EXPECT_LT(across, 3 * before + 1e-9) << "tick " << at;
+  EXPECT_GT(std::fabs(q[at][0] - 1.0), 1e-3);   // not back at the initial 1.0 rad
 }

@@ -46,6 +46,9 @@ if(Simbody_FOUND)
   target_include_directories(foothold_simbody_model SYSTEM PUBLIC ${Simbody_INCLUDE_DIR})
   target_link_libraries(foothold_simbody_model PUBLIC foothold_robot_model ${Simbody_LIBRARIES})
   target_compile_options(foothold_simbody_model PRIVATE ${_foothold_model_warnings})
+  # Simbody 3.7's inline State code crashes (State::updU) when compiled with NDEBUG: every
+  # user of this library compiles without it.
+  target_compile_options(foothold_simbody_model PUBLIC -UNDEBUG)
   set_target_properties(foothold_simbody_model PROPERTIES POSITION_INDEPENDENT_CODE ON)
 else()
   message(STATUS "foothold_robot_model: Simbody not found, foothold_simbody_model and its tests are skipped")

@@ -148,14 +148,15 @@ class SimbodyPendulum final : public Component {
       return v;
     };
     if (get(0) != static_cast<double>(links_)) return false;
-    SimTK::State state = integrator_->getState();
+    // Continue from the handed-over state in place: the integrator restarts from it.
+    SimTK::State& state = integrator_->updAdvancedState();
     state.setTime(get(1));
     for (std::size_t i = 0; i < n; ++i) {
       state.updQ()[static_cast<int>(i)] = get(2 + i);
       state.updU()[static_cast<int>(i)] = get(2 + n + i);
       torque_[i] = get(2 + 2 * n + i);
     }
-    integrator_->initialize(state);
+    integrator_->reinitialize(SimTK::Stage::Time, false);
     return true;
   }
 
