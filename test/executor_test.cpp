@@ -337,3 +337,30 @@ TEST(Executor, SwapHandsTheSavedStateOver) {
   EXPECT_LT(across, 3 * before + 1e-9) << "tick " << at;
   EXPECT_GT(std::fabs(q[at][0] - 1.0), 1e-3);   // not back at the initial 1.0 rad
 }
+
+TEST(Executor, AComponentRunsAtADivisorOfTheBasePeriod) {
+  const std::string xml =
+      "<deployment name=\"divisor\" period=\"0.001\" duration=\"0.5\">\n<process name=\"p\">\n"
+      "<component name=\"plant\" plugin=\"simbody_pendulum\"><param name=\"initial_position\" value=\"0.3 0\"/></component>\n"
+      "<component name=\"pd\" plugin=\"joint_pd\" period=\"0.005\"><param name=\"joints\" value=\"2\"/></component>\n"
+      "</process>\n</deployment>";
+  ExecutorOptions options = quiet_local();
+  options.record_path = ::testing::TempDir() + "/divisor.rec";
+  Executor executor(parse_deployment(xml, "divisor.xml", "/tmp"), options);
+  executor.setup();
+  const RunResult result = executor.run();
+  ASSERT_FALSE(result.failed) << result.failure;
+  int states = 0, commands = 0;
+  for (const auto& sample : read_record(options.record_path)) {
+    if (sample.topic == "robot_state") ++states;
+    if (sample.topic == "joint_command") {
+      EXPECT_EQ(sample.tick % 5, 0u) << "the controller ran off its period";
+      ++commands;
+    }
+  }
+  EXPECT_EQ(states, 500);
+  EXPECT_EQ(commands, 100);
+  const auto reports = executor.reports();
+  EXPECT_EQ(reports[1].updates, 100u);
+  EXPECT_EQ(reports[1].divisor, 5);
+}
