@@ -1,3 +1,7 @@
 add_executable(foothold foothold_main.cpp)
 target_link_libraries(foothold PRIVATE foothold::runtime)
 target_compile_options(foothold PRIVATE ${FOOTHOLD_WARNINGS})
+if(TARGET foothold_hqp_json)
+  target_link_libraries(foothold PRIVATE foothold_hqp_json)
+  target_compile_definitions(foothold PRIVATE FOOTHOLD_WITH_HQP=1)
+endif()

@@ -32,6 +32,14 @@
 #include "foothold/runtime/executor.hpp"
 #include "foothold/runtime/sample_printer.hpp"
 
+#ifdef FOOTHOLD_WITH_HQP
+#include <fstream>
+#include <sstream>
+
+#include "foothold/hqp/cascade.hpp"
+#include "hqp_json.hpp"
+#endif
+
 namespace fdds = eprosima::fastdds::dds;
 using namespace foothold;
 using namespace foothold::runtime;
@@ -62,6 +70,8 @@ void usage() {
       "  echo [--count N] [--wait S] TOPIC\n"
       "                              print the samples of a topic (any foothold type)\n"
       "  components [--wait S]       per component: plugin, state, period, update times\n"
+      "  hqp solve [--solver NAME] FILE.json\n"
+      "                              solve a hierarchical QP from a JSON file, print JSON\n"
       "\n"
       "common options: --domain N (default 0), --transport localhost|shm|lan (default\n"
       "localhost). Plugins are searched in $FOOTHOLD_PLUGIN_PATH, then the build folder.");
@@ -247,6 +257,25 @@ bool wait_matched(fdds::DataWriter* writer, double seconds) {
   return false;
 }
 
+/// Waits until the number of executors matched to `writer` has not changed for 1 s (at most
+/// 5 s): a request written before an executor matched would never reach it.
+int settle_matches(fdds::DataWriter* writer) {
+  int last = -1;
+  auto stable_since = std::chrono::steady_clock::now();
+  const auto give_up = stable_since + std::chrono::seconds(5);
+  for (;;) {
+    fdds::PublicationMatchedStatus matched;
+    writer->get_publication_matched_status(matched);
+    const auto now = std::chrono::steady_clock::now();
+    if (matched.current_count != last) {
+      last = matched.current_count;
+      stable_since = now;
+    }
+    if (now - stable_since >= std::chrono::seconds(1) || now > give_up) return last;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+}
+
 int command_swap(const Args& args) {
   if (args.positional.size() != 2) throw std::invalid_argument("swap needs COMPONENT PLUGIN");
   auto node = tool_node(args, "swap");
@@ -263,11 +292,7 @@ int command_swap(const Args& args) {
     std::fprintf(stderr, "swap: no executor found on the domain within %.1f s\n", wait);
     return 2;
   }
-  // Let discovery settle: every executor's request reader and reply writer must match ours.
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  fdds::PublicationMatchedStatus matched;
-  writer->get_publication_matched_status(matched);
-  const int executors = matched.current_count;
+  const int executors = settle_matches(writer);
   int not_hosting = 0;
   msg::ExecutorRequest request;
   std::random_device random;
@@ -285,7 +310,7 @@ int command_swap(const Args& args) {
     while (reader->take_next_sample(&reply, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data || reply.request_id() != request.request_id()) continue;
       if (!reply.hosted()) {
-        if (++not_hosting >= executors) {
+        if (++not_hosting >= executors) {   // every executor said it does not host it
           std::fprintf(stderr, "swap: none of the %d executors on the domain runs component '%s'\n",
                        executors, args.positional[0].c_str());
           return 2;
@@ -315,7 +340,7 @@ int command_stop(const Args& args) {
     std::fprintf(stderr, "stop: no executor found on the domain\n");
     return 2;
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // every executor matched
+  settle_matches(writer);
   msg::ExecutorRequest request;
   request.kind(msg::REQUEST_STOP);
   request.client("foothold-stop");
@@ -485,6 +510,28 @@ int command_components(const Args& args) {
   return 0;
 }
 
+#ifdef FOOTHOLD_WITH_HQP
+int command_hqp(const Args& args) {
+  if (args.positional.size() != 2 || args.positional[0] != "solve")
+    throw std::invalid_argument("usage: foothold hqp solve [--solver cascade] FILE.json");
+  const std::string file = args.positional[1];
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error(file + ": cannot read");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string solver_name;
+  const hqp::HqpProblem problem = hqp::problem_from_json(text.str(), file, &solver_name);
+  solver_name = args.option("solver", solver_name.empty() ? "cascade" : solver_name);
+  std::unique_ptr<hqp::HqpSolver> solver;
+  if (solver_name == "cascade") solver = std::make_unique<hqp::CascadeHqpSolver>();
+  else throw std::invalid_argument("unknown solver '" + solver_name + "'; available: cascade");
+  hqp::HqpSolution solution;
+  solver->solve(problem, solution);
+  std::fputs(hqp::solution_to_json(problem, solution).c_str(), stdout);
+  return solution.status == hqp::HqpStatus::optimal ? 0 : 1;
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -513,6 +560,9 @@ int main(int argc, char** argv) {
       return command_echo(parse_args(argc, argv, 2, with_common({"count", "wait"}), {}));
     if (command == "components")
       return command_components(parse_args(argc, argv, 2, with_common({"wait"}), {}));
+#ifdef FOOTHOLD_WITH_HQP
+    if (command == "hqp") return command_hqp(parse_args(argc, argv, 2, {"solver"}, {}));
+#endif
     std::fprintf(stderr, "foothold: unknown command '%s'\n", command.c_str());
     usage();
     return 2;

@@ -57,3 +57,6 @@ add_test(NAME system.launch_leaves_no_orphans
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/launch_orphans_test.sh
           $<TARGET_FILE:foothold> ${CMAKE_CURRENT_SOURCE_DIR}/deployments/pendulum_realtime.xml)
 set_tests_properties(system.launch_leaves_no_orphans PROPERTIES TIMEOUT 60)
+if(TARGET foothold_hqp_cascade)
+  add_dependencies(foothold_framework_tests foothold_hqp_cascade)
+endif()

@@ -364,3 +364,64 @@ TEST(Executor, AComponentRunsAtADivisorOfTheBasePeriod) {
   EXPECT_EQ(reports[1].updates, 100u);
   EXPECT_EQ(reports[1].divisor, 5);
 }
+
+namespace {
+/// Publishes a fixed two-level problem with an effort output map (and NaN on tick 3).
+class ProblemSource final : public Component {
+ public:
+  void declare(Declarations& d) override { d.output(out_, "hqp_problem"); }
+  UpdateStatus update(const Tick& tick) noexcept override {
+    msg::HqpProblem& p = out_.sample();
+    p.num_variables(2);
+    p.levels().resize(2);
+    p.levels()[0].first_row(0);
+    p.levels()[0].row_count(1);
+    p.levels()[0].name("sum");
+    p.levels()[1].first_row(1);
+    p.levels()[1].row_count(1);
+    p.levels()[1].name("first");
+    // level 0: x1 + x2 = 1; level 1: x1 = 2  ->  x = (2, -1)
+    p.a() = {1.0, 1.0, tick.index == 3 ? std::nan("") : 1.0, 0.0};
+    p.lower() = {1.0, 2.0};
+    p.upper() = {1.0, 2.0};
+    p.equality() = {true, true};
+    p.output_kind(msg::OUTPUT_JOINT_EFFORT);
+    p.output_size(2);
+    p.y0() = {0.5, 0.0};
+    p.y_matrix() = {1.0, 1.0, 1.0, -1.0};   // y = (0.5 + x1 + x2, x1 - x2) = (1.5, 3)
+    p.output2_size(0);
+    out_.publish();
+    return UpdateStatus::ok;
+  }
+
+ private:
+  OutputPort<msg::HqpProblem> out_;
+};
+}  // namespace
+
+TEST(HqpSolverComponent, SolvesAndAppliesTheOutputMapAndRejectsNaN) {
+  const std::string xml =
+      "<deployment name=\"hqp\" duration=\"0.01\">\n<process name=\"p\">\n"
+      "<component name=\"source\" plugin=\"problem_source\"/>\n"
+      "<component name=\"solver\" plugin=\"hqp_cascade\"/>\n</process>\n</deployment>";
+  ExecutorOptions options = quiet_local();
+  options.builtin_plugins["problem_source"] = [] { return std::make_unique<ProblemSource>(); };
+  options.record_path = ::testing::TempDir() + "/hqp.rec";
+  Executor executor(parse_deployment(xml, "hqp.xml", "/tmp"), options);
+  executor.setup();
+  const RunResult result = executor.run();
+  ASSERT_FALSE(result.failed) << result.failure;
+  int commands = 0, solutions = 0;
+  for (const auto& sample : read_record(options.record_path)) {
+    if (sample.topic == "hqp_solution") ++solutions;
+    if (sample.topic != "joint_command") continue;
+    ++commands;
+    EXPECT_NE(sample.tick, 3u) << "a command was published for the NaN problem";
+    EXPECT_NEAR(first_effort(sample.hex), 1.5, 1e-12);
+  }
+  EXPECT_EQ(solutions, 10);   // every problem answered, the NaN one with invalid_input
+  EXPECT_EQ(commands, 9);
+  const auto reports = executor.reports();
+  EXPECT_NE(reports[1].message.find("problem of tick 3 rejected"), std::string::npos)
+      << reports[1].message;
+}

@@ -10,12 +10,17 @@ work=$(mktemp -d)
 launcher=$!
 trap 'kill $launcher 2>/dev/null; rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; cat "$work/launch.out"; exit 1; }
-sleep 2
 
-"$foothold" topics > "$work/topics" || fail "topics"
+# Discovery takes a moment (longer on a loaded machine): ask again until everything shows,
+# for at most 30 s.
+found=0
+for _ in $(seq 1 10); do
+  "$foothold" topics --wait 3 > "$work/topics" || fail "topics"
+  if grep -Eq "^robot_state +foothold::msg::RobotState +1 w .*sim.* / 1 r .*control" "$work/topics" &&
+     grep -q "^_fastdds_statistics_history2history_latency" "$work/topics"; then found=1; break; fi
+done
 cat "$work/topics"
-grep -Eq "^robot_state +foothold::msg::RobotState +1 w .*sim.* / 1 r .*control" "$work/topics" ||
-  fail "topics does not show robot_state written by sim and read by control"
+[ $found = 1 ] || fail "topics does not show robot_state written by sim and read by control"
 grep -q "^foothold/status" "$work/topics" || fail "no status topic"
 grep -q "^_fastdds_statistics_history2history_latency" "$work/topics" ||
   fail "Fast DDS statistics topics are not published (statistics=\"true\")"
@@ -25,7 +30,7 @@ cat "$work/echo"
 grep -q "^joint_position: \[" "$work/echo" || fail "echo does not print joint_position"
 grep -q "^  orientation: \[" "$work/echo" || fail "echo does not print nested arrays"
 
-"$foothold" components > "$work/components" || fail "components"
+"$foothold" components --wait 3 > "$work/components" || fail "components"
 cat "$work/components"
 grep -Eq "^sim +plant +simbody_pendulum +active" "$work/components" || fail "plant not listed"
 grep -Eq "^control +controller +joint_pd +active" "$work/components" || fail "controller not listed"
@@ -43,7 +48,7 @@ cat "$work/unknown"
 [ $code = 2 ] && grep -q "none of the 2 executors" "$work/unknown" || fail "unknown component"
 
 sleep 1
-"$foothold" components > "$work/components2"
+"$foothold" components --wait 3 > "$work/components2"
 grep -Eq "^control +controller +.*test_constant_effort.* +active" "$work/components2" ||
   fail "components does not show the swapped plugin"
 

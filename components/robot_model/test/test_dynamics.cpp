@@ -148,7 +148,7 @@ TEST_P(Dynamics, UnactuatedRobotFallsWithGravity) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Models, Dynamics, ::testing::Values("pendulum", "tree", "jvrc1"),
+INSTANTIATE_TEST_SUITE_P(Models, Dynamics, ::testing::Values("pendulum", "tree", "hrp2", "jvrc1"),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

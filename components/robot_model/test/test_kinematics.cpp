@@ -194,7 +194,7 @@ TEST_P(Kinematics, SizeAndIndexChecks) {
   EXPECT_THROW(forward_kinematics(model, data, q, Eigen::VectorXd::Zero(model.nv() - 1)), std::invalid_argument);
 }
 
-INSTANTIATE_TEST_SUITE_P(Models, Kinematics, ::testing::Values("pendulum", "tree", "jvrc1"),
+INSTANTIATE_TEST_SUITE_P(Models, Kinematics, ::testing::Values("pendulum", "tree", "hrp2", "jvrc1"),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

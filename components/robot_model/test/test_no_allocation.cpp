@@ -109,7 +109,7 @@ TEST_P(NoAllocation, PerTickAlgorithms) {
   EXPECT_EQ(allocated.size(), 1000);
 }
 
-INSTANTIATE_TEST_SUITE_P(Models, NoAllocation, ::testing::Values("pendulum", "tree", "jvrc1"),
+INSTANTIATE_TEST_SUITE_P(Models, NoAllocation, ::testing::Values("pendulum", "tree", "hrp2", "jvrc1"),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

@@ -20,7 +20,7 @@ TEST_P(SimbodyComparison, MassMatrixBiasCenterOfMassAndPoses) {
   SimbodyRobot simbody(model);
   RobotData data = make_data(model);
   std::mt19937_64 rng(31);
-  const int samples = GetParam() == "jvrc1" ? 30 : kSamples;  // keep the suite fast
+  const int samples = kSamples;
   for (int s = 0; s < samples; ++s) {
     const Eigen::VectorXd q = random_configuration(model, rng);
     const Eigen::VectorXd v = random_velocity(model, rng, 1.5);
@@ -48,7 +48,7 @@ TEST_P(SimbodyComparison, MassMatrixBiasCenterOfMassAndPoses) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Models, SimbodyComparison, ::testing::Values("pendulum", "tree", "jvrc1"),
+INSTANTIATE_TEST_SUITE_P(Models, SimbodyComparison, ::testing::Values("pendulum", "tree", "hrp2", "jvrc1"),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

@@ -133,6 +133,9 @@ inline std::string jvrc1Path() {
 inline RobotModel loadNamed(const std::string& name) {
   if (name == "pendulum") return RobotModel::fromUrdfString(kPendulumUrdf, "pendulum");
   if (name == "tree") return RobotModel::fromUrdfString(kTreeUrdf, "tree");
+  // foothold's own HRP-2-class robot (sim/robots/hrp2), shipped with the repository.
+  if (name == "hrp2")
+    return RobotModel::fromUrdfFile(std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/hrp2.urdf");
   return RobotModel::fromUrdfFile(jvrc1Path());
 }
 

@@ -1,0 +1,109 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "foothold/hqp/dense_qp.hpp"
+#include "foothold/hqp/hqp_solver.hpp"
+
+namespace foothold::hqp {
+
+struct CascadeSettings {
+  int max_iterations_per_level = 1000;  ///< Active-set changes per QP.
+  /// Added to the Hessian of every level in null-space coordinates so that
+  /// Goldfarb-Idnani applies to levels with a semi-definite objective. It
+  /// biases each level's optimum by O(regularization * ||step||^2) and
+  /// prefers small steps among equivalent optima.
+  double regularization = 1e-9;
+  /// Extra re-solves of each level with the regularisation re-centred at
+  /// the previous iterate (proximal point), shrinking its bias.
+  int proximal_iterations = 1;
+  /// An inequality row whose optimal violation exceeds this (times
+  /// max(1, ||a_i||)) becomes an equality for the lower levels; below it
+  /// the row stays an inequality with its bounds widened to the achieved
+  /// value.
+  double violation_tolerance = 1e-8;
+  /// Rank threshold of the null-space update, relative to the norms of the
+  /// rows being eliminated: a row whose component outside the span of the
+  /// already fixed rows is below this is treated as redundant.
+  double rank_tolerance = 1e-9;
+  /// Used only for reporting RowStatus at the returned x.
+  double active_tolerance = 1e-7;
+  /// After the last level, minimise ||x||^2 over the set of lexicographic
+  /// optima. Disable when the last user level already pins x down.
+  bool final_min_norm = true;
+  /// Keep each level's active set and reuse it in the next solve().
+  bool auto_warm_start = true;
+};
+
+/// Cascade of QPs: level k is solved as one dense QP in z-coordinates,
+/// x = x_{k-1} + Z_{k-1} z, where Z_{k-1} (n x r, orthonormal) spans the
+/// null space of every row fixed so far (equality rows of higher levels and
+/// the higher inequality rows they could not satisfy), from a column-pivoted
+/// Householder QR, which also removes redundant rows. Inequality rows of level
+/// k get one free slack w_i each (a_i x - w_i in [lower_i, upper_i], min
+/// ||w||^2). Satisfied higher inequality rows remain constraints of the QP. QP
+/// variables: r + (inequality rows of level k); levels without any
+/// inequality are solved by Cholesky instead.
+///
+/// Warm start: each level's QP active set is kept for the next solve() (see
+/// auto_warm_start). solve() does not allocate once a problem of the same
+/// layout (levels, rows per level, which rows are equalities) was solved.
+class CascadeHqpSolver final : public HqpSolver {
+ public:
+  CascadeHqpSolver() = default;
+  explicit CascadeHqpSolver(const CascadeSettings& settings)
+      : settings_(settings) {}
+
+  CascadeSettings& settings() { return settings_; }
+  const CascadeSettings& settings() const { return settings_; }
+
+  void solve(const HqpProblem& problem, HqpSolution& solution) override;
+  void set_warm_start(const HqpSolution& previous) override;
+  void reset() override;
+
+ private:
+  enum class RowKind : std::uint8_t { free, equality, inequality };
+
+  void prepare(const HqpProblem& problem, HqpSolution& solution);
+  bool warm_start_matches(const HqpProblem& problem) const;
+  /// QP of level k (or of the final min-norm level when k == num levels);
+  /// false if it could not be solved (status set in `solution`).
+  bool solve_level(const HqpProblem& problem, int k, HqpSolution& solution);
+  void fix_rows(const HqpProblem& problem, int k);
+  void report_level(const HqpProblem& problem, int k, HqpSolution& solution);
+  /// out = a Z (1 x r), skipping the product while Z is the identity.
+  void project_row(
+      const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& a,
+      Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> out) const;
+
+  CascadeSettings settings_;
+  DenseQpSolver qp_;
+
+  // Global row g = level_offset_[k] + row.
+  std::vector<int> level_offset_;
+  std::vector<RowKind> row_kind_;
+  std::vector<char> row_fixed_;            // eliminated by the null space
+  Eigen::VectorXd lower_eff_, upper_eff_;  // bounds widened to achievable
+  std::vector<int> global_of_qp_row_;      // QP inequality row -> global
+
+  Eigen::VectorXd x_;
+  Eigen::MatrixXd Z_;          // n x r null-space basis (capacity n x n)
+  int rank_ = 0;               // r
+  bool z_is_identity_ = true;  // no row fixed yet
+
+  // QP data, sized to capacity and used through top-left blocks.
+  Eigen::MatrixXd AZ_, H_, C_in_, no_rows_;
+  Eigen::VectorXd g_, g_base_, lower_, upper_, no_entries_, residual_, z_prev_,
+      step_;
+  int qp_max_variables_ = -1, qp_max_inequalities_ = -1;
+  Eigen::MatrixXd fixed_columns_;  // (a_i Z)^T of the rows fixed at a level
+  Eigen::VectorXd reflector_, row_work_, column_work_;
+
+  // Warm start: per level, status of the global rows 0..offset(k+1) in that
+  // level's QP.
+  std::vector<std::vector<RowStatus>> warm_;
+  std::vector<int> warm_layout_;  // rows per level of the warm start
+};
+
+}  // namespace foothold::hqp

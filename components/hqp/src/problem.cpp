@@ -1,0 +1,68 @@
+#include "foothold/hqp/problem.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace foothold::hqp {
+
+namespace {
+
+std::string level_label(const HqpProblem& problem, std::size_t k) {
+  std::ostringstream out;
+  out << "level " << k;
+  if (!problem.levels[k].name.empty()) {
+    out << " ('" << problem.levels[k].name << "')";
+  }
+  return out.str();
+}
+
+}  // namespace
+
+std::string validate(const HqpProblem& problem) {
+  // Messages are only built on failure: validation of a good problem does
+  // not allocate.
+  const auto fail = [&](std::size_t k, auto&&... parts) {
+    std::ostringstream out;
+    out << level_label(problem, k) << ": ";
+    (out << ... << parts);
+    return out.str();
+  };
+  if (problem.num_variables < 0) {
+    return "num_variables is negative";
+  }
+  for (std::size_t k = 0; k < problem.levels.size(); ++k) {
+    const HqpLevel& level = problem.levels[k];
+    const auto m = level.A.rows();
+    if (m > 0 && level.A.cols() != problem.num_variables) {
+      return fail(k, "A has ", level.A.cols(), " columns, expected ",
+                  problem.num_variables);
+    }
+    if (level.lower.size() != m || level.upper.size() != m) {
+      return fail(k, "A has ", m, " rows but lower has ", level.lower.size(),
+                  " and upper has ", level.upper.size());
+    }
+    if (!std::isfinite(level.damping) || level.damping < 0.0) {
+      return fail(k, "damping ", level.damping, " is not finite and >= 0");
+    }
+    for (Eigen::Index i = 0; i < m; ++i) {
+      if (!level.A.row(i).allFinite()) {
+        return fail(k, "row ", i, ": A contains NaN or Inf");
+      }
+      const double lo = level.lower(i);
+      const double up = level.upper(i);
+      if (std::isnan(lo) || std::isnan(up)) {
+        return fail(k, "row ", i, ": bound is NaN");
+      }
+      if (lo > up) {
+        return fail(k, "row ", i, ": lower ", lo, " > upper ", up);
+      }
+      if (lo == HUGE_VAL || up == -HUGE_VAL) {
+        return fail(k, "row ", i, ": bounds [", lo, ", ", up,
+                    "] admit no finite value");
+      }
+    }
+  }
+  return {};
+}
+
+}  // namespace foothold::hqp

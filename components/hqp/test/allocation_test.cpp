@@ -1,0 +1,123 @@
+// Counts heap allocations: the global operator new is replaced, and so is
+// malloc (Eigen allocates with std::malloc, not operator new), forwarding to
+// glibc's __libc_malloc.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <random>
+
+#include "foothold/hqp/cascade.hpp"
+#include "foothold/hqp/dense_qp.hpp"
+#include "test_support.hpp"
+
+extern "C" void* __libc_malloc(std::size_t size);
+
+namespace {
+std::atomic<long> allocation_count{0};
+}  // namespace
+
+extern "C" void* malloc(std::size_t size) {
+  allocation_count.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(size);
+}
+
+void* operator new(std::size_t size) {
+  allocation_count.fetch_add(1, std::memory_order_relaxed);
+  if (void* memory = __libc_malloc(size == 0 ? 1 : size)) return memory;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void operator delete(void* memory) noexcept { std::free(memory); }
+void operator delete[](void* memory) noexcept { std::free(memory); }
+void operator delete(void* memory, std::size_t) noexcept { std::free(memory); }
+void operator delete[](void* memory, std::size_t) noexcept {
+  std::free(memory);
+}
+
+namespace foothold::hqp {
+namespace {
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+// Keeps the optimiser from eliding the allocations below.
+void* volatile escape = nullptr;
+
+TEST(Allocation, CounterSeesEigenAndNew) {
+  long before = allocation_count.load();
+  Eigen::VectorXd v = Eigen::VectorXd::Random(100);
+  escape = v.data();
+  EXPECT_GE(allocation_count.load() - before, 1);
+  before = allocation_count.load();
+  auto* p = new int(3);
+  escape = p;
+  delete p;
+  EXPECT_GE(allocation_count.load() - before, 1);
+}
+
+TEST(Allocation, DenseQpSolveDoesNotAllocateOnceSized) {
+  std::mt19937 rng(1);
+  std::normal_distribution<double> normal;
+  auto gaussian = [&](int rows, int cols) {
+    Eigen::MatrixXd m(rows, cols);
+    for (int i = 0; i < rows; ++i)
+      for (int j = 0; j < cols; ++j) m(i, j) = normal(rng);
+    return m;
+  };
+  const int n = 60, n_eq = 36, n_in = 40;
+  DenseQpSolver solver(n, n_eq, n_in);
+  for (int trial = 0; trial < 5; ++trial) {
+    // Problems of the sized dimensions and smaller ones.
+    const int nv = trial % 2 ? n : 30;
+    const int ne = trial % 2 ? n_eq : 10;
+    const int ni = trial % 2 ? n_in : 25;
+    const Eigen::MatrixXd M = gaussian(nv, nv);
+    const Eigen::MatrixXd H =
+        M.transpose() * M + Eigen::MatrixXd::Identity(nv, nv);
+    const Eigen::VectorXd g = 10.0 * gaussian(nv, 1);
+    const Eigen::VectorXd x0 = gaussian(nv, 1);
+    const Eigen::MatrixXd C_eq = gaussian(ne, nv);
+    const Eigen::VectorXd d_eq = C_eq * x0;
+    const Eigen::MatrixXd C_in = gaussian(ni, nv);
+    Eigen::VectorXd lower = C_in * x0 - Eigen::VectorXd::Constant(ni, 0.1);
+    Eigen::VectorXd upper = C_in * x0 + Eigen::VectorXd::Constant(ni, 0.1);
+    upper(0) = kInfinity;
+    const long before = allocation_count.load();
+    const QpStatus status = solver.solve(H, g, C_eq, d_eq, C_in, lower, upper);
+    solver.warm_start_from_last_solution();
+    const QpStatus warm = solver.solve(H, g, C_eq, d_eq, C_in, lower, upper);
+    const long allocations = allocation_count.load() - before;
+    ASSERT_EQ(status, QpStatus::optimal);
+    ASSERT_EQ(warm, QpStatus::optimal);
+    ASSERT_GT(solver.iterations() + 1, 0);
+    EXPECT_EQ(allocations, 0) << "trial " << trial;
+  }
+}
+
+// Once a problem layout has been seen, re-solving it (cold or warm, with
+// other values) does not allocate.
+TEST(Allocation, CascadeSolveDoesNotAllocateOnceSized) {
+  std::mt19937 rng(12);
+  test::RandomHierarchyOptions options;
+  options.max_variables = 60;
+  for (int trial = 0; trial < 20; ++trial) {
+    HqpProblem problem = test::random_hierarchy(rng, options);
+    CascadeHqpSolver solver;
+    solver.settings().auto_warm_start = trial % 2 == 0;
+    HqpSolution solution;
+    solver.solve(problem, solution);
+    for (auto& level : problem.levels) {  // same layout, other values
+      level.lower.array() -= 0.1;
+      level.upper.array() -= 0.1;
+    }
+    const long before = allocation_count.load();
+    solver.solve(problem, solution);
+    const long allocations = allocation_count.load() - before;
+    ASSERT_EQ(solution.status, HqpStatus::optimal);
+    EXPECT_EQ(allocations, 0) << "trial " << trial;
+  }
+}
+
+}  // namespace
+}  // namespace foothold::hqp

@@ -1,0 +1,41 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <random>
+#include <string>
+
+#include "foothold/hqp/problem.hpp"
+#include "foothold/hqp/solution.hpp"
+
+namespace foothold::hqp::test {
+
+struct RandomHierarchyOptions {
+  int max_variables = 80;
+  int max_levels = 6;
+  int max_equalities = 10;    ///< per level
+  int max_inequalities = 14;  ///< per level
+  /// Each row (and its bounds) is scaled by 10^u, u uniform in +-this.
+  double row_scale_decades = 0.0;
+};
+
+/// Random hierarchy mixing: feasible and infeasible levels, equality and
+/// one-/two-sided inequality rows, duplicated rows, rows that are linear
+/// combinations of other rows (same or higher level), inequality rows
+/// passing exactly through a common point (degenerate vertices).
+HqpProblem random_hierarchy(std::mt19937& rng,
+                            const RandomHierarchyOptions& options);
+
+/// Independent certificate check of lexicographic optimality at
+/// solution.x (levels with damping 0). For each level k, with the higher
+/// levels held at their violations (violated rows fixed as equalities,
+/// others as inequalities), checks that the reported multipliers of the
+/// higher inequality rows have the right sign and complementarity, and that
+/// grad f_k - sum lambda_i a_i lies in the row space of the fixed rows (via
+/// an SVD computed here). Returns an empty string on success.
+std::string check_lexicographic(const HqpProblem& problem,
+                                const HqpSolution& solution, double tolerance);
+
+/// True when /usr/bin/python3 can import scipy.
+bool scipy_available();
+
+}  // namespace foothold::hqp::test

@@ -1,0 +1,190 @@
+// The humanoid plant without the framework: a URDF robot built in Simbody (through
+// foothold::model::SimbodyRobot, the same tree as the controller's model), standing on a
+// terrain scene through penalty contact, torque controlled. No DDS; testable alone.
+//
+// Contact model. Contact points come from the URDF <collision> shapes: the bottom face of the
+// box of each foot link gives sole points (4 corners + 2 mid-points of the long edges), the
+// other shapes give fall-monitor points (a sphere: its centre with its radius; a box: its 8
+// corners). Each point in the terrain gets
+//   normal force      fn = max(0, k d - c vn)        (d: penetration depth, vn: normal speed)
+//   tangential force  ft = -kt (p - a) - ct vt, saturated at mu fn
+// where a is a per-point anchor on the terrain (stick: the anchor stays; slip: it is dragged so
+// that the spring force is mu fn). The anchor makes static friction exact (no creep at rest),
+// which a viscous regularisation only approximates.
+// Integrator. A fixed-step semi-explicit (symplectic) Euler written on Simbody's realize():
+// u += h udot(q, u); q += h N(q) u; base quaternion renormalised; one force evaluation per
+// step, 0.5 ms by default, equal steps landing exactly on every tick. Its own code allocates
+// nothing; Simbody's realize(Acceleration) allocates two small temporaries per step (its
+// SemiExplicitEulerIntegrator allocated about 250 blocks per 1 ms tick). It takes the contact
+// stiffness well at 0.5 ms. `Integrator::runge_kutta_merson` (Simbody's, error
+// controlled) is there for accuracy tests (energy conservation); slower, allocates.
+//
+// Frames and units: world z up, SI. Joint order = foothold::model order (RobotModel::joints).
+#pragma once
+
+#include <Eigen/Core>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "foothold/sim/scene.hpp"
+#include "foothold/sim/terrain.hpp"
+
+namespace SimTK {
+class Integrator;
+class State;
+}  // namespace SimTK
+
+namespace foothold::model {
+class RobotModel;
+class SimbodyRobot;
+}  // namespace foothold::model
+
+namespace foothold::plant {
+
+/// A bad plant set-up (posture file, foot link, options); names file:line, link or joint.
+class PlantError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class Integrator { semi_explicit_euler, runge_kutta_merson };
+
+struct PlantOptions {
+  std::vector<std::string> feet = {"RLEG_LINK5", "LLEG_LINK5"};  ///< links whose collision box is a sole
+  std::map<std::string, double> initial_joints;   ///< rad; joints not listed start at 0
+  Eigen::Vector2d initial_base_xy = Eigen::Vector2d::Zero();   ///< m
+  double initial_base_yaw = 0.0;                  ///< rad
+  double drop_height = 0.0;          ///< lowest sole point above the terrain at t = 0, m
+  /// Viscous joint damping, N m s/rad: one value for all joints or one per joint (model
+  /// order). Evaluated at every integrator step, so it can be much stiffer than the
+  /// derivative gain of a 1 kHz controller on light links.
+  std::vector<double> joint_damping = {0.0};
+  /// Reflected rotor inertia (armature) of each joint's actuator, kg m^2 (rotor inertia x
+  /// gear ratio^2): one value or one per joint. Added to the child link as a flat disk about
+  /// the joint axis (I along it, I/2 across) before Simbody sees the model; the URDF describes
+  /// the links only. It is what makes a real geared joint hard to shake, and what lets a
+  /// 1 kHz PD hold a light foot or wrist.
+  std::vector<double> rotor_inertia = {0.0};
+  double effort_limit_scale = 1.0;   ///< commands are clamped to scale * URDF effort limit
+  double contact_stiffness = 1e5;    ///< per point, N/m
+  double contact_damping = 250.0;    ///< per point, N s/m
+  double tangential_stiffness = 5e4; ///< per point, N/m (stick spring)
+  double tangential_damping = 150.0; ///< per point, N s/m
+  double friction_scale = 1.0;       ///< multiplies the scene's Coulomb coefficients
+  double fall_height = 0.4;          ///< base (root link) height below which the robot fell, m
+  Integrator integrator = Integrator::semi_explicit_euler;
+  double integrator_step = 5e-4;     ///< fixed step of semi_explicit_euler, s
+  double accuracy = 1e-9;            ///< runge_kutta_merson relative accuracy
+  bool gravity = true;
+  bool contact = true;               ///< false: no terrain forces at all (free-floating tests)
+};
+
+/// One robot point that can touch the terrain.
+struct ContactPoint {
+  std::string link;                  ///< URDF link the shape belongs to
+  int body = 0;                      ///< foothold::model body index
+  Eigen::Vector3d local = Eigen::Vector3d::Zero();   ///< in the link's frame, m
+  Eigen::Vector3d body_local = Eigen::Vector3d::Zero();   ///< in the body frame, m
+  double radius = 0.0;               ///< sphere radius, m (0: a point)
+  int foot = -1;                     ///< index in PlantOptions::feet, -1: not a sole point
+};
+
+/// What the last force evaluation found at one contact point.
+struct ContactSample {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();   ///< world, m (nearest point of a sphere)
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();    ///< terrain normal, world
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();      ///< on the robot, world, N
+  double distance = 1e9;             ///< signed, m (< 0: penetration)
+  bool sliding = false;
+};
+
+/// Contact wrench on one foot about its link frame origin, world axes.
+struct FootWrench {
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();
+  Eigen::Vector3d moment = Eigen::Vector3d::Zero();
+  bool in_contact = false;
+};
+
+/// Reads "joint angle" lines ('#' comments). Throws PlantError("file:line: ...").
+std::map<std::string, double> load_posture(const std::string& path);
+
+class PlantCore {
+ public:
+  /// `urdf_path`: the robot; its <collision> shapes are the contact geometry.
+  PlantCore(const std::string& urdf_path, const sim::Scene& scene, const PlantOptions& options);
+  ~PlantCore();
+  PlantCore(const PlantCore&) = delete;
+  PlantCore& operator=(const PlantCore&) = delete;
+
+  /// The model simulated: the URDF's, plus the rotor inertias when PlantOptions sets them.
+  const model::RobotModel& model() const { return *model_; }
+  int joint_count() const { return static_cast<int>(torque_.size()); }
+
+  /// Holds these joint torques (N m, model order, n = joint_count()) until the next call,
+  /// clamped to the effort limits. The caller checks finiteness and size.
+  void set_torques(const double* torque);
+  const std::vector<double>& applied_torques() const { return torque_; }
+  const std::vector<double>& effort_limits() const { return effort_limit_; }
+
+  /// Integrates to `time` (s, >= time()). Throws std::runtime_error when Simbody fails or the
+  /// simulation diverged (the message says which knob to turn).
+  void step_to(double time);
+  double time() const;
+
+  // ---- state at time() -------------------------------------------------------------------
+  Eigen::Vector3d base_position() const;                 ///< world, m
+  Eigen::Vector4d base_quaternion_wxyz() const;          ///< base -> world
+  Eigen::Vector3d base_linear_velocity() const;          ///< of the base origin, world, m/s
+  Eigen::Vector3d base_angular_velocity() const;         ///< world, rad/s
+  double joint_position(int joint) const;
+  double joint_velocity(int joint) const;
+  /// Kinetic + gravitational potential energy, J (contact springs excluded).
+  double mechanical_energy() const;
+  Eigen::Vector3d center_of_mass() const;
+
+  // ---- contact at time() (refreshed by step_to) ------------------------------------------
+  const std::vector<ContactPoint>& contact_points() const { return points_; }
+  const std::vector<ContactSample>& contact_samples() const { return samples_; }
+  const std::vector<FootWrench>& foot_wrenches() const { return wrenches_; }
+  const std::vector<std::string>& feet() const { return options_.feet; }
+  /// World origin of foot link `foot` (the wrench reference point).
+  Eigen::Vector3d foot_origin(int foot) const;
+
+  /// Fall verdict at time(): empty while standing, else e.g.
+  /// "fall: BODY at 0.31 m at t = 3.200 s" or "fall: RLEG_LINK3 touched the terrain at ...".
+  const char* fall_verdict();
+
+  /// The Simbody state at time() (for tests and benchmarks; read only).
+  const SimTK::State& state() const;
+
+ private:
+  class ContactForce;
+  void build_contact_points(const std::string& urdf_path);
+  void place_initially();
+  void evaluate_contacts_for_output();
+  void euler_step(double h);
+
+  PlantOptions options_;
+  std::unique_ptr<model::RobotModel> model_;
+  std::unique_ptr<model::SimbodyRobot> robot_;
+  sim::Terrain terrain_;
+  std::vector<double> torque_, effort_limit_, damping_;
+  std::vector<ContactPoint> points_;
+  std::vector<ContactSample> samples_;
+  std::vector<Eigen::Vector3d> anchors_;      // per point, world
+  std::vector<int> anchor_primitive_;         // terrain primitive of the anchor, -1: none
+  std::vector<FootWrench> wrenches_;
+  std::vector<std::pair<int, Eigen::Vector3d>> foot_frames_;   // body, link origin in the body
+  std::vector<int> joint_u_, joint_q_;        // Simbody indices of the joints
+  std::unique_ptr<SimTK::Integrator> integrator_;   // runge_kutta_merson only
+  struct Stepper;                                  // semi_explicit_euler work space
+  std::unique_ptr<Stepper> stepper_;
+  double time_ = 0.0;                              // s, semi_explicit_euler
+  char verdict_[160] = {};
+};
+
+}  // namespace foothold::plant

@@ -1,0 +1,203 @@
+// simbody_plant: a URDF humanoid simulated by Simbody on a terrain scene, torque controlled.
+//
+// Ports:   joint_command (in, JointCommand effort mode, delay 1: the command of the previous tick)
+//          robot_state   (out, RobotState: base pose and twist in world axes, joint q/qd/applied
+//                         tau in model order, per-foot contact wrench about the foot link origin
+//                         in world axes)
+//          contacts      (out, ContactSet: the robot points within `contact_report_margin` of
+//                         the terrain, with world/local position, normal, signed distance)
+// At tick k the plant applies the latest valid command, integrates from t(k-1) to t(k) and
+// publishes the state of t(k); tick 0 publishes the initial state. A command with NaN/Inf or
+// of the wrong size (or in position mode: this plant has no servo) is not applied: the last
+// valid one is held, counted, and reported with UpdateStatus::warning. A fall (base below
+// `fall_height`, or a non-foot shape touching the terrain) ends the run (stop_run) with the
+// verdict as message. The physics lives in PlantCore (plant_core.hpp), testable without DDS.
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include "foothold/plant/plant_core.hpp"
+#include "foothold/plugin.hpp"
+
+namespace foothold::components {
+
+class SimbodyPlant final : public Component {
+ public:
+  void declare(Declarations& d) override {
+    d.input(command_, "joint_command", {1, true});
+    d.output(state_, "robot_state");
+    d.output(contacts_, "contacts");
+    d.parameter("robot", robot_, "sim/robots/hrp2/hrp2.urdf", "URDF of the robot (relative: to the deployment root)");
+    d.parameter("scene", scene_, "sim/scenes/flat.xml", "terrain scene file (sim/scenes/README.md)");
+    d.parameter("posture", posture_, "sim/robots/hrp2/half_sitting.txt",
+                "initial joint angles file, 'joint angle' per line (empty: all zero)");
+    d.parameter("feet", feet_, "RLEG_LINK5 LLEG_LINK5", "foot links (their collision box is the sole)");
+    d.parameter("initial_base_xy", base_xy_, {0.0, 0.0}, "initial base x y, m", {-1e3, 1e3}, 2);
+    d.parameter("drop_height", options_.drop_height, 0.0,
+                "lowest sole point above the terrain at t = 0, m (0: feet exactly on it)", {0.0, 2.0});
+    d.parameter("joint_damping", options_.joint_damping, {0.0},
+                "viscous joint damping, N m s/rad (one value: all joints; or one per joint)", {0.0, 1e3});
+    d.parameter("rotor_inertia", options_.rotor_inertia, {0.0},
+                "reflected rotor inertia (armature) per joint, kg m^2 (one value: all joints)", {0.0, 100.0});
+    d.parameter("effort_limit_scale", options_.effort_limit_scale, 1.0,
+                "commands are clamped to this times the URDF effort limits", {0.0, 100.0});
+    d.parameter("contact_stiffness", options_.contact_stiffness, 1e5, "normal stiffness per contact point, N/m", {1.0, 1e8});
+    d.parameter("contact_damping", options_.contact_damping, 250.0, "normal damping per contact point, N s/m", {0.0, 1e6});
+    d.parameter("tangential_stiffness", options_.tangential_stiffness, 5e4,
+                "stick spring per contact point, N/m", {1.0, 1e8});
+    d.parameter("tangential_damping", options_.tangential_damping, 150.0,
+                "tangential damping per contact point, N s/m", {0.0, 1e6});
+    d.parameter("friction_scale", options_.friction_scale, 1.0, "multiplies the scene's friction coefficients", {0.0, 10.0});
+    d.parameter("fall_height", options_.fall_height, 0.4, "base height below which the robot fell, m", {-1e3, 1e3});
+    d.parameter("integrator", integrator_, "semi_explicit_euler",
+                "semi_explicit_euler (fixed step, allocation free) or runge_kutta_merson (error controlled)",
+                {"semi_explicit_euler", "runge_kutta_merson"});
+    d.parameter("integrator_step", options_.integrator_step, 5e-4, "semi_explicit_euler step, s", {1e-6, 1e-2});
+    d.parameter("accuracy", options_.accuracy, 1e-9, "runge_kutta_merson relative accuracy", {1e-14, 1e-1});
+    d.parameter("gravity", options_.gravity, true, "uniform gravity (0, 0, -9.81)");
+    d.parameter("contact_report_margin", report_margin_, 0.01,
+                "points closer than this to the terrain are published on `contacts`, m", {0.0, 10.0});
+  }
+
+  void configure(const ConfigureContext& context) override {
+    options_.feet.clear();
+    std::istringstream words(feet_);
+    for (std::string foot; words >> foot;) options_.feet.push_back(foot);
+    if (options_.feet.size() > 8) throw std::invalid_argument("parameter 'feet': at most 8 feet");
+    options_.integrator = integrator_ == "runge_kutta_merson" ? plant::Integrator::runge_kutta_merson
+                                                              : plant::Integrator::semi_explicit_euler;
+    options_.initial_base_xy = {base_xy_[0], base_xy_[1]};
+    options_.initial_joints.clear();
+    if (!posture_.empty()) options_.initial_joints = plant::load_posture(context.resolve_path(posture_));
+    const sim::Scene scene = sim::load_scene(context.resolve_path(scene_));
+    core_ = std::make_unique<plant::PlantCore>(context.resolve_path(robot_), scene, options_);
+    command_buffer_.assign(static_cast<std::size_t>(core_->joint_count()), 0.0);
+    rejected_commands_ = 0;
+  }
+
+  void activate() override {
+    const std::size_t feet = core_->feet().size();
+    state_.preallocate([feet](msg::RobotState& s) {
+      s.joint_position().reserve(msg::MAX_JOINTS);
+      s.joint_velocity().reserve(msg::MAX_JOINTS);
+      s.joint_effort().reserve(msg::MAX_JOINTS);
+      s.contact_wrenches().reserve(8);
+      s.contact_wrenches().resize(feet);   // the generated default constructor allocates
+    });
+    contacts_.preallocate([](msg::ContactSet& c) { c.points().reserve(32); });
+  }
+
+  UpdateStatus update(const Tick& tick) noexcept override {
+    UpdateStatus status = UpdateStatus::ok;
+    if (tick.index > 0) {
+      status = apply_command();
+      try {
+        core_->step_to(tick.time);
+      } catch (const std::exception& error) {
+        report("Simbody failed to integrate to t = %.6f s: %s", tick.time, error.what());
+        return UpdateStatus::error;
+      }
+    }
+    publish_state();
+    publish_contacts();
+    const char* verdict = core_->fall_verdict();
+    if (verdict[0] != '\0') {
+      report("%s", verdict);
+      return UpdateStatus::stop_run;
+    }
+    return status;
+  }
+
+  std::uint64_t rejected_commands() const { return rejected_commands_; }
+
+ private:
+  UpdateStatus apply_command() noexcept {
+    const msg::JointCommand* command = command_.get();
+    if (!command || !command_.fresh()) return UpdateStatus::ok;   // hold the last torques
+    const auto& effort = command->effort();
+    const char* why = nullptr;
+    if (command->mode() != msg::COMMAND_EFFORT) why = "position mode (this plant takes efforts)";
+    else if (effort.size() != command_buffer_.size()) why = "wrong size";
+    for (std::size_t i = 0; !why && i < effort.size(); ++i)
+      if (!std::isfinite(effort[i])) why = "NaN or Inf value";
+    if (why) {
+      ++rejected_commands_;
+      report("joint command of tick %llu rejected (%s, %zu values for %zu joints): holding the "
+             "last valid one; %llu rejected so far",
+             static_cast<unsigned long long>(command_.sample_tick()), why, effort.size(),
+             command_buffer_.size(), static_cast<unsigned long long>(rejected_commands_));
+      return UpdateStatus::warning;
+    }
+    core_->set_torques(effort.data());
+    return UpdateStatus::ok;
+  }
+
+  void publish_state() noexcept {
+    msg::RobotState& out = state_.sample();
+    const Eigen::Vector3d p = core_->base_position();
+    const Eigen::Vector4d quat = core_->base_quaternion_wxyz();
+    const Eigen::Vector3d v = core_->base_linear_velocity(), w = core_->base_angular_velocity();
+    out.base_pose().position() = {p.x(), p.y(), p.z()};
+    out.base_pose().orientation() = {quat[0], quat[1], quat[2], quat[3]};
+    out.base_linear_velocity() = {v.x(), v.y(), v.z()};
+    out.base_angular_velocity() = {w.x(), w.y(), w.z()};
+    const auto n = static_cast<std::size_t>(core_->joint_count());
+    out.joint_position().resize(n);
+    out.joint_velocity().resize(n);
+    out.joint_effort().resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      out.joint_position()[i] = core_->joint_position(static_cast<int>(i));
+      out.joint_velocity()[i] = core_->joint_velocity(static_cast<int>(i));
+      out.joint_effort()[i] = core_->applied_torques()[i];
+    }
+    const auto& wrenches = core_->foot_wrenches();
+    out.contact_wrenches().resize(wrenches.size());
+    for (std::size_t f = 0; f < wrenches.size(); ++f) {
+      msg::EndEffectorWrench& e = out.contact_wrenches()[f];
+      e.frame() = core_->feet()[f].c_str();
+      e.measured().force() = {wrenches[f].force.x(), wrenches[f].force.y(), wrenches[f].force.z()};
+      e.measured().moment() = {wrenches[f].moment.x(), wrenches[f].moment.y(), wrenches[f].moment.z()};
+      e.in_contact(wrenches[f].in_contact);
+    }
+    state_.publish();
+  }
+
+  void publish_contacts() noexcept {
+    msg::ContactSet& out = contacts_.sample();
+    out.points().clear();
+    const auto& points = core_->contact_points();
+    const auto& samples = core_->contact_samples();
+    for (std::size_t i = 0; i < points.size() && out.points().size() < 32; ++i) {
+      if (samples[i].distance >= report_margin_) continue;
+      // Copy a blank: the generated default constructor registers the type (allocates), the
+      // copy constructor does not.
+      out.points().push_back(blank_point_);
+      msg::ContactPoint& c = out.points().back();
+      c.body() = points[i].link.c_str();
+      c.position_local() = {points[i].local.x(), points[i].local.y(), points[i].local.z()};
+      c.position_world() = {samples[i].position.x(), samples[i].position.y(), samples[i].position.z()};
+      c.normal_world() = {samples[i].normal.x(), samples[i].normal.y(), samples[i].normal.z()};
+      c.distance(samples[i].distance);
+    }
+    contacts_.publish();
+  }
+
+  InputPort<msg::JointCommand> command_;
+  OutputPort<msg::RobotState> state_;
+  OutputPort<msg::ContactSet> contacts_;
+  msg::ContactPoint blank_point_;
+  std::string robot_, scene_, posture_, feet_, integrator_;
+  std::vector<double> base_xy_;
+  double report_margin_ = 0.01;
+  plant::PlantOptions options_;
+  std::unique_ptr<plant::PlantCore> core_;
+  std::vector<double> command_buffer_;
+  std::uint64_t rejected_commands_ = 0;
+};
+
+}  // namespace foothold::components
+
+FOOTHOLD_PLUGIN(foothold::components::SimbodyPlant, "simbody_plant",
+                "URDF humanoid on a terrain scene in Simbody: joint_command (effort) -> robot_state, contacts")

@@ -1,0 +1,519 @@
+#include "foothold/plant/plant_core.hpp"
+
+#include <Simbody.h>
+#include <tinyxml2.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "foothold/model/robot_model.hpp"
+#include "foothold/model/simbody_model.hpp"
+
+namespace foothold::plant {
+
+struct PlantCore::Stepper {
+  SimTK::Vector u, q, qdot;                     // next u and q, N(q) u
+  std::vector<std::pair<int, int>> u_owner;     // Simbody u index -> (body, which)
+  std::vector<std::pair<int, int>> q_owner;     // Simbody q index -> (body, which)
+  int base_quaternion = 0;
+};
+
+namespace {
+
+SimTK::Vec3 to_simbody(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+Eigen::Vector3d to_eigen(const SimTK::Vec3& v) { return {v[0], v[1], v[2]}; }
+
+Eigen::Vector3d to_eigen(const urdf::Vector3& v) { return {v.x, v.y, v.z}; }
+Eigen::Matrix3d to_eigen(const urdf::Rotation& r) {
+  return Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw PlantError(path + ": cannot open the robot description");
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::vector<double> per_joint(const std::vector<double>& values, std::size_t joints, const char* name) {
+  if (values.size() == 1) return std::vector<double>(joints, values[0]);
+  if (values.size() == joints) return values;
+  throw PlantError(std::string(name) + " has " + std::to_string(values.size()) +
+                   " values; expected 1 or " + std::to_string(joints) + " (one per joint)");
+}
+
+Eigen::Vector3d parse_vector(const char* text, const Eigen::Vector3d& fallback) {
+  if (!text) return fallback;
+  Eigen::Vector3d v;
+  std::istringstream in(text);
+  in >> v.x() >> v.y() >> v.z();
+  return in ? v : fallback;
+}
+
+/// The URDF text with each joint's rotor inertia added to its child link as a massless disk
+/// about the joint axis, through the link origin (a pure rotational inertia: where it sits
+/// does not matter). Joint order of `reference`.
+std::string with_rotor_inertia(const std::string& urdf_path, const std::string& xml,
+                               const model::RobotModel& reference, const std::vector<double>& rotor) {
+  tinyxml2::XMLDocument document;
+  if (document.Parse(xml.c_str(), xml.size()) != tinyxml2::XML_SUCCESS)
+    throw PlantError(urdf_path + ": " + document.ErrorStr());
+  tinyxml2::XMLElement* robot = document.RootElement();
+  auto find = [robot](const char* kind, const std::string& name) {
+    for (auto* e = robot->FirstChildElement(kind); e; e = e->NextSiblingElement(kind))
+      if (e->Attribute("name") && name == e->Attribute("name")) return e;
+    return static_cast<tinyxml2::XMLElement*>(nullptr);
+  };
+  for (std::size_t j = 0; j < rotor.size(); ++j) {
+    if (rotor[j] <= 0.0) continue;
+    const std::string& name = reference.joints()[j].name;
+    tinyxml2::XMLElement* joint = find("joint", name);
+    tinyxml2::XMLElement* child = joint ? joint->FirstChildElement("child") : nullptr;
+    tinyxml2::XMLElement* link = child && child->Attribute("link") ? find("link", child->Attribute("link")) : nullptr;
+    tinyxml2::XMLElement* inertial = link ? link->FirstChildElement("inertial") : nullptr;
+    tinyxml2::XMLElement* inertia = inertial ? inertial->FirstChildElement("inertia") : nullptr;
+    if (!inertia)
+      throw PlantError(urdf_path + ": rotor inertia of joint '" + name +
+                       "' needs an <inertial><inertia> on its child link");
+    const tinyxml2::XMLElement* axis_element = joint->FirstChildElement("axis");
+    const Eigen::Vector3d axis =
+        parse_vector(axis_element ? axis_element->Attribute("xyz") : nullptr, Eigen::Vector3d::UnitX()).normalized();
+    const tinyxml2::XMLElement* origin = inertial->FirstChildElement("origin");
+    const Eigen::Vector3d rpy = parse_vector(origin ? origin->Attribute("rpy") : nullptr, Eigen::Vector3d::Zero());
+    const Eigen::Matrix3d R = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX())).toRotationMatrix();
+    // Disk: I along the axis, I/2 across (positive definite, triangle inequality holds).
+    const Eigen::Matrix3d disk_link = rotor[j] / 2 * (Eigen::Matrix3d::Identity() + axis * axis.transpose());
+    const Eigen::Matrix3d disk = R.transpose() * disk_link * R;   // in the inertial frame
+    const char* names[3][3] = {{"ixx", "ixy", "ixz"}, {"ixy", "iyy", "iyz"}, {"ixz", "iyz", "izz"}};
+    for (int r = 0; r < 3; ++r)
+      for (int c = r; c < 3; ++c)
+        inertia->SetAttribute(names[r][c], inertia->DoubleAttribute(names[r][c], 0.0) + disk(r, c));
+  }
+  tinyxml2::XMLPrinter printer;
+  document.Print(&printer);
+  return printer.CStr();
+}
+
+}  // namespace
+
+std::map<std::string, double> load_posture(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw PlantError(path + ":0: cannot open the posture file");
+  std::map<std::string, double> posture;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    line = line.substr(0, line.find('#'));
+    std::istringstream words(line);
+    std::string joint, angle_text, extra;
+    if (!(words >> joint)) continue;
+    if (!(words >> angle_text) || (words >> extra))
+      throw PlantError(path + ":" + std::to_string(number) +
+                       ": expected \"joint_name angle_rad\", got \"" + line + "\"");
+    char* end = nullptr;
+    const double angle = std::strtod(angle_text.c_str(), &end);
+    if (*end != '\0' || !std::isfinite(angle))
+      throw PlantError(path + ":" + std::to_string(number) + ": angle \"" + angle_text +
+                       "\" of joint '" + joint + "' is not a finite number");
+    if (!posture.emplace(joint, angle).second)
+      throw PlantError(path + ":" + std::to_string(number) + ": joint '" + joint +
+                       "' is listed twice");
+  }
+  return posture;
+}
+
+// Joint torques + damping + penalty contact, evaluated at every realize(Dynamics). Writes the
+// per-point results into the plant's preallocated buffers (the Custom force API is const;
+// the plant owns the buffers and reads them only between evaluations).
+class PlantCore::ContactForce final : public SimTK::Force::Custom::Implementation {
+ public:
+  explicit ContactForce(PlantCore& plant) : plant_(plant) {}
+
+  void calcForce(const SimTK::State& state, SimTK::Vector_<SimTK::SpatialVec>& body_forces,
+                 SimTK::Vector_<SimTK::Vec3>&, SimTK::Vector& mobility_forces) const override {
+    PlantCore& p = plant_;
+    const SimTK::Vector& u = state.getU();
+    for (std::size_t j = 0; j < p.torque_.size(); ++j) {
+      const int index = p.joint_u_[j];
+      mobility_forces[index] += p.torque_[j] - p.damping_[j] * u[index];
+    }
+    const auto& bodies = p.robot_->mobilizedBodies();
+    const PlantOptions& o = p.options_;
+    for (std::size_t i = 0; i < p.points_.size(); ++i) {
+      const ContactPoint& point = p.points_[i];
+      ContactSample& sample = p.samples_[i];
+      const SimTK::MobilizedBody& body = bodies[static_cast<std::size_t>(point.body)];
+      const SimTK::Vec3 station = to_simbody(point.body_local);
+      const Eigen::Vector3d centre = to_eigen(body.findStationLocationInGround(state, station));
+      const sim::TerrainQuery terrain = p.terrain_.query(centre);
+      sample.distance = terrain.distance - point.radius;
+      sample.normal = terrain.normal;
+      sample.position = centre - point.radius * terrain.normal;
+      sample.force.setZero();
+      sample.sliding = false;
+      if (!o.contact || sample.distance >= 0.0) {
+        p.anchor_primitive_[i] = -1;   // released: the next touch anchors afresh
+        continue;
+      }
+
+      const Eigen::Vector3d& n = terrain.normal;
+      const Eigen::Vector3d velocity = to_eigen(body.findStationVelocityInGround(state, station));
+      const double normal_speed = velocity.dot(n);
+      const double fn =
+          std::max(0.0, -o.contact_stiffness * sample.distance - o.contact_damping * normal_speed);
+      // A new contact (or one that moved to another primitive) anchors where it touches.
+      const bool anchored = p.anchor_primitive_[i] == terrain.primitive;
+      const Eigen::Vector3d anchor = anchored ? p.anchors_[i] : sample.position;
+      Eigen::Vector3d stretch = sample.position - anchor;
+      stretch -= n * stretch.dot(n);
+      const Eigen::Vector3d tangential_velocity = velocity - n * normal_speed;
+      Eigen::Vector3d ft = -o.tangential_stiffness * stretch - o.tangential_damping * tangential_velocity;
+      const double limit = o.friction_scale * terrain.friction * fn;
+      const double magnitude = ft.norm();
+      Eigen::Vector3d next_anchor = anchor;
+      if (magnitude > limit) {
+        // Slip: Coulomb force along the trial force; drag the anchor so that the spring alone
+        // would give it (the next stick starts from there, without a jump).
+        ft *= magnitude > 0 ? limit / magnitude : 0.0;
+        next_anchor = sample.position + ft / o.tangential_stiffness;
+        sample.sliding = true;
+      }
+      // The anchor advances with the force evaluations. Semi-explicit Euler evaluates once per
+      // step, at the state it steps from, so this is the stick-slip state update; a repeated
+      // evaluation at the same state is harmless (an anchor that slipped is left at the
+      // Coulomb limit, and stays there).
+      p.anchors_[i] = next_anchor;
+      p.anchor_primitive_[i] = terrain.primitive;
+      sample.force = fn * n + ft;
+      body.applyForceToBodyPoint(state, station, to_simbody(sample.force), body_forces);
+    }
+  }
+
+  SimTK::Real calcPotentialEnergy(const SimTK::State&) const override { return 0; }
+
+ private:
+  PlantCore& plant_;
+};
+
+PlantCore::PlantCore(const std::string& urdf_path, const sim::Scene& scene,
+                     const PlantOptions& options)
+    : options_(options),
+      model_(std::make_unique<model::RobotModel>(model::RobotModel::fromUrdfFile(urdf_path))),
+      terrain_(scene) {
+  const std::vector<double> rotor = per_joint(options_.rotor_inertia, model_->joints().size(), "rotor_inertia");
+  if (std::any_of(rotor.begin(), rotor.end(), [](double i) { return i > 0.0; }))
+    model_ = std::make_unique<model::RobotModel>(model::RobotModel::fromUrdfString(
+        with_rotor_inertia(urdf_path, read_text(urdf_path), *model_, rotor), urdf_path));
+  robot_ = model::make_simbody_robot(*model_);
+  if (!(options_.integrator_step > 0.0 && options_.integrator_step <= 0.01))
+    throw PlantError("integrator_step " + std::to_string(options_.integrator_step) +
+                     " s out of range; expected (0, 0.01]");
+  const auto& joints = model_->joints();
+  torque_.assign(joints.size(), 0.0);
+  for (const auto& joint : joints)
+    effort_limit_.push_back(joint.effort_limit * options_.effort_limit_scale);
+  damping_ = per_joint(options_.joint_damping, joints.size(), "joint_damping");
+  build_contact_points(urdf_path);
+
+  SimTK::Force::Custom(robot_->forces(), new ContactForce(*this));
+  SimTK::MultibodySystem& system = robot_->system();
+  system.realizeTopology();
+  SimTK::State& state = robot_->state();
+  state = system.getDefaultState();
+  if (!options_.gravity) robot_->forces().setForceIsDisabled(state, SimTK::ForceIndex(0), true);
+  system.realizeModel(state);
+  const auto& bodies = robot_->mobilizedBodies();
+  for (const auto& joint : joints) {
+    joint_u_.push_back(bodies[static_cast<std::size_t>(joint.body)].getFirstUIndex(state));
+    joint_q_.push_back(bodies[static_cast<std::size_t>(joint.body)].getFirstQIndex(state));
+  }
+  place_initially();
+
+  if (options_.integrator == Integrator::runge_kutta_merson) {
+    integrator_ = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(system);
+    integrator_->setAccuracy(options_.accuracy);
+    integrator_->setAllowInterpolation(false);   // land exactly on every tick
+    integrator_->setProjectEveryStep(false);
+    integrator_->initialize(state);
+  } else {
+    stepper_ = std::make_unique<Stepper>();
+    stepper_->u.resize(state.getNU());
+    stepper_->q.resize(state.getNQ());
+    stepper_->qdot.resize(state.getNQ());
+    stepper_->u_owner.resize(static_cast<std::size_t>(state.getNU()));
+    stepper_->q_owner.resize(static_cast<std::size_t>(state.getNQ()));
+    for (std::size_t b = 0; b < bodies.size(); ++b) {
+      for (int k = 0; k < bodies[b].getNumU(state); ++k)
+        stepper_->u_owner[static_cast<std::size_t>(bodies[b].getFirstUIndex(state) + k)] = {static_cast<int>(b), k};
+      for (int k = 0; k < bodies[b].getNumQ(state); ++k)
+        stepper_->q_owner[static_cast<std::size_t>(bodies[b].getFirstQIndex(state) + k)] = {static_cast<int>(b), k};
+    }
+    stepper_->base_quaternion = bodies[0].getFirstQIndex(state);   // Free: q = (w x y z, p)
+  }
+  evaluate_contacts_for_output();
+}
+
+PlantCore::~PlantCore() = default;
+
+void PlantCore::build_contact_points(const std::string& urdf_path) {
+  const urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDFFile(urdf_path);
+  if (!urdf) throw PlantError(urdf_path + ": urdfdom cannot read the collision shapes");
+  auto add = [this](const std::string& link, const Eigen::Vector3d& local, double radius, int foot) {
+    const model::Frame& frame = model_->frames()[static_cast<std::size_t>(model_->frameIndex(link))];
+    ContactPoint point;
+    point.link = link;
+    point.body = frame.body;
+    point.local = local;
+    point.body_local = frame.placement.act(local);
+    point.radius = radius;
+    point.foot = foot;
+    points_.push_back(point);
+  };
+  for (std::size_t foot = 0; foot < options_.feet.size(); ++foot) {
+    const std::string& name = options_.feet[foot];
+    const urdf::LinkConstSharedPtr link = urdf->getLink(name);
+    if (!link)
+      throw PlantError(urdf_path + ": foot link '" + name + "' is not a link of the robot");
+    const urdf::Box* sole = nullptr;
+    urdf::Pose pose;
+    for (const auto& collision : link->collision_array) {
+      if (collision && collision->geometry && collision->geometry->type == urdf::Geometry::BOX) {
+        sole = static_cast<const urdf::Box*>(collision->geometry.get());
+        pose = collision->origin;
+        break;
+      }
+    }
+    if (!sole)
+      throw PlantError(urdf_path + ": foot link '" + name + "' has no <collision> box (the sole)");
+    const Eigen::Matrix3d R = to_eigen(pose.rotation);
+    const Eigen::Vector3d c = to_eigen(pose.position);
+    const model::Frame& frame = model_->frames()[static_cast<std::size_t>(model_->frameIndex(name))];
+    foot_frames_.emplace_back(frame.body, frame.placement.translation);
+    const double hx = sole->dim.x / 2, hy = sole->dim.y / 2, hz = sole->dim.z / 2;
+    // Bottom face: 4 corners and the mid-points of the long (x) edges.
+    for (double x : {hx, 0.0, -hx})
+      for (double y : {-hy, hy}) add(name, c + R * Eigen::Vector3d(x, y, -hz), 0.0, static_cast<int>(foot));
+  }
+  std::vector<urdf::LinkSharedPtr> links;
+  urdf->getLinks(links);
+  std::sort(links.begin(), links.end(), [](const auto& a, const auto& b) { return a->name < b->name; });
+  for (const auto& link : links) {
+    if (std::find(options_.feet.begin(), options_.feet.end(), link->name) != options_.feet.end()) continue;
+    for (const auto& collision : link->collision_array) {
+      if (!collision || !collision->geometry) continue;
+      const Eigen::Matrix3d R = to_eigen(collision->origin.rotation);
+      const Eigen::Vector3d c = to_eigen(collision->origin.position);
+      const urdf::Geometry& g = *collision->geometry;
+      if (g.type == urdf::Geometry::SPHERE) {
+        add(link->name, c, static_cast<const urdf::Sphere&>(g).radius, -1);
+      } else if (g.type == urdf::Geometry::BOX) {
+        const auto& d = static_cast<const urdf::Box&>(g).dim;
+        for (double x : {-d.x / 2, d.x / 2})
+          for (double y : {-d.y / 2, d.y / 2})
+            for (double z : {-d.z / 2, d.z / 2}) add(link->name, c + R * Eigen::Vector3d(x, y, z), 0.0, -1);
+      } else if (g.type == urdf::Geometry::CYLINDER) {
+        const auto& cyl = static_cast<const urdf::Cylinder&>(g);   // end-cap centres, as spheres
+        for (double z : {-cyl.length / 2, cyl.length / 2})
+          add(link->name, c + R * Eigen::Vector3d(0, 0, z), cyl.radius, -1);
+      }
+      // Meshes are not contact geometry here.
+    }
+  }
+  samples_.assign(points_.size(), ContactSample{});
+  anchors_.assign(points_.size(), Eigen::Vector3d::Zero());
+  anchor_primitive_.assign(points_.size(), -1);
+  wrenches_.assign(options_.feet.size(), FootWrench{});
+}
+
+void PlantCore::place_initially() {
+  const auto& joints = model_->joints();
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(model_->nq());
+  const Eigen::Quaterniond yaw(Eigen::AngleAxisd(options_.initial_base_yaw, Eigen::Vector3d::UnitZ()));
+  q.segment<4>(3) = yaw.coeffs();   // (x, y, z, w)
+  q.head<2>() = options_.initial_base_xy;
+  q[2] = 10.0;   // measure from above the terrain, so that boxes are seen from their top
+  for (const auto& [name, angle] : options_.initial_joints) {
+    const auto it = std::find_if(joints.begin(), joints.end(), [&](const auto& j) { return j.name == name; });
+    if (it == joints.end()) throw PlantError("initial posture: '" + name + "' is not a joint of the robot");
+    if (angle < it->lower_position - 1e-9 || angle > it->upper_position + 1e-9)
+      throw PlantError("initial posture: joint '" + name + "' at " + std::to_string(angle) +
+                       " rad is outside its limits [" + std::to_string(it->lower_position) + ", " +
+                       std::to_string(it->upper_position) + "]");
+    q[7 + (it - joints.begin())] = angle;
+  }
+  const Eigen::VectorXd v = Eigen::VectorXd::Zero(model_->nv());
+  robot_->setState(q, v);
+  // Lift (or lower) the robot so that its lowest sole point is drop_height above the terrain.
+  double lowest = std::numeric_limits<double>::infinity();
+  const auto& bodies = robot_->mobilizedBodies();
+  for (const auto& point : points_) {
+    if (point.foot < 0) continue;
+    const Eigen::Vector3d p = to_eigen(bodies[static_cast<std::size_t>(point.body)].findStationLocationInGround(
+        robot_->state(), to_simbody(point.body_local)));
+    const double d = terrain_.query(p).distance;
+    lowest = std::min(lowest, d);
+  }
+  if (std::isfinite(lowest) && lowest < 1e8) {
+    q[2] += options_.drop_height - lowest;
+  } else {
+    q[2] += 1.0 + options_.drop_height;   // no terrain under the feet: start 1 m up
+  }
+  robot_->setState(q, v);
+}
+
+void PlantCore::set_torques(const double* torque) {
+  for (std::size_t j = 0; j < torque_.size(); ++j)
+    torque_[j] = std::clamp(torque[j], -effort_limit_[j], effort_limit_[j]);
+  // The forces changed without the state changing: Simbody must not reuse them.
+  if (integrator_) {
+    integrator_->reinitialize(SimTK::Stage::Dynamics, false);
+  } else {
+    // Rewriting one u (with its own value) through Simbody's compiled setter invalidates the
+    // Velocity stage and everything above it, forces included (see euler_step on why not
+    // State's inline invalidation).
+    const SimTK::MobilizedBody& body = robot_->mobilizedBodies()[1];
+    body.setOneU(robot_->state(), 0, body.getOneU(robot_->state(), 0));
+  }
+}
+
+const SimTK::State& PlantCore::state() const {
+  return integrator_ ? integrator_->getState() : robot_->state();
+}
+
+double PlantCore::time() const { return integrator_ ? integrator_->getTime() : time_; }
+
+void PlantCore::euler_step(double h) {
+  // Semi-explicit (symplectic) Euler: u1 = u0 + h udot(q0, u0), q1 = q0 + h N(q0) u1.
+  // The new values go into the state through MobilizedBody::setOneU/setOneQ, compiled inside
+  // Simbody: Debian's Simbody 3.7 header-inline State mutators (updU/updQ/setTime) crash
+  // against the shipped library when the caller is compiled with NDEBUG (foothold::simbody
+  // now undefines it; the compiled setters are safe either way). The Simbody state's own time
+  // stays 0 (nothing here depends on time); the plant keeps the time.
+  const SimTK::MultibodySystem& system = robot_->system();
+  const SimTK::State& s = robot_->state();
+  Stepper& k = *stepper_;
+  system.realize(s, SimTK::Stage::Acceleration);
+  const SimTK::Vector& u0 = s.getU();
+  const SimTK::Vector& udot = s.getUDot();
+  for (int i = 0; i < k.u.size(); ++i) k.u[i] = u0[i] + h * udot[i];
+  robot_->matter().multiplyByN(s, false, k.u, k.qdot);   // Position stage still valid
+  const SimTK::Vector& q0 = s.getQ();
+  for (int i = 0; i < k.q.size(); ++i) k.q[i] = q0[i] + h * k.qdot[i];
+  double norm = 0;
+  for (int i = 0; i < 4; ++i) norm += k.q[k.base_quaternion + i] * k.q[k.base_quaternion + i];
+  norm = std::sqrt(norm);
+  for (int i = 0; i < 4; ++i) k.q[k.base_quaternion + i] /= norm;
+  SimTK::State& out = robot_->state();
+  const auto& bodies = robot_->mobilizedBodies();
+  for (int i = 0; i < k.u.size(); ++i) {
+    const auto& [body, which] = k.u_owner[static_cast<std::size_t>(i)];
+    bodies[static_cast<std::size_t>(body)].setOneU(out, which, k.u[i]);
+  }
+  for (int i = 0; i < k.q.size(); ++i) {
+    const auto& [body, which] = k.q_owner[static_cast<std::size_t>(i)];
+    bodies[static_cast<std::size_t>(body)].setOneQ(out, which, k.q[i]);
+  }
+}
+
+void PlantCore::step_to(double t) {
+  const double start = time();
+  if (t <= start) return;
+  if (integrator_) {
+    // stepTo returns at every noteworthy point (start, reinitialisation): go on until t is
+    // reached exactly (interpolation is off, so the last step lands on t).
+    for (int calls = 0; integrator_->getTime() < t && calls < 100000; ++calls) integrator_->stepTo(t);
+  } else {
+    // Equal steps no longer than integrator_step that land exactly on t.
+    const int steps = std::max(1, static_cast<int>(std::ceil((t - start) / options_.integrator_step - 1e-9)));
+    const double h = (t - start) / steps;
+    for (int k = 0; k < steps; ++k) euler_step(h);
+    time_ = t;
+  }
+  evaluate_contacts_for_output();
+  // An explicit step that is too long for the stiffest mode (a light link with strong
+  // damping, stiff contact) blows up within a few ticks: say so instead of publishing it.
+  const Eigen::Vector3d p = base_position();
+  if (!p.allFinite() || p.norm() > 1e4)
+    throw std::runtime_error("the simulation diverged (base at " + std::to_string(p.z()) +
+                             " m): integrator_step too long for the stiffness or damping; "
+                             "lower it, or raise rotor_inertia on light joints");
+}
+
+void PlantCore::evaluate_contacts_for_output() {
+  // Contact forces at the state reached (what a sensor would read now).
+  robot_->system().realize(state(), SimTK::Stage::Dynamics);
+  for (std::size_t f = 0; f < wrenches_.size(); ++f) {
+    wrenches_[f] = FootWrench{};
+    const Eigen::Vector3d origin = foot_origin(static_cast<int>(f));
+    for (std::size_t i = 0; i < points_.size(); ++i) {
+      if (points_[i].foot != static_cast<int>(f)) continue;
+      const ContactSample& s = samples_[i];
+      wrenches_[f].force += s.force;
+      wrenches_[f].moment += (s.position - origin).cross(s.force);
+      wrenches_[f].in_contact = wrenches_[f].in_contact || s.distance < 0.0;
+    }
+  }
+}
+
+Eigen::Vector3d PlantCore::foot_origin(int foot) const {
+  const auto& [body, origin] = foot_frames_[static_cast<std::size_t>(foot)];
+  return to_eigen(robot_->mobilizedBodies()[static_cast<std::size_t>(body)].findStationLocationInGround(
+      state(), to_simbody(origin)));
+}
+
+Eigen::Vector3d PlantCore::base_position() const {
+  return to_eigen(robot_->mobilizedBodies()[0].getBodyTransform(state()).p());
+}
+
+Eigen::Vector4d PlantCore::base_quaternion_wxyz() const {
+  const SimTK::Quaternion quat =
+      robot_->mobilizedBodies()[0].getBodyTransform(state()).R().convertRotationToQuaternion();
+  return {quat[0], quat[1], quat[2], quat[3]};
+}
+
+Eigen::Vector3d PlantCore::base_linear_velocity() const {
+  return to_eigen(robot_->mobilizedBodies()[0].getBodyVelocity(state())[1]);
+}
+
+Eigen::Vector3d PlantCore::base_angular_velocity() const {
+  return to_eigen(robot_->mobilizedBodies()[0].getBodyVelocity(state())[0]);
+}
+
+double PlantCore::joint_position(int joint) const { return state().getQ()[joint_q_[static_cast<std::size_t>(joint)]]; }
+double PlantCore::joint_velocity(int joint) const { return state().getU()[joint_u_[static_cast<std::size_t>(joint)]]; }
+
+double PlantCore::mechanical_energy() const {
+  robot_->system().realize(state(), SimTK::Stage::Dynamics);
+  return robot_->system().calcEnergy(state());
+}
+
+Eigen::Vector3d PlantCore::center_of_mass() const {
+  return to_eigen(robot_->matter().calcSystemMassCenterLocationInGround(state()));
+}
+
+const char* PlantCore::fall_verdict() {
+  verdict_[0] = '\0';
+  const double height = base_position().z();
+  if (height < options_.fall_height) {
+    std::snprintf(verdict_, sizeof verdict_, "fall: %s at %.2f m at t = %.3f s (fall_height %.2f m)",
+                  model_->bodies()[0].name.c_str(), height, time(), options_.fall_height);
+    return verdict_;
+  }
+  for (std::size_t i = 0; i < points_.size(); ++i) {
+    if (points_[i].foot >= 0 || samples_[i].distance >= 0.0) continue;
+    std::snprintf(verdict_, sizeof verdict_,
+                  "fall: %s touched the terrain at t = %.3f s (%s at %.2f m)",
+                  points_[i].link.c_str(), time(), model_->bodies()[0].name.c_str(), height);
+    return verdict_;
+  }
+  return verdict_;
+}
+
+}  // namespace foothold::plant

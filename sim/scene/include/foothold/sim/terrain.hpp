@@ -1,0 +1,50 @@
+// Point-versus-terrain queries for penalty contact: signed distance, normal and friction of
+// the terrain primitive nearest to (or deepest under) a point. No allocation once built.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "foothold/sim/scene.hpp"
+
+namespace foothold::sim {
+
+struct TerrainQuery {
+  double distance = 1e9;                 ///< signed, m (< 0: the point is inside the terrain)
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();   ///< unit, world, out of the terrain
+  double friction = 0.8;
+  int primitive = -1;                    ///< -1: none, 0: ground plane, 1 + i: box i
+};
+
+class Terrain {
+ public:
+  explicit Terrain(const Scene& scene);
+  /// The primitive with the smallest signed distance to `point` (world, m).
+  TerrainQuery query(const Eigen::Vector3d& point) const;
+  /// Height of the highest terrain surface below (x, y), for placing things (m); the ground
+  /// height, or -inf when there is nothing under the point.
+  double height_below(double x, double y, double from_z) const;
+
+ private:
+  struct Box {
+    Eigen::Matrix3d rotation;            // box -> world
+    Eigen::Vector3d centre;
+    Eigen::Vector3d half;
+    double friction;
+  };
+  bool has_ground_;
+  double ground_height_;
+  double ground_friction_;
+  std::vector<Box> boxes_;
+};
+
+/// Signed distance of a point to a box given in box coordinates (half extents `half`), with
+/// the outward unit normal (box axes): inside, the nearest face that does not look down
+/// (`up`: world z in box axes; faces with normal . up < -0.7 are skipped, so a point sunk
+/// deep into a thin obstacle is pushed out of its top, not through its bottom); outside,
+/// towards the point.
+double box_signed_distance(const Eigen::Vector3d& point_in_box, const Eigen::Vector3d& half,
+                           Eigen::Vector3d* normal_in_box,
+                           const Eigen::Vector3d& up = Eigen::Vector3d::UnitZ());
+
+}  // namespace foothold::sim

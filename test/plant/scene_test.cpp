@@ -1,0 +1,141 @@
+// Scene files: the shipped scenes load; malformed ones are rejected with file:line.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "foothold/sim/scene.hpp"
+#include "foothold/sim/terrain.hpp"
+
+using foothold::sim::parse_scene;
+using foothold::sim::SceneError;
+
+namespace {
+std::string source(const std::string& relative) { return std::string(FOOTHOLD_SOURCE_DIR) + "/" + relative; }
+
+/// The message of the SceneError thrown by parsing `xml`, or "" when none is thrown.
+std::string error_of(const std::string& xml) {
+  try {
+    parse_scene(xml, "bad.xml");
+  } catch (const SceneError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(Scene, ShippedScenesLoad) {
+  const auto flat = foothold::sim::load_scene(source("sim/scenes/flat.xml"));
+  EXPECT_TRUE(flat.has_ground);
+  EXPECT_EQ(flat.boxes.size(), 0u);
+  const auto rough = foothold::sim::load_scene(source("sim/scenes/random_obstacles.xml"));
+  ASSERT_EQ(rough.boxes.size(), 12u);
+  for (const auto& box : rough.boxes) {
+    // Lower than a 5 cm step, resting on the ground, inside the corridor ahead of the robot.
+    EXPECT_LT(box.size.z(), 0.05) << box.name;
+    EXPECT_NEAR(box.position.z(), box.size.z() / 2, 1e-12) << box.name;
+    EXPECT_GT(box.position.x(), 0.3);
+    EXPECT_LT(box.position.x(), 2.3);
+    EXPECT_LT(std::abs(box.position.y()), 0.3);
+  }
+}
+
+TEST(Scene, RandomObstaclesAreReproducibleFromTheSeed) {
+  const std::string xml =
+      "<scene><ground/><random_obstacles count='5' area='0 0 1 1' footprint='0.1 0.2' "
+      "height='0.01 0.02' seed='%'/></scene>";
+  auto with_seed = [&](const std::string& seed) {
+    std::string text = xml;
+    text.replace(text.find('%'), 1, seed);
+    return parse_scene(text, "seeded.xml");
+  };
+  const auto a = with_seed("7"), b = with_seed("7"), c = with_seed("8");
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(a.boxes[i].position, b.boxes[i].position);
+    EXPECT_EQ(a.boxes[i].size, b.boxes[i].size);
+  }
+  EXPECT_NE(a.boxes[0].position, c.boxes[0].position);
+}
+
+TEST(Scene, BoxesRampsAndOrientations) {
+  const auto scene = parse_scene(
+      "<scene name='s'>\n<ground height='0.1' friction='0.5'/>\n"
+      "<box name='b' position='1 0 0.05' size='0.2 0.2 0.1' quaternion='2 0 0 0'/>\n"
+      "<ramp name='r' start='2 0 0.1' length='1' width='1' slope='0.2' thickness='0.05'/>\n</scene>",
+      "s.xml");
+  EXPECT_DOUBLE_EQ(scene.ground_height, 0.1);
+  EXPECT_DOUBLE_EQ(scene.ground_friction, 0.5);
+  ASSERT_EQ(scene.boxes.size(), 2u);
+  EXPECT_NEAR(scene.boxes[0].orientation.w(), 1.0, 1e-12);
+  EXPECT_EQ(scene.boxes[1].line, 4);
+  // The ramp's top face starts at `start` and rises by sin(slope) per metre of slope.
+  foothold::sim::Terrain terrain(scene);
+  const double x = 2.0 + 0.5 * std::cos(0.2);
+  const auto q = terrain.query({x, 0.0, 0.1 + 0.5 * std::sin(0.2) + 0.001});
+  EXPECT_EQ(q.primitive, 2);
+  EXPECT_NEAR(q.distance, 0.001 * std::cos(0.2), 1e-9);
+  EXPECT_NEAR(q.normal.z(), std::cos(0.2), 1e-9);
+}
+
+TEST(Scene, PointAgainstABox) {
+  foothold::sim::Scene scene;
+  foothold::sim::TerrainBox box;
+  box.size = {1, 1, 1};
+  scene.boxes.push_back(box);
+  foothold::sim::Terrain terrain(scene);
+  auto q = terrain.query({0.1, 0.0, 0.45});      // inside, nearest the top face
+  EXPECT_NEAR(q.distance, -0.05, 1e-12);
+  EXPECT_NEAR(q.normal.z(), 1.0, 1e-12);
+  q = terrain.query({0.1, 0.0, -0.45});          // deep inside, nearest the bottom face: the
+  EXPECT_NEAR(q.distance, -0.4, 1e-12);           // bottom never pushes; the nearest other
+  EXPECT_NEAR(q.normal.x(), 1.0, 1e-12);          // face (+x, 0.4 away) does
+  q = terrain.query({0.8, 0.0, 0.9});            // outside, nearest the top edge
+  EXPECT_NEAR(q.distance, std::hypot(0.3, 0.4), 1e-12);
+  EXPECT_NEAR(q.normal.x(), 0.6, 1e-12);
+  EXPECT_NEAR(q.normal.z(), 0.8, 1e-12);
+}
+
+TEST(Scene, MalformedScenesNameFileAndLine) {
+  struct Case { const char* xml; const char* expected; };
+  const Case cases[] = {
+      {"<scene>\n<ground height='x'/>\n</scene>", "bad.xml:2: attribute 'height' = \"x\""},
+      {"<scene>\n<ground/>\n<ground/>\n</scene>", "bad.xml:3: second <ground>"},
+      {"<scene>\n\n<wall/>\n</scene>", "bad.xml:3: unknown element <wall>"},
+      {"<scene>\n<box position='0 0 0' size='1 1 1' colour='red'/>\n</scene>",
+       "bad.xml:2: unknown attribute 'colour' of <box>"},
+      {"<scene>\n<box position='0 0' size='1 1 1'/>\n</scene>", "bad.xml:2: attribute 'position' = \"0 0\" has 2"},
+      {"<scene>\n<box position='0 0 0' size='1 0 1'/>\n</scene>", "bad.xml:2: attribute 'size': every edge"},
+      {"<scene>\n<box position='0 0 0'/>\n</scene>", "bad.xml:2: <box> needs attribute 'size'"},
+      {"<scene>\n<box position='0 0 0' size='1 1 1' rpy='0 0 0' quaternion='1 0 0 0'/>\n</scene>",
+       "bad.xml:2: give either 'rpy' or 'quaternion'"},
+      {"<scene>\n<box position='0 0 0' size='1 1 1' quaternion='0 0 0 0'/>\n</scene>",
+       "bad.xml:2: quaternion"},
+      {"<scene>\n<box name='a' position='0 0 0' size='1 1 1'/>\n<box name='a' position='0 0 0' size='1 1 1'/>\n</scene>",
+       "bad.xml:3: duplicate name 'a'"},
+      {"<scene>\n<ground friction='-1'/>\n</scene>", "bad.xml:2: friction"},
+      {"<scene>\n<ground height='nan'/>\n</scene>", "bad.xml:2: attribute 'height'"},
+      {"<scene>\n<ramp start='0 0 0' length='1' width='1' slope='2'/>\n</scene>", "bad.xml:2: slope"},
+      {"<scene>\n<random_obstacles count='2.5' area='0 0 1 1' footprint='0.1 0.2' height='0.01 0.02' seed='1'/>\n</scene>",
+       "bad.xml:2: count"},
+      {"<scene>\n<random_obstacles count='2' area='1 0 0 1' footprint='0.1 0.2' height='0.01 0.02' seed='1'/>\n</scene>",
+       "bad.xml:2: area"},
+      {"<scene>\n<random_obstacles count='2' area='0 0 1 1' footprint='0.1 0.2' height='0.03 0.02' seed='1'/>\n</scene>",
+       "bad.xml:2: height"},
+      {"<world/>", "bad.xml:1: root element is <world>"},
+      {"<scene>\n<ground>\n</scene>", "bad.xml:"},
+      {"<scene>\n<ground>\n<box/>\n</ground>\n</scene>", "bad.xml:3: <ground> takes no child"},
+  };
+  for (const auto& c : cases) {
+    const std::string message = error_of(c.xml);
+    EXPECT_EQ(message.rfind(c.expected, 0), 0u) << "scene:\n" << c.xml << "\ngave: " << message;
+  }
+  EXPECT_NE(std::string(error_of("<scene>\n<ground>\n</scene>")).find("malformed XML"), std::string::npos);
+}
+
+TEST(Scene, MissingFileIsNamed) {
+  try {
+    foothold::sim::load_scene("/nonexistent/scene.xml");
+    FAIL();
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/scene.xml"), std::string::npos);
+  }
+}
