@@ -16,8 +16,8 @@ packages=(build-essential cmake pkg-config
   libeigen3-dev libfastrtps-dev libfastcdr-dev fastddsgen liburdfdom-dev libsimbody-dev libfcl-dev
   libtinyxml2-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
   # test-only: schema check, private network namespace for DDS tests, bc for timings,
-  # Cyclone DDS as the other vendor of the interop test
-  libxml2-utils iproute2 util-linux bc cyclonedds-dev cyclonedds-tools)
+  # Cyclone DDS as the other vendor of the interop test, scipy as the independent QP oracle
+  libxml2-utils iproute2 util-linux bc cyclonedds-dev cyclonedds-tools python3-scipy)
 
 missing=()
 for package in "${packages[@]}"; do
@@ -39,7 +39,7 @@ cmake --build "$build_dir" -j"$jobs"
 
 case "$what" in
   run)
-    exec "$build_dir/bin/foothold" run deploy/pendulum_hold.xml ;;
+    exec "$build_dir/bin/foothold" run deploy/stand_flat.xml ;;
   test)
     exec ctest --test-dir "$build_dir" --output-on-failure -j1 ;;
   bench)

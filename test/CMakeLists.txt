@@ -32,9 +32,14 @@ add_test(NAME system.lost_peer_is_reported
           $<TARGET_FILE:foothold> ${CMAKE_CURRENT_SOURCE_DIR}/deployments/pendulum_realtime.xml)
 add_test(NAME system.default_deployment_runs
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh $<TARGET_FILE:foothold> run
+          ${PROJECT_SOURCE_DIR}/deploy/stand_flat.xml)
+add_test(NAME system.pendulum_deployment_runs
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh $<TARGET_FILE:foothold> run
           ${PROJECT_SOURCE_DIR}/deploy/pendulum_hold.xml)
 set_tests_properties(system.one_vs_three_processes system.lost_peer_is_reported
-  system.default_deployment_runs PROPERTIES TIMEOUT 120)
+  system.default_deployment_runs system.pendulum_deployment_runs PROPERTIES TIMEOUT 120)
+# A fall ends the run with a verdict, not an error: the standing test must see none.
+set_tests_properties(system.default_deployment_runs PROPERTIES FAIL_REGULAR_EXPRESSION "verdict|FAILED")
 
 # The shipped schema accepts every shipped deployment (keeps the XSD honest).
 find_program(XMLLINT xmllint)
