@@ -11,7 +11,7 @@ target_link_libraries(foothold_plant_core
 target_include_directories(foothold_plant_core SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
 target_compile_options(foothold_plant_core PRIVATE ${FOOTHOLD_WARNINGS})
 
-foothold_add_plugin(simbody_plant SOURCES simbody_plant.cpp LIBRARIES foothold_plant_core)
+foothold_add_plugin(simbody_plant SOURCES simbody_plant.cpp LIBRARIES foothold_plant_core foothold::simbody)
 
 # Tests of the plant (test/plant/), named plant.*
 set(_plant_test_dir ${PROJECT_SOURCE_DIR}/test/plant)

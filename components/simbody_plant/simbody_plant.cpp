@@ -18,6 +18,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <Simbody.h>
+
 #include "foothold/plant/plant_core.hpp"
 #include "foothold/plugin.hpp"
 
@@ -57,6 +59,10 @@ class SimbodyPlant final : public Component {
     d.parameter("integrator_step", options_.integrator_step, 5e-4, "semi_explicit_euler step, s", {1e-6, 1e-2});
     d.parameter("accuracy", options_.accuracy, 1e-9, "runge_kutta_merson relative accuracy", {1e-14, 1e-1});
     d.parameter("gravity", options_.gravity, true, "uniform gravity (0, 0, -9.81)");
+    d.parameter("visualizer", visualizer_, false,
+                "show the run in Simbody's visualizer (needs a display; off: headless)");
+    d.parameter("visualizer_rate", visualizer_rate_, 30.0, "visualizer frames per simulated second",
+                {1.0, 1000.0});
     d.parameter("contact_report_margin", report_margin_, 0.01,
                 "points closer than this to the terrain are published on `contacts`, m", {0.0, 10.0});
   }
@@ -75,6 +81,15 @@ class SimbodyPlant final : public Component {
     core_ = std::make_unique<plant::PlantCore>(context.resolve_path(robot_), scene, options_);
     command_buffer_.assign(static_cast<std::size_t>(core_->joint_count()), 0.0);
     rejected_commands_ = 0;
+    viewer_.reset();
+    if (visualizer_) {
+      // Opt-in only: the visualizer is a separate process (simbody-visualizer) fed from
+      // update(), which then does I/O. Body frames are drawn; shapes are not decorated yet.
+      viewer_ = std::make_unique<SimTK::Visualizer>(core_->system());
+      viewer_->setMode(SimTK::Visualizer::PassThrough);
+      frame_every_ = std::max<std::uint64_t>(
+          1, static_cast<std::uint64_t>(1.0 / (visualizer_rate_ * context.period()) + 0.5));
+    }
   }
 
   void activate() override {
@@ -102,6 +117,7 @@ class SimbodyPlant final : public Component {
     }
     publish_state();
     publish_contacts();
+    if (viewer_ && tick.index % frame_every_ == 0) viewer_->report(core_->state());
     const char* verdict = core_->fall_verdict();
     if (verdict[0] != '\0') {
       report("%s", verdict);
@@ -111,6 +127,14 @@ class SimbodyPlant final : public Component {
   }
 
   std::uint64_t rejected_commands() const { return rejected_commands_; }
+
+ private:
+  bool visualizer_ = false;
+  double visualizer_rate_ = 30.0;
+  std::unique_ptr<SimTK::Visualizer> viewer_;
+  std::uint64_t frame_every_ = 1;
+
+ public:
 
  private:
   UpdateStatus apply_command() noexcept {

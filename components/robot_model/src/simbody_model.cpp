@@ -94,21 +94,39 @@ Eigen::VectorXd SimbodyRobot::toSimbodyU(const Eigen::VectorXd& v) const {
   return u;
 }
 
-Eigen::MatrixXd SimbodyRobot::massMatrix() const {
-  SimTK::Matrix M;
-  matter_.calcM(state_, M);
-  // P maps foothold v to Simbody u; A = P^T M P.
-  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(nv_, nv_);
+Eigen::MatrixXd SimbodyRobot::velocityMap() const {
+  // u = P v: base twist rotated from base to world axes, coordinates reordered.
+  Eigen::MatrixXd order = Eigen::MatrixXd::Zero(nv_, nv_);
+  for (int k = 0; k < nv_; ++k) order(u_index_[static_cast<std::size_t>(k)], k) = 1.0;
   const Eigen::Matrix3d R = baseRotation();
-  for (int k = 0; k < nv_; ++k) P(u_index_[static_cast<std::size_t>(k)], k) = 1.0;
-  Eigen::MatrixXd Msim(nv_, nv_);
-  for (int r = 0; r < nv_; ++r)
-    for (int c = 0; c < nv_; ++c) Msim(r, c) = M(r, c);
   Eigen::MatrixXd rot = Eigen::MatrixXd::Identity(nv_, nv_);
   rot.block<3, 3>(0, 0) = R;
   rot.block<3, 3>(3, 3) = R;
-  const Eigen::MatrixXd Pfull = P * rot;
-  return Pfull.transpose() * Msim * Pfull;
+  return order * rot;
+}
+
+Eigen::MatrixXd SimbodyRobot::massMatrix() const {
+  SimTK::Matrix M;
+  matter_.calcM(state_, M);
+  Eigen::MatrixXd Msim(nv_, nv_);
+  for (int r = 0; r < nv_; ++r)
+    for (int c = 0; c < nv_; ++c) Msim(r, c) = M(r, c);
+  const Eigen::MatrixXd P = velocityMap();
+  return P.transpose() * Msim * P;   // A = P^T M P
+}
+
+Eigen::MatrixXd SimbodyRobot::frameJacobian(int body, const Eigen::Vector3d& point) const {
+  // Simbody: 6 x nu, rows (angular; linear) in Ground, for the frame at `point` on the body.
+  SimTK::Matrix J;
+  matter_.calcFrameJacobian(state_, mobilized_bodies_[static_cast<std::size_t>(body)].getMobilizedBodyIndex(),
+                            SimTK::Vec3(point.x(), point.y(), point.z()), J);
+  Eigen::MatrixXd J_u(6, nv_);
+  for (int c = 0; c < nv_; ++c)
+    for (int r = 0; r < 3; ++r) {
+      J_u(r, c) = J(3 + r, c);   // linear first, as foothold orders twists
+      J_u(3 + r, c) = J(r, c);
+    }
+  return J_u * velocityMap();
 }
 
 Eigen::VectorXd SimbodyRobot::inverseDynamics(const Eigen::VectorXd& vdot) const {

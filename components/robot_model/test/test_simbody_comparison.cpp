@@ -14,7 +14,7 @@ double relativeError(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
 
 class SimbodyComparison : public ::testing::TestWithParam<std::string> {};
 
-TEST_P(SimbodyComparison, MassMatrixBiasCenterOfMassAndPoses) {
+TEST_P(SimbodyComparison, MassMatrixBiasCenterOfMassPosesAndJacobians) {
   if (GetParam() == "jvrc1" && test::jvrc1Path().empty()) GTEST_SKIP() << "jvrc1.urdf not found";
   const RobotModel model = test::loadNamed(GetParam());
   SimbodyRobot simbody(model);
@@ -34,6 +34,14 @@ TEST_P(SimbodyComparison, MassMatrixBiasCenterOfMassAndPoses) {
       ASSERT_LT((X.translation - data.oMi[static_cast<std::size_t>(i)].translation).norm(), 1e-12) << "body " << i;
     }
     ASSERT_LT((simbody.centerOfMass() - center_of_mass(model, data)).norm(), 1e-12);
+    // Frame Jacobians (world-aligned, about every frame's origin) of every frame.
+    Eigen::MatrixXd J(6, model.nv());
+    for (FrameIndex f = 0; f < model.nframes(); ++f) {
+      const Frame& frame = model.frames()[static_cast<std::size_t>(f)];
+      frame_jacobian(model, data, f, ReferenceFrame::LocalWorldAligned, J);
+      ASSERT_LT(relativeError(J, simbody.frameJacobian(frame.body, frame.placement.translation)), kRelTol)
+          << "frame " << frame.name << ", sample " << s;
+    }
     ASSERT_LT(relativeError(crba(model, data, q), simbody.massMatrix()), kRelTol) << "sample " << s;
     ASSERT_LT(relativeError(nonlinear_effects(model, data, q, v), simbody.inverseDynamics(Eigen::VectorXd::Zero(model.nv()))),
               kRelTol)

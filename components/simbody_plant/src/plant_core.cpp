@@ -516,4 +516,6 @@ const char* PlantCore::fall_verdict() {
   return verdict_;
 }
 
+const SimTK::MultibodySystem& PlantCore::system() const { return robot_->system(); }
+
 }  // namespace foothold::plant

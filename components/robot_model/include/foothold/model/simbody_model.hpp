@@ -49,6 +49,11 @@ class SimbodyRobot {
   /// u = P v at the current base orientation. P is orthogonal, so the same map turns foothold
   /// generalized forces into Simbody mobility forces (tau_sim = P tau).
   Eigen::VectorXd toSimbodyU(const Eigen::VectorXd& v) const;
+  /// P (nv x nv) with u = P v at the current base orientation.
+  Eigen::MatrixXd velocityMap() const;
+  /// 6 x nv Jacobian (linear; angular, world axes, wrt foothold v) of the frame of foothold
+  /// body `body` moved to `point` (body coordinates), from Simbody's calcFrameJacobian.
+  Eigen::MatrixXd frameJacobian(int body, const Eigen::Vector3d& point) const;
   /// A = P^T M P at the current state (nv x nv).
   Eigen::MatrixXd massMatrix() const;
   /// Generalized forces (foothold coordinates) P^T (M udot + c - gravity) for foothold vdot.

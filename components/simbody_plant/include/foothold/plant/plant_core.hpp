@@ -36,6 +36,7 @@
 namespace SimTK {
 class Integrator;
 class State;
+class MultibodySystem;
 }  // namespace SimTK
 
 namespace foothold::model {
@@ -160,6 +161,8 @@ class PlantCore {
 
   /// The Simbody state at time() (for tests and benchmarks; read only).
   const SimTK::State& state() const;
+  /// The Simbody system (e.g. for SimTK::Visualizer).
+  const SimTK::MultibodySystem& system() const;
 
  private:
   class ContactForce;
