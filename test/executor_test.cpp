@@ -18,19 +18,9 @@
 using namespace foothold;
 using namespace foothold::runtime;
 
-// ---- allocation counter: every operator new of the process (plugins included) --------------
-namespace {
-std::atomic<bool> g_count_allocations{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
+#include "support/allocation_counter.hpp"
 
-void* operator new(std::size_t size) {
-  if (g_count_allocations.load(std::memory_order_relaxed)) ++g_allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+using foothold::test::count_allocations;
 
 namespace {
 
@@ -207,30 +197,30 @@ TEST(Executor, PeriodAndOverrunAccountingOnAnInjectedClock) {
 TEST(Executor, ShippedComponentsDoNotAllocateInUpdate) {
   ExecutorOptions options = quiet_local();
   options.max_ticks = 3000;
-  std::map<std::string, long> allocations;
+  std::map<std::string, long> per_component;
   std::uint64_t updates = 0;
   options.update_observer = [&](const std::string& component, bool before) {
     if (before) {
-      g_allocations = 0;
+      foothold::test::allocations = 0;
       // The first ticks may size buffers (first sample of each size): they are not counted.
-      g_count_allocations = ++updates > 30;
+      count_allocations = ++updates > 30;
     } else {
-      g_count_allocations = false;
-      allocations[component] += g_allocations.load();
+      count_allocations = false;
+      per_component[component] += foothold::test::allocations.load();
     }
   };
   Executor executor(load_deployment(source("test/deployments/pipeline3.xml")), options);
   executor.setup();
   const RunResult result = executor.run();
   ASSERT_FALSE(result.failed) << result.failure;
-  ASSERT_EQ(allocations.size(), 3u);
-  EXPECT_EQ(allocations["controller"], 0) << "joint_pd allocated in update()";
-  EXPECT_EQ(allocations["limiter"], 0) << "effort_limiter allocated in update()";
+  ASSERT_EQ(per_component.size(), 3u);
+  EXPECT_EQ(per_component["controller"], 0) << "joint_pd allocated in update()";
+  EXPECT_EQ(per_component["limiter"], 0) << "effort_limiter allocated in update()";
   // Known gap, measured and not hidden: Simbody's integrator allocates inside stepTo()
   // (about 150 allocations per tick here). The humanoid plant must fix or isolate this.
   std::printf("simbody_pendulum: %ld allocations in %llu updates (Simbody stepTo)\n",
-              allocations["plant"], static_cast<unsigned long long>(result.ticks - 10));
-  RecordProperty("plant_allocations", static_cast<int>(allocations["plant"]));
+              per_component["plant"], static_cast<unsigned long long>(result.ticks - 10));
+  RecordProperty("plant_allocations", static_cast<int>(per_component["plant"]));
 }
 
 TEST(Executor, AComponentErrorStopsALockstepRunLoudly) {

@@ -20,19 +20,10 @@
 using namespace foothold;
 using namespace foothold::runtime;
 
-// ---- allocation counter: every operator new of the process (plugins included) --------------
-namespace {
-std::atomic<bool> g_count_allocations{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
+#include "../support/allocation_counter.hpp"
 
-void* operator new(std::size_t size) {
-  if (g_count_allocations.load(std::memory_order_relaxed)) ++g_allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+using foothold::test::allocations;
+using foothold::test::count_allocations;
 
 namespace {
 
@@ -138,10 +129,10 @@ TEST(PlantStand, DroppedFromFiveCentimetresItRestsWithoutSlidingAndBalancesItsWe
   options.update_observer = [](const std::string& component, bool before) {
     static long ticks = 0;
     if (component != "plant") return;
-    if (before && ++ticks > 1000) g_count_allocations = true;
-    if (!before) g_count_allocations = false;
+    if (before && ++ticks > 1000) count_allocations = true;
+    if (!before) count_allocations = false;
   };
-  g_allocations = 0;
+  allocations = 0;
   Executor executor(parse_deployment(xml, "stand_flat.xml", test::source("deploy")), options);
   executor.setup();
   const RunResult result = executor.run();
@@ -182,8 +173,8 @@ TEST(PlantStand, DroppedFromFiveCentimetresItRestsWithoutSlidingAndBalancesItsWe
   // The plant's own code allocates nothing in update(); Simbody's realize(Acceleration)
   // allocates two small temporaries per evaluation (calcTreeForwardDynamicsOperator), i.e.
   // 4 per 1 ms tick at the 0.5 ms step. Anything more is ours.
-  std::printf("heap allocations in 5000 plant updates: %ld\n", g_allocations.load());
-  EXPECT_LE(g_allocations.load(), 4 * 5000);
+  std::printf("heap allocations in 5000 plant updates: %ld\n", allocations.load());
+  EXPECT_LE(allocations.load(), 4 * 5000);
 }
 
 namespace {
