@@ -23,40 +23,8 @@ std::string jvrc1Path() {
   return std::ifstream(path).good() ? path : std::string();
 }
 
-/// Synthetic humanoid: 6+6 legs, 2 chest, 2 neck, 7+7 arms = 30 joints (nv = 36).
-std::string syntheticHumanoidUrdf() {
-  std::ostringstream os;
-  auto link = [&](const std::string& name, double mass) {
-    os << "<link name=\"" << name << "\"><inertial><origin xyz=\"0.01 0.005 -0.05\" rpy=\"0.1 0 0\"/><mass value=\""
-       << mass << "\"/><inertia ixx=\"0.02\" ixy=\"0.001\" ixz=\"0\" iyy=\"0.025\" iyz=\"0\" izz=\"0.01\"/></inertial></link>\n";
-  };
-  auto joint = [&](const std::string& name, const std::string& parent, const std::string& child, const char* xyz,
-                   const char* axis) {
-    os << "<joint name=\"" << name << "\" type=\"revolute\"><parent link=\"" << parent << "\"/><child link=\"" << child
-       << "\"/><origin xyz=\"" << xyz << "\" rpy=\"0 0 0\"/><axis xyz=\"" << axis
-       << "\"/><limit lower=\"-1.5\" upper=\"1.5\" effort=\"100\" velocity=\"10\"/></joint>\n";
-  };
-  const char* axes[] = {"0 0 1", "1 0 0", "0 1 0"};
-  auto chain = [&](const std::string& prefix, const std::string& root, int n, const char* first_offset) {
-    std::string parent = root;
-    for (int k = 0; k < n; ++k) {
-      const std::string child = prefix + std::to_string(k);
-      link(child, 1.5);
-      joint(child + "_joint", parent, child, k == 0 ? first_offset : "0 0 -0.15", axes[k % 3]);
-      parent = child;
-    }
-  };
-  os << "<robot name=\"synthetic36\">\n";
-  link("pelvis", 10.0);
-  chain("rleg", "pelvis", 6, "0 -0.1 -0.1");
-  chain("lleg", "pelvis", 6, "0 0.1 -0.1");
-  chain("chest", "pelvis", 2, "0 0 0.1");
-  chain("neck", "chest1", 2, "0 0 0.3");
-  chain("rarm", "chest1", 7, "0 -0.2 0.25");
-  chain("larm", "chest1", 7, "0 0.2 0.25");
-  os << "</robot>\n";
-  return os.str();
-}
+/// foothold's HRP-2-class humanoid (30 joints, nv = 36), shipped in sim/robots/hrp2.
+std::string hrp2Path() { return std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/hrp2.urdf"; }
 
 struct Fixture {
   std::unique_ptr<fm::RobotModel> model;
@@ -77,8 +45,9 @@ Fixture& fixture(bool jvrc1) {
         f->contact_frames.push_back(f->model->frameIndex(name));
       }
     } else {
-      f->model = std::make_unique<fm::RobotModel>(fm::RobotModel::fromUrdfString(syntheticHumanoidUrdf(), "synthetic36"));
-      for (const char* name : {"rleg5", "lleg5", "rarm6", "larm6"}) f->contact_frames.push_back(f->model->frameIndex(name));
+      f->model = std::make_unique<fm::RobotModel>(fm::RobotModel::fromUrdfFile(hrp2Path()));
+      for (const char* name : {"RLEG_LINK5", "LLEG_LINK5", "RARM_LINK6", "LARM_LINK6"})
+        f->contact_frames.push_back(f->model->frameIndex(name));
     }
     f->data = fm::make_data(*f->model);
     std::mt19937_64 rng(5);
@@ -117,7 +86,7 @@ void BM_PerTickSet(benchmark::State& state) {
     benchmark::DoNotOptimize(f.data.b.data());
     benchmark::ClobberMemory();
   }
-  state.SetLabel(std::string(jvrc1 ? "jvrc1" : "synthetic") + " nv=" + std::to_string(model.nv()));
+  state.SetLabel(std::string(jvrc1 ? "jvrc1" : "hrp2") + " nv=" + std::to_string(model.nv()));
 }
 
 void BM_Crba(benchmark::State& state) {
@@ -193,7 +162,7 @@ BENCHMARK(BM_SimbodyCalcM)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
-// Arg 0: synthetic 36-DoF humanoid, Arg 1: jvrc1 (50 DoF).
+// Arg 0: foothold's HRP-2-class humanoid (36 DoF), Arg 1: jvrc1 (50 DoF).
 BENCHMARK(BM_PerTickSet)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Crba)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Rnea)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);

@@ -1,0 +1,224 @@
+// herdt_pattern_generator: the Herdt et al. 2010 velocity-reference walking MPC as a
+// component (core: include/foothold/walking/pattern_generator.hpp).
+//
+// Ports:  walking_command (in, WalkingCommand, asynchronous, may be absent: the robot
+//         stands)  ->  walking_reference (out, WalkingReference, every update).
+// The component's period is the generator's control period; `sampling_period` must be a
+// whole multiple of it. Bad input: a command beyond the limits is clamped (reported once per
+// episode, status warning); a non-finite command is ignored, the last valid one holds, and
+// counted (status warning); a failed MPC solve follows the previous plan (status warning).
+// No CoM feedback: the generator runs open loop (its own state), as Herdt et al. do.
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "foothold/plugin.hpp"
+#include "foothold/walking/pattern_generator.hpp"
+
+namespace foothold::components {
+
+namespace {
+
+using walking::FootPose;
+using walking::HerdtPatternGenerator;
+using walking::PatternGeneratorParameters;
+
+walking::Box2d box_from(const std::vector<double>& v, const char* name) {
+  if (v.size() != 4)
+    throw std::invalid_argument(std::string("parameter '") + name +
+                                "' needs 4 values: x_min x_max y_min y_max");
+  return walking::Box2d{v[0], v[1], v[2], v[3]};
+}
+
+void to_pose(const walking::FootReference& foot, double ground, msg::Pose& pose) {
+  pose.position()[0] = foot.pose.position.x();
+  pose.position()[1] = foot.pose.position.y();
+  pose.position()[2] = ground + foot.height;
+  pose.orientation()[0] = std::cos(foot.pose.yaw / 2);  // (w, x, y, z), yaw about z
+  pose.orientation()[1] = 0.0;
+  pose.orientation()[2] = 0.0;
+  pose.orientation()[3] = std::sin(foot.pose.yaw / 2);
+}
+
+}  // namespace
+
+class HerdtPatternGeneratorComponent final : public Component {
+ public:
+  void declare(Declarations& d) override {
+    const PatternGeneratorParameters p;  // the defaults
+    d.input(command_in_, "walking_command", InputOptions{0, false});
+    d.output(reference_out_, "walking_reference");
+    d.parameter("sampling_period", p_.sampling_period, p.sampling_period,
+                "MPC sample T, s (a whole multiple of the component period)", {1e-3, 1.0});
+    d.parameter("horizon", horizon_, p.horizon, "MPC horizon N, samples", {2, 200});
+    d.parameter("single_support_duration", p_.single_support_duration,
+                p.single_support_duration, "s, a whole multiple of T", {1e-3, 10.0});
+    d.parameter("double_support_duration", p_.double_support_duration,
+                p.double_support_duration, "s, a whole multiple of T", {1e-3, 10.0});
+    d.parameter("start_double_support_duration", p_.start_double_support_duration,
+                p.start_double_support_duration,
+                "double support before the first step, s (whole multiple of T)", {1e-3, 10.0});
+    d.parameter("com_height", p_.com_height, p.com_height, "CoM height above the ground, m",
+                {0.05, 5.0});
+    d.parameter("gravity", p_.gravity, p.gravity, "m/s^2", {0.1, 100.0});
+    d.parameter("ground_height", p_.ground_height, p.ground_height, "world z of the ground, m");
+    d.parameter("step_height", p_.step_height, p.step_height, "swing-foot apex, m", {0.0, 1.0});
+    d.parameter("velocity_weight", p_.velocity_weight, p.velocity_weight,
+                "alpha, windowed CoM velocity error", {0.0, 1e6});
+    d.parameter("velocity_window", velocity_window_, p.velocity_window,
+                "samples averaged in the velocity error (1: instantaneous)", {1, 100});
+    d.parameter("instantaneous_velocity_weight", p_.instantaneous_velocity_weight,
+                p.instantaneous_velocity_weight, "instantaneous CoM velocity error weight",
+                {0.0, 1e6});
+    d.parameter("zmp_weight", p_.zmp_weight, p.zmp_weight, "beta, ZMP centring (walking)",
+                {0.0, 1e6});
+    d.parameter("standing_zmp_weight", p_.standing_zmp_weight, p.standing_zmp_weight,
+                "beta while standing and stopping", {0.0, 1e6});
+    d.parameter("jerk_weight", p_.jerk_weight, p.jerk_weight, "gamma, CoM jerk", {0.0, 1e6});
+    d.parameter("right_sole", right_sole_,
+                {p.right_sole.x_min, p.right_sole.x_max, p.right_sole.y_min, p.right_sole.y_max},
+                "right sole in its frame: x_min x_max y_min y_max, m (left: mirrored)",
+                {-1.0, 1.0}, 4);
+    d.parameter("zmp_margin_x", p_.zmp_margin_x, p.zmp_margin_x,
+                "ZMP security margin per side along the foot, m", {0.0, 1.0});
+    d.parameter("zmp_margin_y", p_.zmp_margin_y, p.zmp_margin_y,
+                "ZMP security margin per side across the foot, m", {0.0, 1.0});
+    d.parameter("reachability", reachability_,
+                {p.reachability.x_min, p.reachability.x_max, p.reachability.y_min,
+                 p.reachability.y_max},
+                "new step in the previous foot's frame: x_min x_max |y|_min |y|_max, m",
+                {-2.0, 2.0}, 4);
+    d.parameter("max_step_yaw", p_.max_step_yaw, p.max_step_yaw,
+                "|yaw change| between consecutive steps, rad", {0.0, 1.5});
+    d.parameter("standing_feet_distance", p_.standing_feet_distance,
+                p.standing_feet_distance, "lateral distance of the feet when standing, m",
+                {0.0, 2.0});
+    d.parameter("stopping_steps", stopping_steps_, p.stopping_steps,
+                "free steps at zero velocity before the last one after a stop", {0, 10});
+    d.parameter("landing_freeze_duration", p_.landing_freeze_duration,
+                p.landing_freeze_duration,
+                "s before touch-down during which the landing target stays (multiple of T)",
+                {0.0, 10.0});
+    d.parameter("capture_point_constraint", p_.capture_point_constraint,
+                p.capture_point_constraint,
+                "constrain the capture point at the end of the horizon to the last support");
+    d.parameter("qp_max_iterations", qp_max_iterations_, p.qp_max_iterations,
+                "active-set changes per QP solve", {1, 100000});
+    d.parameter("max_forward_velocity", p_.max_forward_velocity, p.max_forward_velocity,
+                "|forward| command limit, m/s", {0.0, 5.0});
+    d.parameter("max_lateral_velocity", p_.max_lateral_velocity, p.max_lateral_velocity,
+                "|lateral| command limit, m/s", {0.0, 5.0});
+    d.parameter("max_yaw_rate", p_.max_yaw_rate, p.max_yaw_rate, "|yaw rate| command limit, rad/s",
+                {0.0, 10.0});
+    d.parameter("zero_velocity_threshold", p_.zero_velocity_threshold,
+                p.zero_velocity_threshold, "below it a command means stand, m/s and rad/s",
+                {1e-9, 1.0});
+    d.parameter("initial_right_foot", initial_right_foot_, {0.0, -p.standing_feet_distance / 2, 0.0},
+                "standing right sole: x y (m) yaw (rad); the left one beside it", {-1e3, 1e3}, 3);
+  }
+
+  void configure(const ConfigureContext& context) override {
+    p_.horizon = static_cast<int>(horizon_);
+    p_.velocity_window = static_cast<int>(velocity_window_);
+    p_.stopping_steps = static_cast<int>(stopping_steps_);
+    p_.qp_max_iterations = static_cast<int>(qp_max_iterations_);
+    p_.control_period = context.period();
+    p_.right_sole = box_from(right_sole_, "right_sole");
+    p_.reachability = box_from(reachability_, "reachability");
+    generator_.reset();
+    generator_.emplace(p_);  // validates (names the parameter) and preallocates
+    initial_right_ = FootPose{Eigen::Vector2d(initial_right_foot_[0], initial_right_foot_[1]),
+                              initial_right_foot_[2]};
+  }
+
+  void activate() override {
+    generator_->reset(initial_right_, 0.0);
+    have_command_ = false;
+    failure_reported_ = 0;
+    reference_out_.preallocate(
+        [](msg::WalkingReference& r) { r.next_steps().reserve(walking::kMaxPreviewedSteps); });
+  }
+
+  UpdateStatus update(const Tick& tick) noexcept override {
+    UpdateStatus status = UpdateStatus::ok;
+    if (!started_at_tick_) {  // the generator's clock starts with the component's
+      generator_->reset(initial_right_, tick.time);
+      started_at_tick_ = true;
+    }
+    const msg::WalkingCommand* command = command_in_.get();
+    if (command && (!have_command_ || command_in_.sample_tick() != last_command_tick_)) {
+      have_command_ = true;
+      last_command_tick_ = command_in_.sample_tick();
+      const walking::CommandResult result = generator_->set_command(walking::VelocityCommand{
+          command->forward_velocity(), command->lateral_velocity(), command->yaw_rate(),
+          command->walk()});
+      if (generator_->clamp_episode_started()) {
+        report("walking_command (%.3f m/s, %.3f m/s, %.3f rad/s) beyond the limits: clamped",
+               command->forward_velocity(), command->lateral_velocity(), command->yaw_rate());
+        status = UpdateStatus::warning;
+      } else if (result == walking::CommandResult::rejected_non_finite) {
+        report("non-finite walking_command ignored (%llu so far); the last valid one holds",
+               static_cast<unsigned long long>(generator_->non_finite_commands()));
+        status = UpdateStatus::warning;
+      }
+    }
+
+    const walking::WalkingSample& s = generator_->update();
+    if (s.sample_boundary && s.mpc_status != walking::MpcStatus::optimal &&
+        generator_->failed_solves() != failure_reported_) {
+      failure_reported_ = generator_->failed_solves();
+      report("MPC QP failed (%llu so far): %s", static_cast<unsigned long long>(failure_reported_),
+             s.mpc_status == walking::MpcStatus::fallback_shifted
+                 ? "following the previous plan shifted by one sample"
+                 : "previous plan used up, damping the CoM acceleration");
+      status = UpdateStatus::warning;
+    }
+
+    msg::WalkingReference& out = reference_out_.sample();
+    for (int k = 0; k < 3; ++k) {
+      out.com_position()[k] = s.com_position(k);
+      out.com_velocity()[k] = s.com_velocity(k);
+      out.com_acceleration()[k] = s.com_acceleration(k);
+    }
+    out.zmp()[0] = s.zmp.x();
+    out.zmp()[1] = s.zmp.y();
+    out.phase(s.phase == walking::SupportPhase::double_support ? msg::SUPPORT_DOUBLE
+              : s.phase == walking::SupportPhase::left_support ? msg::SUPPORT_LEFT
+                                                               : msg::SUPPORT_RIGHT);
+    out.phase_time_left(s.phase_time_left);  // +infinity while standing
+    const double ground = generator_->parameters().ground_height;
+    to_pose(s.left_foot, ground, out.left_foot());
+    to_pose(s.right_foot, ground, out.right_foot());
+    out.next_steps().resize(static_cast<std::size_t>(s.num_planned_steps));  // within capacity
+    for (int j = 0; j < s.num_planned_steps; ++j) {
+      const walking::PlannedStep& step = s.planned_steps[static_cast<std::size_t>(j)];
+      msg::Footstep& f = out.next_steps()[static_cast<std::size_t>(j)];
+      f.foot(step.foot == walking::Foot::left ? msg::FOOT_LEFT : msg::FOOT_RIGHT);
+      to_pose(walking::FootReference{step.pose, 0.0, true}, ground, f.sole_pose());
+      f.landing_time(step.landing_time);
+    }
+    reference_out_.publish();
+    return status;
+  }
+
+  void deactivate() override { started_at_tick_ = false; }
+
+ private:
+  InputPort<msg::WalkingCommand> command_in_;
+  OutputPort<msg::WalkingReference> reference_out_;
+  PatternGeneratorParameters p_;
+  std::int64_t horizon_ = 16, velocity_window_ = 16, stopping_steps_ = 1,
+               qp_max_iterations_ = 200;
+  std::vector<double> right_sole_, reachability_, initial_right_foot_;
+  FootPose initial_right_;
+  std::optional<HerdtPatternGenerator> generator_;
+  bool have_command_ = false, started_at_tick_ = false;
+  std::uint64_t last_command_tick_ = 0, failure_reported_ = 0;
+};
+
+}  // namespace foothold::components
+
+FOOTHOLD_PLUGIN(foothold::components::HerdtPatternGeneratorComponent, "herdt_pattern_generator",
+                "Herdt 2010 velocity-reference walking MPC: walking_command -> walking_reference")
