@@ -70,6 +70,9 @@ void usage() {
       "  echo [--count N] [--wait S] TOPIC\n"
       "                              print the samples of a topic (any foothold type)\n"
       "  components [--wait S]       per component: plugin, state, period, update times\n"
+      "  walk [--forward V] [--lateral V] [--yaw-rate W] [--stop] [--topic T]\n"
+      "                              send a walking command (m/s, rad/s) to a running\n"
+      "                              deployment; --stop brings the robot back to standing\n"
       "  hqp solve [--solver NAME] FILE.json\n"
       "                              solve a hierarchical QP from a JSON file, print JSON\n"
       "\n"
@@ -465,6 +468,35 @@ int command_echo(const Args& args) {
   return 0;
 }
 
+int command_walk(const Args& args) {
+  if (!args.positional.empty()) throw std::invalid_argument("walk takes options only");
+  auto node = tool_node(args, "walk");
+  const std::string topic = args.option("topic", "walking_command");
+  QosSettings qos;
+  qos.foreign_writer = true;   // read by the pattern generator as an asynchronous input
+  auto* writer = node->create_plain_writer(topic, MessageTraits<msg::WalkingCommand>::type_name, qos);
+  const double wait = args.number("wait", 10.0);
+  if (!wait_matched<msg::WalkingCommand>(writer, wait)) {
+    std::fprintf(stderr, "walk: no reader of topic '%s' within %.1f s (is a pattern generator "
+                 "running?)\n", topic.c_str(), wait);
+    return 2;
+  }
+  settle_matches(writer);
+  msg::WalkingCommand command;
+  const bool stop = args.flags.count("stop") > 0;
+  command.forward_velocity(stop ? 0.0 : args.number("forward", 0.0));
+  command.lateral_velocity(stop ? 0.0 : args.number("lateral", 0.0));
+  command.yaw_rate(stop ? 0.0 : args.number("yaw-rate", 0.0));
+  command.walk(!stop);
+  writer->write(&command);
+  // Reliable delivery needs the writer alive until the reader acknowledged the sample.
+  writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+  std::printf("walking command sent on '%s': forward %.3f m/s, lateral %.3f m/s, yaw rate %.3f rad/s%s\n",
+              topic.c_str(), command.forward_velocity(), command.lateral_velocity(),
+              command.yaw_rate(), stop ? " (stop)" : "");
+  return 0;
+}
+
 const char* state_name(msg::LifecycleState state) {
   switch (state) {
     case msg::STATE_UNCONFIGURED: return "unconfigured";
@@ -560,6 +592,10 @@ int main(int argc, char** argv) {
       return command_echo(parse_args(argc, argv, 2, with_common({"count", "wait"}), {}));
     if (command == "components")
       return command_components(parse_args(argc, argv, 2, with_common({"wait"}), {}));
+    if (command == "walk")
+      return command_walk(parse_args(argc, argv, 2,
+                                     with_common({"forward", "lateral", "yaw-rate", "topic", "wait"}),
+                                     {"stop"}));
 #ifdef FOOTHOLD_WITH_HQP
     if (command == "hqp") return command_hqp(parse_args(argc, argv, 2, {"solver"}, {}));
 #endif

@@ -65,3 +65,13 @@ set_tests_properties(system.launch_leaves_no_orphans PROPERTIES TIMEOUT 60)
 if(TARGET foothold_hqp_cascade)
   add_dependencies(foothold_framework_tests foothold_hqp_cascade)
 endif()
+
+if(TARGET foothold_herdt_pattern_generator)
+  add_test(NAME system.walk_command_steers_the_pattern_generator
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/walk_cli_test.sh
+            $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/pattern_generator.xml)
+  set_tests_properties(system.walk_command_steers_the_pattern_generator PROPERTIES TIMEOUT 90)
+endif()
+if(TARGET foothold_herdt_pattern_generator)
+  add_dependencies(foothold_framework_tests foothold_herdt_pattern_generator)
+endif()

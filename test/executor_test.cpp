@@ -415,3 +415,67 @@ TEST(HqpSolverComponent, SolvesAndAppliesTheOutputMapAndRejectsNaN) {
   EXPECT_NE(reports[1].message.find("problem of tick 3 rejected"), std::string::npos)
       << reports[1].message;
 }
+
+namespace {
+/// Sends one walking command (0.2 m/s forward) from tick 0 on.
+class ForwardCommand final : public Component {
+ public:
+  void declare(Declarations& d) override { d.output(out_, "walking_command"); }
+  UpdateStatus update(const Tick&) noexcept override {
+    msg::WalkingCommand& c = out_.sample();
+    c.forward_velocity(0.2);
+    c.lateral_velocity(0.0);
+    c.yaw_rate(0.0);
+    c.walk(true);
+    out_.publish();
+    return UpdateStatus::ok;
+  }
+
+ private:
+  OutputPort<msg::WalkingCommand> out_;
+};
+
+/// Keeps the CoM x position and the phases of the walking references it reads.
+struct WalkLog {
+  std::vector<double> com_x;
+  int single_support_ticks = 0;
+};
+class WalkProbe final : public Component {
+ public:
+  explicit WalkProbe(WalkLog& log) : log_(log) {}
+  void declare(Declarations& d) override { d.input(in_, "walking_reference"); }
+  UpdateStatus update(const Tick&) noexcept override {
+    const msg::WalkingReference* r = in_.get();
+    if (!r || !in_.fresh()) return UpdateStatus::error;   // the reference comes every tick
+    log_.com_x.push_back(r->com_position()[0]);            // reserved: no allocation here
+    log_.single_support_ticks += r->phase() != msg::SUPPORT_DOUBLE;
+    return UpdateStatus::ok;
+  }
+
+ private:
+  WalkLog& log_;
+  InputPort<msg::WalkingReference> in_;
+};
+}  // namespace
+
+TEST(PatternGeneratorComponent, WalksAtTheCommandedVelocityInALockstepRun) {
+  const std::string xml =
+      "<deployment name=\"walk\" period=\"0.001\" duration=\"10\">\n<process name=\"p\">\n"
+      "<component name=\"command\" plugin=\"forward_command\"/>\n"
+      "<component name=\"pattern_generator\" plugin=\"herdt_pattern_generator\"/>\n"
+      "<component name=\"probe\" plugin=\"walk_probe\"/>\n</process>\n</deployment>";
+  WalkLog log;
+  log.com_x.reserve(10000);
+  ExecutorOptions options = quiet_local();
+  options.builtin_plugins["forward_command"] = [] { return std::make_unique<ForwardCommand>(); };
+  options.builtin_plugins["walk_probe"] = [&log] { return std::make_unique<WalkProbe>(log); };
+  Executor executor(parse_deployment(xml, "walk.xml", "/tmp"), options);
+  executor.setup();
+  const RunResult result = executor.run();
+  ASSERT_FALSE(result.failed) << result.failure;
+  ASSERT_EQ(log.com_x.size(), 10000u);
+  // Steady walking over the last 4 s (5 steps of 0.8 s): mean CoM velocity within 5 %.
+  const double mean_velocity = (log.com_x[9999] - log.com_x[5999]) / 4.0;
+  EXPECT_NEAR(mean_velocity, 0.2, 0.01);
+  EXPECT_GT(log.single_support_ticks, 5000);   // it steps (0.7 s of every 0.8 s in single support)
+}

@@ -135,7 +135,6 @@ class HerdtPatternGeneratorComponent final : public Component {
 
   void activate() override {
     generator_->reset(initial_right_, 0.0);
-    have_command_ = false;
     failure_reported_ = 0;
     reference_out_.preallocate(
         [](msg::WalkingReference& r) { r.next_steps().reserve(walking::kMaxPreviewedSteps); });
@@ -148,9 +147,9 @@ class HerdtPatternGeneratorComponent final : public Component {
       started_at_tick_ = true;
     }
     const msg::WalkingCommand* command = command_in_.get();
-    if (command && (!have_command_ || command_in_.sample_tick() != last_command_tick_)) {
-      have_command_ = true;
-      last_command_tick_ = command_in_.sample_tick();
+    // fresh(): a new sample since the previous update (commands from a tool or another DDS
+    // vendor carry ticks of their own, so their tick says nothing).
+    if (command && command_in_.fresh()) {
       const walking::CommandResult result = generator_->set_command(walking::VelocityCommand{
           command->forward_velocity(), command->lateral_velocity(), command->yaw_rate(),
           command->walk()});
@@ -214,8 +213,8 @@ class HerdtPatternGeneratorComponent final : public Component {
   std::vector<double> right_sole_, reachability_, initial_right_foot_;
   FootPose initial_right_;
   std::optional<HerdtPatternGenerator> generator_;
-  bool have_command_ = false, started_at_tick_ = false;
-  std::uint64_t last_command_tick_ = 0, failure_reported_ = 0;
+  bool started_at_tick_ = false;
+  std::uint64_t failure_reported_ = 0;
 };
 
 }  // namespace foothold::components
