@@ -190,7 +190,7 @@ void Executor::build_graph() {
       if (local) {
         auto instance = std::make_unique<Instance>();
         instance->config = &config;
-        instance->plugin = config.plugin;
+        instance->plugin = handle.library() ? handle.library()->descriptor().name : config.plugin;
         instance->handle = std::move(handle);
         instance->declarations = d.declarations;
         instances_.push_back(std::move(instance));
@@ -618,6 +618,8 @@ msg::ExecutorReply Executor::swap(const std::string& component, const std::strin
   std::string notes;
   try {
     fresh->handle = instantiate(plugin);
+    // Report the plugin by its own name (a path given to `swap` may be long).
+    if (fresh->handle.library()) fresh->plugin = fresh->handle.library()->descriptor().name;
     fresh->handle->declare(fresh->declarations);
     const auto& old_ports = current->declarations.ports();
     const auto& new_ports = fresh->declarations.ports();
