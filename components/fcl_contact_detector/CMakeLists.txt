@@ -1,0 +1,13 @@
+# fcl_contact_detector: which sole points touch the terrain (FCL queries against the scene).
+# So far the core library (no DDS) and its tests; the component comes with the task stack.
+find_package(fcl 0.7 REQUIRED)
+add_library(foothold_contact_detector STATIC src/contact_detector.cpp)
+add_library(foothold::contact_detector ALIAS foothold_contact_detector)
+target_include_directories(foothold_contact_detector PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(foothold_contact_detector PUBLIC foothold_scene Eigen3::Eigen PRIVATE fcl)
+target_compile_options(foothold_contact_detector PRIVATE ${FOOTHOLD_WARNINGS})
+
+add_executable(foothold_contact_detector_tests test/contact_detector_test.cpp)
+target_link_libraries(foothold_contact_detector_tests PRIVATE foothold::contact_detector GTest::gtest_main)
+target_compile_options(foothold_contact_detector_tests PRIVATE ${FOOTHOLD_WARNINGS})
+gtest_discover_tests(foothold_contact_detector_tests TEST_PREFIX "contact_detector.")

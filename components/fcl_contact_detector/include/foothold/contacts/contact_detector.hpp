@@ -1,0 +1,75 @@
+// The contact detector of section IV-D: which sole points of a foot touch the terrain, found
+// with FCL distance queries of the sole geometry against the scene's terrain.
+//
+// Each sole point is a tiny FCL sphere (radius `point_radius`) placed at the point; its signed
+// distance to every terrain solid (the ground as a thick slab, the scene's boxes) comes from
+// fcl::distance with signed distances and nearest points on. A point TOUCHES when its distance
+// drops to `touch_distance` or below, and stays touching until the distance exceeds
+// `release_distance` (hysteresis: a foot resting on the ground with a little compliance does
+// not chatter). Units: m; frames: world (z up) and each foot's frame.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "foothold/sim/scene.hpp"
+
+namespace foothold::contacts {
+
+/// A foot and the points of its sole, in the foot frame.
+struct Foot {
+  std::string body;                         ///< link name (reported with the contacts)
+  std::vector<Eigen::Vector3d> sole_points; ///< foot frame, m
+};
+
+struct DetectorSettings {
+  double touch_distance = 0.002;    ///< m: at or below, a point touches
+  double release_distance = 0.005;  ///< m: above, a touching point is released (>= touch)
+  double point_radius = 1e-4;       ///< m: radius of the FCL sphere of a point (subtracted)
+};
+
+struct DetectedContact {
+  int foot = 0;                     ///< index in the feet given to the detector
+  int point = 0;                    ///< index in that foot's sole_points
+  Eigen::Vector3d position_local = Eigen::Vector3d::Zero();   ///< foot frame
+  Eigen::Vector3d position_world = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal_world = Eigen::Vector3d::UnitZ();    ///< terrain normal, unit
+  double distance = 0.0;            ///< signed, m (< 0: penetration)
+};
+
+class ContactDetector {
+ public:
+  /// Throws std::invalid_argument on bad settings (names the field) or an empty foot.
+  ContactDetector(const sim::Scene& scene, std::vector<Foot> feet,
+                  const DetectorSettings& settings = {});
+  ~ContactDetector();
+  ContactDetector(const ContactDetector&) = delete;
+  ContactDetector& operator=(const ContactDetector&) = delete;
+
+  /// Queries every sole point at the given foot placements (foot frame -> world, one per
+  /// foot) and updates the touching set.
+  void update(const std::vector<Eigen::Isometry3d>& foot_poses);
+
+  /// The touching points after the last update, foot by foot, point by point.
+  const std::vector<DetectedContact>& contacts() const { return contacts_; }
+  /// Signed distance of every point after the last update (foot-major), m.
+  const std::vector<double>& distances() const { return distances_; }
+  const std::vector<Foot>& feet() const { return feet_; }
+  /// Number of points of `foot` touching after the last update.
+  int touching(int foot) const;
+
+ private:
+  struct Fcl;
+  std::unique_ptr<Fcl> fcl_;
+  std::vector<Foot> feet_;
+  DetectorSettings settings_;
+  std::vector<char> touching_;      // per point (foot-major)
+  std::vector<double> distances_;
+  std::vector<DetectedContact> contacts_;
+};
+
+}  // namespace foothold::contacts

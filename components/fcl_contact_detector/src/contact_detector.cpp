@@ -1,0 +1,133 @@
+#include "foothold/contacts/contact_detector.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include <fcl/narrowphase/collision_object.h>
+#include <fcl/narrowphase/distance.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/sphere.h>
+
+namespace foothold::contacts {
+
+struct ContactDetector::Fcl {
+  std::vector<std::unique_ptr<fcl::CollisionObjectd>> terrain;
+  fcl::CollisionObjectd* ground = nullptr;        // terrain[0] when the scene has a ground
+  double ground_height = 0.0;
+  std::unique_ptr<fcl::CollisionObjectd> probe;   // the sphere moved to each sole point
+};
+
+namespace {
+/// The ground plane as a slab 1 m thick and 4 m wide, its top face at the ground height,
+/// re-centred under each queried point: FCL's GJK distances lose accuracy on a huge box
+/// (5e-5 m errors on a 2 km slab), and a half-space is not a GJK shape.
+constexpr double kGroundThickness = 1.0;
+constexpr double kGroundWidth = 4.0;
+}  // namespace
+
+ContactDetector::ContactDetector(const sim::Scene& scene, std::vector<Foot> feet,
+                                 const DetectorSettings& settings)
+    : fcl_(std::make_unique<Fcl>()), feet_(std::move(feet)), settings_(settings) {
+  if (!(settings_.touch_distance >= 0.0))
+    throw std::invalid_argument("contact detector: touch_distance must be >= 0");
+  if (!(settings_.release_distance >= settings_.touch_distance))
+    throw std::invalid_argument("contact detector: release_distance must be >= touch_distance");
+  if (!(settings_.point_radius > 0.0 && settings_.point_radius < 0.01))
+    throw std::invalid_argument("contact detector: point_radius must be in (0, 0.01) m");
+  std::size_t points = 0;
+  for (const auto& foot : feet_) {
+    if (foot.sole_points.empty())
+      throw std::invalid_argument("contact detector: foot '" + foot.body + "' has no sole point");
+    points += foot.sole_points.size();
+  }
+  if (scene.has_ground) {
+    auto slab = std::make_shared<fcl::Boxd>(kGroundWidth, kGroundWidth, kGroundThickness);
+    fcl::Transform3d pose = fcl::Transform3d::Identity();
+    pose.translation() = Eigen::Vector3d(0, 0, scene.ground_height - kGroundThickness / 2);
+    fcl_->terrain.push_back(std::make_unique<fcl::CollisionObjectd>(slab, pose));
+    fcl_->ground = fcl_->terrain.back().get();
+    fcl_->ground_height = scene.ground_height;
+  }
+  for (const auto& box : scene.boxes) {
+    auto shape = std::make_shared<fcl::Boxd>(box.size.x(), box.size.y(), box.size.z());
+    fcl::Transform3d pose = fcl::Transform3d::Identity();
+    pose.linear() = box.orientation.toRotationMatrix();
+    pose.translation() = box.position;
+    fcl_->terrain.push_back(std::make_unique<fcl::CollisionObjectd>(shape, pose));
+  }
+  fcl_->probe = std::make_unique<fcl::CollisionObjectd>(
+      std::make_shared<fcl::Sphered>(settings_.point_radius), fcl::Transform3d::Identity());
+  touching_.assign(points, 0);
+  distances_.assign(points, 1e9);
+  contacts_.reserve(points);
+}
+
+ContactDetector::~ContactDetector() = default;
+
+void ContactDetector::update(const std::vector<Eigen::Isometry3d>& foot_poses) {
+  if (foot_poses.size() != feet_.size())
+    throw std::invalid_argument("contact detector: " + std::to_string(foot_poses.size()) +
+                                " foot poses for " + std::to_string(feet_.size()) + " feet");
+  contacts_.clear();
+  fcl::DistanceRequestd request(true /*nearest points*/, true /*signed distance*/);
+  // GJK stops at distance_tolerance (1e-6 by default), which leaves errors of ~1e-4 m on a
+  // 4 m slab; the independent solver with a tight tolerance is exact to well below 1e-9 here.
+  request.gjk_solver_type = fcl::GST_INDEP;
+  request.distance_tolerance = 1e-12;
+  std::size_t index = 0;
+  for (std::size_t f = 0; f < feet_.size(); ++f) {
+    for (std::size_t p = 0; p < feet_[f].sole_points.size(); ++p, ++index) {
+      const Eigen::Vector3d world = foot_poses[f] * feet_[f].sole_points[p];
+      fcl::Transform3d at = fcl::Transform3d::Identity();
+      at.translation() = world;
+      fcl_->probe->setTransform(at);
+      fcl_->probe->computeAABB();
+      if (fcl_->ground) {
+        fcl::Transform3d under = fcl::Transform3d::Identity();
+        under.translation() = Eigen::Vector3d(world.x(), world.y(),
+                                              fcl_->ground_height - kGroundThickness / 2);
+        fcl_->ground->setTransform(under);
+        fcl_->ground->computeAABB();
+      }
+      double best = 1e9;
+      Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+      for (const auto& solid : fcl_->terrain) {
+        fcl::DistanceResultd result;
+        fcl::distance(fcl_->probe.get(), solid.get(), request, result);
+        const double d = result.min_distance;   // sphere surface to the solid
+        if (d < best) {
+          best = d;
+          // Nearest points: [0] on the sphere, [1] on the terrain solid (world frame). The
+          // normal points out of the terrain, towards the point.
+          Eigen::Vector3d direction = world - result.nearest_points[1];
+          if (d < 0) direction = -direction;
+          const double length = direction.norm();
+          normal = length > 1e-9 ? Eigen::Vector3d(direction / length) : Eigen::Vector3d::UnitZ();
+        }
+      }
+      const double distance = best + settings_.point_radius;   // from the point itself
+      distances_[index] = distance;
+      char& touching = touching_[index];
+      touching = touching ? distance <= settings_.release_distance
+                          : distance <= settings_.touch_distance;
+      if (touching) {
+        DetectedContact contact;
+        contact.foot = static_cast<int>(f);
+        contact.point = static_cast<int>(p);
+        contact.position_local = feet_[f].sole_points[p];
+        contact.position_world = world;
+        contact.normal_world = normal;
+        contact.distance = distance;
+        contacts_.push_back(contact);
+      }
+    }
+  }
+}
+
+int ContactDetector::touching(int foot) const {
+  int count = 0;
+  for (const auto& c : contacts_) count += c.foot == foot;
+  return count;
+}
+
+}  // namespace foothold::contacts

@@ -1,0 +1,117 @@
+// The contact detector with real FCL queries on small scenes: a foot above, on, tilted over
+// and half over a box edge, and the hysteresis.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "foothold/contacts/contact_detector.hpp"
+
+using namespace foothold;
+using namespace foothold::contacts;
+
+namespace {
+
+// HRP-2's right sole corners, ankle frame (the sole is 0.105 m below the ankle).
+Foot right_foot() {
+  return {"RLEG_LINK5",
+          {{0.11, 0.07, -0.105}, {-0.08, 0.07, -0.105}, {-0.08, -0.045, -0.105}, {0.11, -0.045, -0.105}}};
+}
+
+sim::Scene flat_ground() {
+  sim::Scene scene;
+  scene.has_ground = true;
+  scene.ground_height = 0.0;
+  return scene;
+}
+
+Eigen::Isometry3d ankle_at(double x, double y, double z, double pitch = 0.0, double roll = 0.0) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = (Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+                   Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+                      .toRotationMatrix();
+  pose.translation() = Eigen::Vector3d(x, y, z);
+  return pose;
+}
+
+}  // namespace
+
+TEST(ContactDetector, AFootAboveTheGroundTouchesNothingAndFlatOnItTouchesAtFourPoints) {
+  ContactDetector detector(flat_ground(), {right_foot()});
+  detector.update({ankle_at(0, 0, 0.105 + 0.01)});
+  EXPECT_TRUE(detector.contacts().empty());
+  for (double d : detector.distances()) EXPECT_NEAR(d, 0.01, 1e-6);
+  detector.update({ankle_at(0, 0, 0.105 + 0.001)});
+  ASSERT_EQ(detector.contacts().size(), 4u);
+  for (const auto& c : detector.contacts()) {
+    EXPECT_NEAR(c.distance, 0.001, 1e-6);
+    EXPECT_NEAR(c.normal_world.z(), 1.0, 1e-6);
+    EXPECT_NEAR(c.position_world.z(), 0.001, 1e-9);
+  }
+}
+
+TEST(ContactDetector, ATiltedFootTouchesWithItsLowestCornerOnly) {
+  ContactDetector detector(flat_ground(), {right_foot()});
+  // Toes down: pitch > 0 turns +x downwards; lift the ankle so that only the front corners
+  // reach the ground, then roll so that only the front-left one does.
+  const double pitch = 0.1, roll = -0.05;
+  Eigen::Isometry3d pose = ankle_at(0, 0, 0, pitch, roll);
+  double lowest = 1e9;
+  for (const auto& p : right_foot().sole_points) lowest = std::min(lowest, (pose * p).z());
+  pose.translation().z() = -lowest + 0.0005;
+  detector.update({pose});
+  ASSERT_EQ(detector.contacts().size(), 1u);
+  EXPECT_EQ(detector.contacts()[0].point, 0);   // front-left (0.11, 0.07)
+  EXPECT_NEAR(detector.contacts()[0].distance, 0.0005, 1e-6);
+}
+
+TEST(ContactDetector, PenetrationIsANegativeDistance) {
+  ContactDetector detector(flat_ground(), {right_foot()});
+  detector.update({ankle_at(0, 0, 0.105 - 0.003)});
+  ASSERT_EQ(detector.contacts().size(), 4u);
+  for (const auto& c : detector.contacts()) {
+    EXPECT_NEAR(c.distance, -0.003, 1e-5);
+    EXPECT_NEAR(c.normal_world.z(), 1.0, 1e-3);
+  }
+}
+
+TEST(ContactDetector, HalfOverABoxEdgeOnlyThePointsAboveTheBoxTouch) {
+  sim::Scene scene = flat_ground();
+  sim::TerrainBox box;
+  box.size = Eigen::Vector3d(0.2, 0.4, 0.03);          // 3 cm high, its front edge at x = 0
+  box.position = Eigen::Vector3d(-0.1, 0.0, 0.015);
+  scene.boxes.push_back(box);
+  ContactDetector detector(scene, {right_foot()});
+  // The heel over the box (x < 0), the toes in the air above the ground, 1 mm above the box.
+  detector.update({ankle_at(0.0, 0.0, 0.03 + 0.105 + 0.001)});
+  ASSERT_EQ(detector.contacts().size(), 2u);
+  for (const auto& c : detector.contacts()) {
+    EXPECT_LT(c.position_local.x(), 0.0);
+    EXPECT_NEAR(c.distance, 0.001, 1e-6);
+  }
+  const auto& d = detector.distances();
+  EXPECT_NEAR(d[0], 0.031, 1e-6);   // the toes: above the ground, not the box
+}
+
+TEST(ContactDetector, HysteresisKeepsAContactUntilTheReleaseDistance) {
+  DetectorSettings settings;
+  settings.touch_distance = 0.002;
+  settings.release_distance = 0.005;
+  ContactDetector detector(flat_ground(), {right_foot()}, settings);
+  detector.update({ankle_at(0, 0, 0.105 + 0.003)});
+  EXPECT_EQ(detector.touching(0), 0);          // not yet: 3 mm > touch distance
+  detector.update({ankle_at(0, 0, 0.105 + 0.0015)});
+  EXPECT_EQ(detector.touching(0), 4);
+  detector.update({ankle_at(0, 0, 0.105 + 0.004)});
+  EXPECT_EQ(detector.touching(0), 4);          // held: 4 mm < release distance
+  detector.update({ankle_at(0, 0, 0.105 + 0.006)});
+  EXPECT_EQ(detector.touching(0), 0);          // released
+}
+
+TEST(ContactDetector, BadSettingsAreRejected) {
+  DetectorSettings settings;
+  settings.release_distance = 0.001;   // below touch_distance
+  EXPECT_THROW(ContactDetector(flat_ground(), {right_foot()}, settings), std::invalid_argument);
+  EXPECT_THROW(ContactDetector(flat_ground(), {Foot{"empty", {}}}), std::invalid_argument);
+  ContactDetector detector(flat_ground(), {right_foot()});
+  EXPECT_THROW(detector.update({}), std::invalid_argument);
+}
