@@ -1,0 +1,122 @@
+// fcl_contact_detector: the sole points of each foot that touch the terrain (section IV-D).
+//
+// Ports:   robot_state (in, RobotState)  ->  detected_contacts (out, ContactSet)
+// The foot placements come from the robot model's forward kinematics of the measured state;
+// the points from `sole_corners` (x, y pairs of the first foot; mirrored in y for the second)
+// at height `sole_height` in the foot frame. Thresholds: see ContactDetector.
+#include <sstream>
+#include <stdexcept>
+
+#include "foothold/contacts/contact_detector.hpp"
+#include "foothold/model/robot_model.hpp"
+#include "foothold/plugin.hpp"
+
+namespace foothold::components {
+
+class FclContactDetector final : public Component {
+ public:
+  void declare(Declarations& d) override {
+    d.input(state_in_, "robot_state");
+    d.output(contacts_out_, "detected_contacts");
+    d.parameter("robot", robot_, "sim/robots/hrp2/hrp2.urdf", "URDF of the robot");
+    d.parameter("scene", scene_, "sim/scenes/flat.xml", "terrain scene file");
+    d.parameter("feet", feet_, "RLEG_LINK5 LLEG_LINK5", "foot links (the second mirrors the first)");
+    d.parameter("sole_corners", corners_, {0.11, 0.07, -0.08, 0.07, -0.08, -0.045, 0.11, -0.045},
+                "sole corners of the first foot, x y pairs in its frame, m", {-1.0, 1.0}, 8);
+    d.parameter("sole_height", sole_height_, -0.105, "z of the sole in the foot frame, m", {-1.0, 1.0});
+    d.parameter("touch_distance", settings_.touch_distance, 0.002, "a point touches at or below, m",
+                {0.0, 0.1});
+    d.parameter("release_distance", settings_.release_distance, 0.005,
+                "a touching point is released above, m", {0.0, 0.1});
+  }
+
+  void configure(const ConfigureContext& context) override {
+    model_ = std::make_unique<model::RobotModel>(
+        model::RobotModel::fromUrdfFile(context.resolve_path(robot_)));
+    data_ = model::make_data(*model_);
+    std::istringstream words(feet_);
+    std::vector<contacts::Foot> feet;
+    frames_.clear();
+    for (std::string name; words >> name;) {
+      if (!model_->hasFrame(name))
+        throw std::invalid_argument("parameter 'feet': no link '" + name + "' in " + robot_);
+      const double mirror = feet.empty() ? 1.0 : -1.0;
+      contacts::Foot foot{name, {}};
+      for (int i = 0; i < 4; ++i)
+        foot.sole_points.emplace_back(corners_[2 * i], mirror * corners_[2 * i + 1], sole_height_);
+      feet.push_back(std::move(foot));
+      frames_.push_back(model_->frameIndex(name));
+    }
+    if (feet.empty() || feet.size() > 2)
+      throw std::invalid_argument("parameter 'feet': give one or two foot links");
+    detector_ = std::make_unique<contacts::ContactDetector>(
+        sim::load_scene(context.resolve_path(scene_)), std::move(feet), settings_);
+    q_.setZero(model_->nq());
+    poses_.assign(frames_.size(), Eigen::Isometry3d::Identity());
+  }
+
+  void activate() override {
+    contacts_out_.preallocate([](msg::ContactSet& c) { c.points().reserve(32); });
+  }
+
+  UpdateStatus update(const Tick&) noexcept override {
+    const msg::RobotState* state = state_in_.get();
+    if (!state || !state_in_.fresh()) return UpdateStatus::ok;
+    const auto nj = static_cast<std::size_t>(model_->nj());
+    if (state->joint_position().size() != nj) {
+      report("robot_state has %zu joints, the model %zu", state->joint_position().size(), nj);
+      return UpdateStatus::error;
+    }
+    const auto& p = state->base_pose().position();
+    const auto& o = state->base_pose().orientation();   // (w, x, y, z)
+    q_ << p[0], p[1], p[2], o[1], o[2], o[3], o[0],
+        Eigen::Map<const Eigen::VectorXd>(state->joint_position().data(), static_cast<Eigen::Index>(nj));
+    model::forward_kinematics(*model_, data_, q_);
+    for (std::size_t f = 0; f < frames_.size(); ++f) {
+      const model::SE3& X = model::frame_placement(data_, frames_[f]);
+      poses_[f].linear() = X.rotation;
+      poses_[f].translation() = X.translation;
+    }
+    try {
+      detector_->update(poses_);
+    } catch (const std::exception& error) {
+      report("contact query failed: %s", error.what());
+      return UpdateStatus::error;
+    }
+    msg::ContactSet& out = contacts_out_.sample();
+    out.points().clear();
+    for (const auto& c : detector_->contacts()) {
+      if (out.points().size() >= 32) break;
+      out.points().emplace_back();
+      msg::ContactPoint& point = out.points().back();
+      point.body(detector_->feet()[static_cast<std::size_t>(c.foot)].body);
+      for (int k = 0; k < 3; ++k) {
+        point.position_local()[k] = c.position_local[k];
+        point.position_world()[k] = c.position_world[k];
+        point.normal_world()[k] = c.normal_world[k];
+      }
+      point.distance(c.distance);
+    }
+    contacts_out_.publish();
+    return UpdateStatus::ok;
+  }
+
+ private:
+  InputPort<msg::RobotState> state_in_;
+  OutputPort<msg::ContactSet> contacts_out_;
+  std::string robot_, scene_, feet_;
+  std::vector<double> corners_;
+  double sole_height_ = 0;
+  contacts::DetectorSettings settings_;
+  std::unique_ptr<model::RobotModel> model_;
+  model::RobotData data_;
+  std::vector<model::FrameIndex> frames_;
+  std::unique_ptr<contacts::ContactDetector> detector_;
+  Eigen::VectorXd q_;
+  std::vector<Eigen::Isometry3d> poses_;
+};
+
+}  // namespace foothold::components
+
+FOOTHOLD_PLUGIN(foothold::components::FclContactDetector, "fcl_contact_detector",
+                "sole points touching the terrain (FCL): robot_state -> detected_contacts")
