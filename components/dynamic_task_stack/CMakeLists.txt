@@ -1,13 +1,15 @@
 # dynamic_task_stack: the task stack of the paper (sections II and IV). So far: the foot
 # rotation heuristics of section IV-D and the decoupled dynamics of section II (a core
 # library, no DDS).
-add_library(foothold_task_stack STATIC src/foot_rotation.cpp src/decoupled_dynamics.cpp)
+add_library(foothold_task_stack STATIC src/foot_rotation.cpp src/decoupled_dynamics.cpp
+  src/tasks.cpp)
 add_library(foothold::task_stack ALIAS foothold_task_stack)
 target_include_directories(foothold_task_stack PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(foothold_task_stack PUBLIC Eigen3::Eigen)
 target_compile_options(foothold_task_stack PRIVATE ${FOOTHOLD_WARNINGS})
 
-add_executable(foothold_task_stack_tests test/foot_rotation_test.cpp test/decoupled_dynamics_test.cpp)
+add_executable(foothold_task_stack_tests test/foot_rotation_test.cpp test/decoupled_dynamics_test.cpp
+  test/tasks_test.cpp)
 target_link_libraries(foothold_task_stack_tests PRIVATE foothold::task_stack foothold::robot_model
   GTest::gtest_main)
 target_compile_definitions(foothold_task_stack_tests PRIVATE FOOTHOLD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
