@@ -15,3 +15,12 @@ target_link_libraries(foothold_task_stack_tests PRIVATE foothold::task_stack foo
 target_compile_definitions(foothold_task_stack_tests PRIVATE FOOTHOLD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(foothold_task_stack_tests PRIVATE ${FOOTHOLD_WARNINGS})
 gtest_discover_tests(foothold_task_stack_tests TEST_PREFIX "task_stack.")
+
+foothold_add_plugin(dynamic_task_stack SOURCES dynamic_task_stack.cpp
+  LIBRARIES foothold::task_stack foothold::robot_model)
+if(TARGET foothold_plant_tests)   # test/plant/inverse_dynamics_stand_test.cpp loads the plugins
+  add_dependencies(foothold_plant_tests foothold_dynamic_task_stack)
+  if(TARGET foothold_hqp_cascade)
+    add_dependencies(foothold_plant_tests foothold_hqp_cascade)
+  endif()
+endif()

@@ -1,0 +1,24 @@
+<?xml version="1.0"?>
+<!-- The HRP-2-class humanoid standing on flat ground under the inverse-dynamics stack of tasks:
+     plant -> dynamic_task_stack (decoupled dynamics, dynamics / unilateral forces / CoM /
+     waist / posture levels) -> hqp_cascade (torques of eq. 8 through the output map) -> plant. -->
+<deployment name="stand_inverse_dynamics" period="0.001" mode="lockstep" duration="10" root=".."
+            xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+            xsi:noNamespaceSchemaLocation="deployment.xsd">
+  <process name="sim">
+    <component name="plant" plugin="simbody_plant">
+      <param name="robot" value="sim/robots/hrp2/hrp2.urdf"/>
+      <param name="scene" value="sim/scenes/flat.xml"/>
+      <param name="posture" value="sim/robots/hrp2/half_sitting.txt"/>
+      <!-- Reflected rotor inertias and joint damping (per joint, same order as the controller's
+           lists below): geared actuators, HRP-2 class (see sim/robots/hrp2/README.md). -->
+      <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
+      <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
+      <param name="fall_height" value="0.45"/>
+    </component>
+  </process>
+  <process name="control">
+    <component name="stack" plugin="dynamic_task_stack"/>
+    <component name="solver" plugin="hqp_cascade"/>
+  </process>
+</deployment>

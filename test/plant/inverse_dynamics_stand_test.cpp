@@ -1,0 +1,74 @@
+// The paper's control loop on the standing robot: simbody_plant -> dynamic_task_stack ->
+// hqp_cascade (torques of eq. 8) -> simbody_plant, all real components in one lockstep run.
+// The robot must hold its waist height and CoM, and the solver must find optimal solutions.
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+
+#include "foothold/runtime/executor.hpp"
+
+using namespace foothold;
+using namespace foothold::runtime;
+
+namespace {
+struct StandLog {
+  double first_height = 0, last_height = 0, max_xy_drift = 0;
+  Eigen::Vector2d first_xy = Eigen::Vector2d::Zero();
+  int states = 0, non_optimal = 0, solutions = 0;
+};
+class StandProbe final : public Component {
+ public:
+  explicit StandProbe(StandLog& log) : log_(log) {}
+  void declare(Declarations& d) override {
+    d.input(state_, "robot_state");
+    d.input(solution_, "hqp_solution");
+  }
+  UpdateStatus update(const Tick&) noexcept override {
+    if (const msg::RobotState* s = state_.get(); s && state_.fresh()) {
+      const auto& p = s->base_pose().position();
+      if (log_.states++ == 0) {
+        log_.first_height = p[2];
+        log_.first_xy = {p[0], p[1]};
+      }
+      log_.last_height = p[2];
+      log_.max_xy_drift = std::max(log_.max_xy_drift, (Eigen::Vector2d(p[0], p[1]) - log_.first_xy).norm());
+    }
+    if (const msg::HqpSolution* x = solution_.get(); x && solution_.fresh()) {
+      ++log_.solutions;
+      log_.non_optimal += x->status() != msg::HQP_OPTIMAL;
+    }
+    return UpdateStatus::ok;
+  }
+
+ private:
+  StandLog& log_;
+  InputPort<msg::RobotState> state_;
+  InputPort<msg::HqpSolution> solution_;
+};
+}  // namespace
+
+TEST(InverseDynamicsStand, TheStackHoldsTheRobotStandingForFiveSeconds) {
+  Deployment deployment =
+      load_deployment(std::string(FOOTHOLD_SOURCE_DIR) + "/deploy/stand_inverse_dynamics.xml");
+  ComponentConfig probe;
+  probe.name = "probe";
+  probe.plugin = "stand_probe";
+  probe.process = deployment.processes.back().name;
+  deployment.processes.back().components.push_back(probe);
+  StandLog log;
+  ExecutorOptions options;
+  options.use_dds = false;
+  options.verbose = false;
+  options.max_ticks = 5000;
+  options.builtin_plugins["stand_probe"] = [&log] { return std::make_unique<StandProbe>(log); };
+  Executor executor(deployment, options);
+  executor.setup();
+  const RunResult result = executor.run();
+  ASSERT_FALSE(result.failed) << result.failure;
+  EXPECT_EQ(result.stopped_by, "duration") << result.verdict;   // no fall
+  EXPECT_EQ(log.states, 5000);
+  EXPECT_EQ(log.solutions, 5000);
+  EXPECT_EQ(log.non_optimal, 0);
+  EXPECT_NEAR(log.last_height, log.first_height, 0.005);
+  EXPECT_LT(log.max_xy_drift, 0.005);
+}
