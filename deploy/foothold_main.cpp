@@ -37,6 +37,7 @@
 #include <sstream>
 
 #include "foothold/hqp/cascade.hpp"
+#include "foothold/hqp/hcod.hpp"
 #include "hqp_json.hpp"
 #endif
 
@@ -545,7 +546,7 @@ int command_components(const Args& args) {
 #ifdef FOOTHOLD_WITH_HQP
 int command_hqp(const Args& args) {
   if (args.positional.size() != 2 || args.positional[0] != "solve")
-    throw std::invalid_argument("usage: foothold hqp solve [--solver cascade] FILE.json");
+    throw std::invalid_argument("usage: foothold hqp solve [--solver cascade|hcod] FILE.json");
   const std::string file = args.positional[1];
   std::ifstream in(file);
   if (!in) throw std::runtime_error(file + ": cannot read");
@@ -556,7 +557,8 @@ int command_hqp(const Args& args) {
   solver_name = args.option("solver", solver_name.empty() ? "cascade" : solver_name);
   std::unique_ptr<hqp::HqpSolver> solver;
   if (solver_name == "cascade") solver = std::make_unique<hqp::CascadeHqpSolver>();
-  else throw std::invalid_argument("unknown solver '" + solver_name + "'; available: cascade");
+  else if (solver_name == "hcod") solver = std::make_unique<hqp::HcodSolver>();
+  else throw std::invalid_argument("unknown solver '" + solver_name + "'; available: cascade, hcod");
   hqp::HqpSolution solution;
   solver->solve(problem, solution);
   std::fputs(hqp::solution_to_json(problem, solution).c_str(), stdout);

@@ -21,6 +21,6 @@ foothold_add_plugin(dynamic_task_stack SOURCES dynamic_task_stack.cpp
 if(TARGET foothold_plant_tests)   # test/plant/inverse_dynamics_stand_test.cpp loads the plugins
   add_dependencies(foothold_plant_tests foothold_dynamic_task_stack)
   if(TARGET foothold_hqp_cascade)
-    add_dependencies(foothold_plant_tests foothold_hqp_cascade)
+    add_dependencies(foothold_plant_tests foothold_hqp_cascade foothold_hqp_hcod)
   endif()
 endif()

@@ -1,7 +1,8 @@
 // dynamic_task_stack: the stack of tasks of the paper on the decoupled dynamics, as an HQP
 // problem for a solver component (hqp_cascade). This first version holds the robot standing
-// on both feet: levels (7) dynamics, (3) unilateral normal forces, CoM x/y, waist z + roll +
-// pitch, posture. Walking (swing foot, contact changes, foot extremes) is not wired yet.
+// on both feet: levels (7) dynamics, (3) unilateral normal forces with a linearised friction
+// pyramid and the torque limits, CoM x/y, waist z + roll + pitch, posture. Walking (swing
+// foot, contact changes, foot extremes) is not wired yet.
 //
 // Ports:   robot_state (in, RobotState)  ->  hqp_problem (out, HqpProblem)
 // Variables x = [u; f] (eq. 6-7); the output maps are eq. (8) (torques) and eq. (10)
@@ -33,6 +34,10 @@ class DynamicTaskStack final : public Component {
     d.parameter("kv_posture", kv_posture_, 20.0, "posture damping Kv, 1/s (Kp = Kv^2 / 4)", {0.0, 1e4});
     d.parameter("posture", posture_, {}, "reference joint angles, rad (empty: the first measured)",
                 {-10.0, 10.0});
+    d.parameter("friction", friction_, 0.6,
+                "Coulomb coefficient of the linearised friction cone (4-sided pyramid per point; "
+                "0: normal forces only, as in the paper)", {0.0, 5.0});
+    d.parameter("torque_limits", torque_limits_, true, "torque limits of the URDF as inequality rows");
   }
 
   void configure(const ConfigureContext& context) override {
@@ -162,12 +167,34 @@ class DynamicTaskStack final : public Component {
     dynamics_.dynamics_rows(M_u, M_f, rhs);
     add_level("dynamics");
     for (int i = 0; i < 6; ++i) add_row(M_u.row(i), M_f.row(i), rhs[i], rhs[i]);
-    // (3) unilateral normal forces: the ground pushes (normal z on flat ground).
-    add_level("unilateral");
+    // (3) unilateral normal forces: the ground pushes (normal z on flat ground), inside a
+    // linearised friction pyramid |f_t| <= mu f_n, and the torques of eq. (8) within limits.
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    add_level("contact_and_limits");
     for (int p = 0; p < nf / 3; ++p) {
       Eigen::RowVectorXd row = no_f;
       row[3 * p + 2] = 1.0;
-      add_row(no_u, row, 0.0, std::numeric_limits<double>::infinity());
+      add_row(no_u, row, 0.0, inf);
+      if (friction_ > 0.0) {
+        for (int axis = 0; axis < 2; ++axis) {
+          for (double sign : {1.0, -1.0}) {
+            Eigen::RowVectorXd cone = no_f;   // sign f_t - mu f_n <= 0
+            cone[3 * p + axis] = sign;
+            cone[3 * p + 2] = -friction_;
+            add_row(no_u, cone, -inf, 0.0);
+          }
+        }
+      }
+    }
+    if (torque_limits_) {
+      Eigen::VectorXd tau0;
+      Eigen::MatrixXd T_u, T_f;
+      dynamics_.torque_map(tau0, T_u, T_f);
+      for (int j = 0; j < nj; ++j) {
+        const double limit = model_->joints()[static_cast<std::size_t>(j)].effort_limit;
+        if (!(limit > 0.0) || !std::isfinite(limit)) continue;
+        add_row(T_u.row(j), T_f.row(j), -limit - tau0[j], limit - tau0[j]);
+      }
     }
     // CoM x, y (PD, critically damped).
     const double kv_com = 2 * std::sqrt(kp_com_);
@@ -243,7 +270,8 @@ class DynamicTaskStack final : public Component {
   OutputPort<msg::HqpProblem> problem_out_;
   std::string robot_, feet_, waist_;
   std::vector<double> corners_, posture_;
-  double sole_height_ = 0, kp_com_ = 0, kp_waist_ = 0, kv_posture_ = 0;
+  double sole_height_ = 0, kp_com_ = 0, kp_waist_ = 0, kv_posture_ = 0, friction_ = 0;
+  bool torque_limits_ = true;
   std::unique_ptr<model::RobotModel> model_;
   model::RobotData data_;
   std::vector<model::FrameIndex> foot_frames_;

@@ -22,7 +22,8 @@ find_package(benchmark QUIET)
 add_library(foothold_hqp STATIC
   src/problem.cpp
   src/dense_qp.cpp
-  src/cascade.cpp)
+  src/cascade.cpp
+  src/hcod.cpp)
 add_library(foothold::hqp ALIAS foothold_hqp)
 target_include_directories(foothold_hqp PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -38,6 +39,7 @@ if(TARGET GTest::gtest_main)
     test/problem_test.cpp
     test/dense_qp_test.cpp
     test/cascade_test.cpp
+    test/hcod_test.cpp
     test/allocation_test.cpp)
   target_link_libraries(foothold_hqp_tests PRIVATE foothold::hqp GTest::gtest_main)
   target_compile_options(foothold_hqp_tests PRIVATE ${_foothold_hqp_warnings})

@@ -1,6 +1,7 @@
 # The HQP solver components (plugins) around the solver library of components/hqp.
 if(TARGET foothold::hqp)
   foothold_add_plugin(hqp_cascade SOURCES hqp_cascade.cpp LIBRARIES foothold::hqp)
+  foothold_add_plugin(hqp_hcod SOURCES hqp_hcod.cpp LIBRARIES foothold::hqp)
 endif()
 
 # JSON front end of the solvers, for `foothold hqp solve`.

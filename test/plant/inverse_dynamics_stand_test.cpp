@@ -3,6 +3,8 @@
 // The robot must hold its waist height and CoM, and the solver must find optimal solutions.
 #include <gtest/gtest.h>
 
+#include <thread>
+
 #include <Eigen/Core>
 
 #include "foothold/runtime/executor.hpp"
@@ -71,4 +73,39 @@ TEST(InverseDynamicsStand, TheStackHoldsTheRobotStandingForFiveSeconds) {
   EXPECT_EQ(log.non_optimal, 0);
   EXPECT_NEAR(log.last_height, log.first_height, 0.005);
   EXPECT_LT(log.max_xy_drift, 0.005);
+}
+
+TEST(InverseDynamicsStand, TheSolverSwapsFromCascadeToHcodMidRunWithoutATickMissed) {
+  Deployment deployment =
+      load_deployment(std::string(FOOTHOLD_SOURCE_DIR) + "/deploy/stand_inverse_dynamics.xml");
+  ComponentConfig probe;
+  probe.name = "probe";
+  probe.plugin = "stand_probe";
+  probe.process = deployment.processes.back().name;
+  deployment.processes.back().components.push_back(probe);
+  StandLog log;
+  ExecutorOptions options;
+  options.use_dds = false;
+  options.verbose = false;
+  options.max_ticks = 4000;
+  options.builtin_plugins["stand_probe"] = [&log] { return std::make_unique<StandProbe>(log); };
+  Executor executor(deployment, options);
+  executor.setup();
+  msg::ExecutorReply reply;
+  std::thread swapper([&] {
+    while (executor.current_tick() < 1000) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    reply = executor.swap("solver", "hqp_hcod");
+  });
+  const RunResult result = executor.run();
+  swapper.join();
+  ASSERT_FALSE(result.failed) << result.failure;
+  ASSERT_TRUE(reply.accepted()) << reply.message();
+  EXPECT_NE(reply.message().to_string().find("(state handed over)"), std::string::npos)
+      << reply.message();   // the warm start travels with the swap
+  EXPECT_LT(reply.applied_tick(), 4000u);
+  EXPECT_EQ(result.stopped_by, "duration") << result.verdict;
+  EXPECT_EQ(log.solutions, 4000);   // a solution at every tick, across the swap
+  EXPECT_EQ(log.non_optimal, 0);
+  EXPECT_NEAR(log.last_height, log.first_height, 0.005);
+  EXPECT_EQ(executor.reports()[2].plugin, "hqp_hcod");
 }

@@ -7,11 +7,13 @@
 
 #include "foothold/hqp/cascade.hpp"
 #include "foothold/hqp/dense_qp.hpp"
+#include "foothold/hqp/hcod.hpp"
 
 namespace {
 
 using foothold::hqp::CascadeHqpSolver;
 using foothold::hqp::DenseQpSolver;
+using foothold::hqp::HcodSolver;
 using foothold::hqp::HqpLevel;
 using foothold::hqp::HqpProblem;
 using foothold::hqp::HqpSolution;
@@ -157,6 +159,29 @@ BENCHMARK_CAPTURE(BM_Cascade, tsid_level_warm, tsid_level, true)
 BENCHMARK_CAPTURE(BM_Cascade, walking_cold, walking_hierarchy, false)
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Cascade, walking_warm, walking_hierarchy, true)
+    ->Unit(benchmark::kMicrosecond);
+
+void BM_Hcod(benchmark::State& state, HqpProblem (*make)(), bool warm) {
+  const HqpProblem problem = make();
+  HcodSolver solver;
+  solver.settings().auto_warm_start = warm;
+  HqpSolution solution;
+  solver.solve(problem, solution);
+  for (auto _ : state) {
+    solver.solve(problem, solution);
+    if (solution.status != HqpStatus::optimal)
+      state.SkipWithError("not optimal");
+    benchmark::DoNotOptimize(solution.x.data());
+  }
+  state.counters["iterations"] = solution.iterations;
+}
+BENCHMARK_CAPTURE(BM_Hcod, tsid_level_cold, tsid_level, false)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Hcod, tsid_level_warm, tsid_level, true)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Hcod, walking_cold, walking_hierarchy, false)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Hcod, walking_warm, walking_hierarchy, true)
     ->Unit(benchmark::kMicrosecond);
 
 }  // namespace

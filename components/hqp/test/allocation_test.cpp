@@ -10,6 +10,7 @@
 
 #include "foothold/hqp/cascade.hpp"
 #include "foothold/hqp/dense_qp.hpp"
+#include "foothold/hqp/hcod.hpp"
 #include "test_support.hpp"
 
 extern "C" void* __libc_malloc(std::size_t size);
@@ -104,6 +105,29 @@ TEST(Allocation, CascadeSolveDoesNotAllocateOnceSized) {
   for (int trial = 0; trial < 20; ++trial) {
     HqpProblem problem = test::random_hierarchy(rng, options);
     CascadeHqpSolver solver;
+    solver.settings().auto_warm_start = trial % 2 == 0;
+    HqpSolution solution;
+    solver.solve(problem, solution);
+    for (auto& level : problem.levels) {  // same layout, other values
+      level.lower.array() -= 0.1;
+      level.upper.array() -= 0.1;
+    }
+    const long before = allocation_count.load();
+    solver.solve(problem, solution);
+    const long allocations = allocation_count.load() - before;
+    ASSERT_EQ(solution.status, HqpStatus::optimal);
+    EXPECT_EQ(allocations, 0) << "trial " << trial;
+  }
+}
+
+// Same for the HCOD solver, cold and warm.
+TEST(Allocation, HcodSolveDoesNotAllocateOnceSized) {
+  std::mt19937 rng(12);
+  test::RandomHierarchyOptions options;
+  options.max_variables = 60;
+  for (int trial = 0; trial < 20; ++trial) {
+    HqpProblem problem = test::random_hierarchy(rng, options);
+    HcodSolver solver;
     solver.settings().auto_warm_start = trial % 2 == 0;
     HqpSolution solution;
     solver.solve(problem, solution);

@@ -1,0 +1,359 @@
+#include "foothold/hqp/hcod.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <cstdio>
+#include <sstream>
+
+#include "foothold/hqp/cascade.hpp"
+#include "test_support.hpp"
+
+namespace foothold::hqp {
+namespace {
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+HqpLevel make_level(const Eigen::MatrixXd& A, const Eigen::VectorXd& lower,
+                    const Eigen::VectorXd& upper,
+                    const std::string& name = "") {
+  HqpLevel level;
+  level.A = A;
+  level.lower = lower;
+  level.upper = upper;
+  level.name = name;
+  return level;
+}
+
+Eigen::VectorXd values(std::initializer_list<double> list) {
+  Eigen::VectorXd v(static_cast<Eigen::Index>(list.size()));
+  int i = 0;
+  for (double value : list) v(i++) = value;
+  return v;
+}
+
+// Lexicographic comparison of the per-level violation norms of the HCOD (a)
+// and the cascade (b). Empty when they agree to `tolerance` (relative to
+// max(1, norm)) on every level. The cascade's regularised level QPs are
+// accurate to about 1e-7 only, so one exception is accepted and counted in
+// `cascade_less_accurate`: at the first level that differs the HCOD is
+// better (lower) by at most `slack`, and the remaining levels (a slightly
+// different problem then) still agree to `slack`.
+std::string compare_levels(const HqpSolution& a, const HqpSolution& b,
+                           double tolerance, double slack = 0.0,
+                           int* cascade_less_accurate = nullptr) {
+  if (a.levels.size() != b.levels.size()) return "level counts differ";
+  bool relaxed = false;
+  for (std::size_t k = 0; k < a.levels.size(); ++k) {
+    const double va = a.levels[k].violation_norm;
+    const double vb = b.levels[k].violation_norm;
+    const double scale = std::max(1.0, std::max(va, vb));
+    const double diff = std::abs(va - vb);
+    bool ok = diff <= tolerance * scale;
+    // Strictly better than the cascade beyond its round-off (>= 1e-9) on a
+    // higher level: the lower levels solve a slightly different problem.
+    const bool better = va < vb && diff > 1e-9 * scale;
+    if (!relaxed && better && diff <= slack * scale) {
+      relaxed = true;  // the HCOD is lexicographically better here
+      ok = true;
+    } else if (!ok && relaxed && diff <= slack * scale) {
+      ok = true;
+    }
+    if (!ok) {
+      std::ostringstream out;
+      out.precision(17);
+      out << "level " << k << ": hcod " << va << " vs cascade " << vb
+          << " (all levels:";
+      for (std::size_t q = 0; q < a.levels.size(); ++q) {
+        out << " " << a.levels[q].violation_norm << "/"
+            << b.levels[q].violation_norm;
+      }
+      out << ")";
+      return out.str();
+    }
+  }
+  if (relaxed && cascade_less_accurate) ++*cascade_less_accurate;
+  return {};
+}
+
+TEST(Hcod, StrictPriorityOnSmallExample) {
+  HqpProblem problem;
+  problem.num_variables = 2;
+  problem.levels.push_back(
+      make_level(Eigen::RowVector2d{1, 1}, values({1}), values({1})));
+  problem.levels.push_back(
+      make_level(Eigen::RowVector2d{1, 0}, values({2}), values({kInfinity})));
+  problem.levels.push_back(
+      make_level(Eigen::RowVector2d{0, 1}, values({0}), values({0})));
+  HcodSolver solver;
+  HqpSolution solution;
+  solver.solve(problem, solution);
+  ASSERT_EQ(solution.status, HqpStatus::optimal) << solution.message;
+  EXPECT_NEAR(solution.x(0), 2.0, 1e-9);
+  EXPECT_NEAR(solution.x(1), -1.0, 1e-9);
+  EXPECT_NEAR(solution.levels[2].violation_norm, 1.0, 1e-9);
+  EXPECT_EQ(solution.levels[1].active_set[0], RowStatus::active_lower);
+  EXPECT_GT(solution.levels[2].multipliers(1), 0.1);
+  EXPECT_TRUE(std::isnan(solution.levels[2].multipliers(0)));
+  EXPECT_EQ(test::check_lexicographic(problem, solution, 1e-7), "");
+}
+
+TEST(Hcod, InfeasibleLevelKeepsItsLeastSquaresCompromise) {
+  HqpProblem problem;
+  problem.num_variables = 2;
+  problem.levels.push_back(
+      make_level(Eigen::Matrix<double, 2, 2>{{1, 0}, {1, 0}},
+                 values({-kInfinity, 1}), values({-1, kInfinity})));
+  problem.levels.push_back(
+      make_level(Eigen::RowVector2d{1, 0}, values({5}), values({5})));
+  HcodSolver solver;
+  HqpSolution solution;
+  solver.solve(problem, solution);
+  ASSERT_EQ(solution.status, HqpStatus::optimal);
+  EXPECT_NEAR(solution.x(0), 0.0, 1e-9);
+  EXPECT_NEAR(solution.x(1), 0.0, 1e-9);
+  EXPECT_NEAR(solution.levels[0].violation_norm, std::sqrt(2.0), 1e-9);
+  EXPECT_NEAR(solution.levels[1].violation_norm, 5.0, 1e-9);
+  EXPECT_EQ(test::check_lexicographic(problem, solution, 1e-7), "");
+}
+
+TEST(Hcod, RedundantAndDependentEqualitiesAcrossLevels) {
+  HqpProblem problem;
+  problem.num_variables = 3;
+  const Eigen::Matrix<double, 2, 3> A0{{1, 0, 0}, {0, 1, 0}};
+  problem.levels.push_back(make_level(A0, values({1, 2}), values({1, 2})));
+  const Eigen::Matrix<double, 3, 3> A1{{2, 0, 0}, {1, 1, 0}, {1, 0, 0}};
+  problem.levels.push_back(
+      make_level(A1, values({0, 0, 1}), values({0, 0, 1})));
+  problem.levels.push_back(
+      make_level(Eigen::RowVector3d{1, 1, 1}, values({10}), values({10})));
+  HcodSolver solver;
+  HqpSolution solution;
+  solver.solve(problem, solution);
+  ASSERT_EQ(solution.status, HqpStatus::optimal);
+  EXPECT_LT((solution.x - Eigen::Vector3d{1, 2, 7}).norm(), 1e-9);
+  EXPECT_EQ(test::check_lexicographic(problem, solution, 1e-7), "");
+}
+
+TEST(Hcod, DampingIsIgnoredAndSaidSo) {
+  HqpProblem problem;
+  problem.num_variables = 2;
+  problem.levels.push_back(
+      make_level(Eigen::RowVector2d{1, 0}, values({1}), values({1})));
+  problem.levels.push_back(
+      make_level(Eigen::RowVector2d{1, 1}, values({3}), values({3})));
+  problem.levels[1].damping = 1.0;
+  HcodSolver solver;
+  HqpSolution solution;
+  solver.solve(problem, solution);
+  ASSERT_EQ(solution.status, HqpStatus::optimal);
+  EXPECT_NEAR(solution.x(0), 1.0, 1e-9);
+  EXPECT_NEAR(solution.x(1), 2.0, 1e-9);  // exact optimum, no damping
+  EXPECT_NE(solution.message.find("damping"), std::string::npos);
+}
+
+TEST(Hcod, InvalidInputNamesLevelAndRow) {
+  HqpProblem problem;
+  problem.num_variables = 2;
+  problem.levels.push_back(
+      make_level(Eigen::RowVector2d{1, 1}, values({1}), values({1}), "top"));
+  Eigen::Matrix<double, 2, 2> A{{1, 0}, {0, 1}};
+  A(1, 0) = std::numeric_limits<double>::quiet_NaN();
+  problem.levels.push_back(
+      make_level(A, values({0, 0}), values({1, 1}), "bad"));
+  HcodSolver solver;
+  HqpSolution solution;
+  solver.solve(problem, solution);
+  EXPECT_EQ(solution.status, HqpStatus::invalid_input);
+  EXPECT_NE(solution.message.find("level 1 ('bad')"), std::string::npos)
+      << solution.message;
+  EXPECT_NE(solution.message.find("row 1"), std::string::npos)
+      << solution.message;
+  problem.levels[1].A(1, 0) = 0.0;
+  problem.levels[1].lower(0) = 2.0;  // lower > upper
+  solver.solve(problem, solution);
+  EXPECT_EQ(solution.status, HqpStatus::invalid_input);
+  EXPECT_NE(solution.message.find("row 0"), std::string::npos)
+      << solution.message;
+  problem.levels[1].lower(0) = 0.0;
+  solver.solve(problem, solution);
+  EXPECT_EQ(solution.status, HqpStatus::optimal) << solution.message;
+}
+
+TEST(Hcod, IterationLimitIsReported) {
+  HqpProblem problem;
+  problem.num_variables = 20;
+  std::srand(4);
+  Eigen::MatrixXd A = Eigen::MatrixXd::Random(30, 20);
+  problem.levels.push_back(make_level(A, Eigen::VectorXd::Constant(30, 1.0),
+                                      Eigen::VectorXd::Constant(30, 2.0),
+                                      "box"));
+  HcodSolver solver;
+  solver.settings().auto_warm_start = false;
+  HqpSolution solution;
+  solver.solve(problem, solution);
+  ASSERT_EQ(solution.status, HqpStatus::optimal);
+  ASSERT_GT(solution.iterations, 2);
+  solver.settings().max_iterations = 1;
+  solver.solve(problem, solution);
+  EXPECT_EQ(solution.status, HqpStatus::iteration_limit);
+  EXPECT_EQ(solution.iterations, 1);
+  EXPECT_NE(solution.message.find("level 0 ('box')"), std::string::npos)
+      << solution.message;
+}
+
+struct Agreement {
+  int trials = 0, infeasible_levels = 0, levels = 0;
+  int cascade_less_accurate = 0, iterations = 0;
+  // Count (instead of fail on) disagreements, printing them.
+  bool count_disagreements = false;
+  int disagreements = 0;
+};
+
+void run_agreement(std::uint32_t seed, const test::RandomHierarchyOptions& o,
+                   int trials, Agreement& stats, double slack = 1e-6,
+                   double tolerance = 1e-8) {
+  std::mt19937 rng(seed);
+  CascadeHqpSolver cascade;
+  HcodSolver hcod;
+  HqpSolution reference, solution;
+  for (int trial = 0; trial < trials; ++trial) {
+    const HqpProblem problem = test::random_hierarchy(rng, o);
+    cascade.reset();
+    hcod.reset();
+    cascade.solve(problem, reference);
+    ASSERT_EQ(reference.status, HqpStatus::optimal) << "trial " << trial;
+    hcod.solve(problem, solution);
+    ASSERT_EQ(solution.status, HqpStatus::optimal)
+        << "seed " << seed << " trial " << trial << ": " << solution.message;
+    const std::string comparison = compare_levels(
+        solution, reference, tolerance, slack, &stats.cascade_less_accurate);
+    if (stats.count_disagreements && !comparison.empty()) {
+      ++stats.disagreements;
+      std::printf("seed %u trial %d: %s\n", seed, trial, comparison.c_str());
+    } else {
+      ASSERT_EQ(comparison, "") << "seed " << seed << " trial " << trial
+        << " (n = " << problem.num_variables
+        << ", levels = " << problem.levels.size() << ")";
+    }
+    ASSERT_EQ(test::check_lexicographic(problem, solution, 1e-6), "")
+        << "seed " << seed << " trial " << trial;
+    ++stats.trials;
+    stats.iterations += solution.iterations;
+    for (const auto& level : solution.levels) {
+      ++stats.levels;
+      if (level.violation_norm > 1e-6) ++stats.infeasible_levels;
+    }
+  }
+}
+
+TEST(Hcod, RandomHierarchiesAgreeWithTheCascade) {
+  Agreement stats;
+  run_agreement(2024, test::RandomHierarchyOptions{}, 1000, stats);
+  EXPECT_EQ(stats.trials, 1000);
+  // At most a few percent of the problems hit the cascade's accuracy limit.
+  EXPECT_LT(stats.cascade_less_accurate, stats.trials / 20);
+  std::printf("%d trials, %d levels (%d infeasible), %d where the cascade is "
+              "less accurate than 1e-8, %d HCOD iterations\n",
+              stats.trials, stats.levels, stats.infeasible_levels,
+              stats.cascade_less_accurate, stats.iterations);
+  EXPECT_GT(stats.infeasible_levels, 500);
+}
+
+TEST(Hcod, RandomOverdeterminedHierarchiesAgreeWithTheCascade) {
+  test::RandomHierarchyOptions options;
+  options.max_variables = 6;
+  Agreement stats;
+  run_agreement(31, options, 1000, stats);
+  EXPECT_EQ(stats.trials, 1000);
+  // At most a few percent of the problems hit the cascade's accuracy limit.
+  EXPECT_LT(stats.cascade_less_accurate, stats.trials / 20);
+  std::printf("%d trials, %d levels (%d infeasible), %d where the cascade is "
+              "less accurate than 1e-8, %d HCOD iterations\n",
+              stats.trials, stats.levels, stats.infeasible_levels,
+              stats.cascade_less_accurate, stats.iterations);
+}
+
+TEST(Hcod, RandomBadlyScaledHierarchiesAgreeWithTheCascade) {
+  test::RandomHierarchyOptions options;
+  options.row_scale_decades = 2.0;
+  Agreement stats;
+  stats.count_disagreements = true;
+  // Rows scaled by up to 100 (violations up to 1e4 times larger): the
+  // cascade's regularisation bias grows accordingly (errors up to ~1e-5 in
+  // a level, and ~1e-9 in a higher level shifting the lower ones by ~1e-7
+  // seen), so agreement is only required to 1e-6 relative here, with the
+  // one-sided exception (HCOD better) up to 1e-4.
+  run_agreement(47, options, 500, stats, 1e-4, 1e-6);
+  EXPECT_EQ(stats.trials, 500);
+  // At most a few percent of the problems hit the cascade's accuracy limit.
+  EXPECT_LE(stats.disagreements, stats.trials / 50);
+  std::printf("badly scaled: %d disagreements beyond 1e-6\n",
+              stats.disagreements);
+  std::printf("%d trials, %d levels (%d infeasible), %d where the cascade is "
+              "less accurate than 1e-8, %d HCOD iterations\n",
+              stats.trials, stats.levels, stats.infeasible_levels,
+              stats.cascade_less_accurate, stats.iterations);
+}
+
+TEST(Hcod, WarmStartGivesSameAnswerInNoMoreIterations) {
+  std::mt19937 rng(99);
+  test::RandomHierarchyOptions options;
+  options.max_variables = 40;
+  for (int trial = 0; trial < 200; ++trial) {
+    const HqpProblem problem = test::random_hierarchy(rng, options);
+    HcodSolver solver;
+    HqpSolution cold, warm, seeded;
+    solver.solve(problem, cold);
+    ASSERT_EQ(cold.status, HqpStatus::optimal);
+    solver.solve(problem, warm);  // reuses the kept active set
+    ASSERT_EQ(warm.status, HqpStatus::optimal);
+    const double scale = 1.0 + cold.x.norm();
+    EXPECT_LT((warm.x - cold.x).norm(), 1e-7 * scale) << "trial " << trial;
+    EXPECT_LE(warm.iterations, cold.iterations) << "trial " << trial;
+    HcodSolver fresh;
+    fresh.set_warm_start(cold);  // seeded from a solution's active sets
+    fresh.solve(problem, seeded);
+    ASSERT_EQ(seeded.status, HqpStatus::optimal);
+    EXPECT_LT((seeded.x - cold.x).norm(), 1e-7 * scale) << "trial " << trial;
+    EXPECT_LE(seeded.iterations, cold.iterations) << "trial " << trial;
+    EXPECT_EQ(compare_levels(seeded, cold, 1e-8), "") << "trial " << trial;
+    EXPECT_EQ(test::check_lexicographic(problem, seeded, 1e-6), "");
+  }
+}
+
+TEST(Hcod, StaleWarmStartOnDriftingProblemsStaysOptimal) {
+  std::mt19937 rng(123);
+  std::normal_distribution<double> normal;
+  test::RandomHierarchyOptions options;
+  options.max_variables = 40;
+  for (int trial = 0; trial < 60; ++trial) {
+    HqpProblem problem = test::random_hierarchy(rng, options);
+    HcodSolver solver;
+    CascadeHqpSolver cascade;
+    HqpSolution solution, reference;
+    for (int tick = 0; tick < 10; ++tick) {
+      for (auto& level : problem.levels) {
+        for (int i = 0; i < level.num_rows(); ++i) {
+          const double shift = 0.05 * normal(rng);
+          level.lower(i) += shift;
+          level.upper(i) += shift;
+          level.A.row(i) *= 1.0 + 0.01 * normal(rng);
+        }
+      }
+      solver.solve(problem, solution);
+      cascade.solve(problem, reference);
+      ASSERT_EQ(solution.status, HqpStatus::optimal);
+      ASSERT_EQ(compare_levels(solution, reference, 1e-8, 1e-6), "")
+          << "trial " << trial << " tick " << tick;
+      ASSERT_EQ(test::check_lexicographic(problem, solution, 1e-6), "")
+          << "trial " << trial << " tick " << tick;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace foothold::hqp
