@@ -3,6 +3,7 @@
 // The robot must hold its waist height and CoM, and the solver must find optimal solutions.
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <thread>
 
 #include <Eigen/Core>
@@ -49,7 +50,14 @@ class StandProbe final : public Component {
 };
 }  // namespace
 
-TEST(InverseDynamicsStand, TheStackHoldsTheRobotStandingForFiveSeconds) {
+/// Runs deploy/stand_inverse_dynamics.xml for `ticks` with a probe; `during` (optional) runs
+/// on another thread while the executor runs.
+struct StandRun {
+  StandLog log;
+  RunResult result;
+  std::string solver_plugin;
+};
+StandRun run_standing(std::uint64_t ticks, const std::function<void(Executor&)>& during = {}) {
   Deployment deployment =
       load_deployment(std::string(FOOTHOLD_SOURCE_DIR) + "/deploy/stand_inverse_dynamics.xml");
   ComponentConfig probe;
@@ -57,55 +65,47 @@ TEST(InverseDynamicsStand, TheStackHoldsTheRobotStandingForFiveSeconds) {
   probe.plugin = "stand_probe";
   probe.process = deployment.processes.back().name;
   deployment.processes.back().components.push_back(probe);
-  StandLog log;
+  StandRun run;
   ExecutorOptions options;
   options.use_dds = false;
   options.verbose = false;
-  options.max_ticks = 5000;
-  options.builtin_plugins["stand_probe"] = [&log] { return std::make_unique<StandProbe>(log); };
+  options.max_ticks = ticks;
+  options.builtin_plugins["stand_probe"] = [&run] { return std::make_unique<StandProbe>(run.log); };
   Executor executor(deployment, options);
   executor.setup();
-  const RunResult result = executor.run();
-  ASSERT_FALSE(result.failed) << result.failure;
-  EXPECT_EQ(result.stopped_by, "duration") << result.verdict;   // no fall
-  EXPECT_EQ(log.states, 5000);
-  EXPECT_EQ(log.solutions, 5000);
-  EXPECT_EQ(log.non_optimal, 0);
-  EXPECT_NEAR(log.last_height, log.first_height, 0.005);
-  EXPECT_LT(log.max_xy_drift, 0.005);
+  std::thread side;
+  if (during) side = std::thread([&] { during(executor); });
+  run.result = executor.run();
+  if (side.joinable()) side.join();
+  run.solver_plugin = executor.reports()[2].plugin;
+  return run;
+}
+
+TEST(InverseDynamicsStand, TheStackHoldsTheRobotStandingForFiveSeconds) {
+  const StandRun run = run_standing(5000);
+  ASSERT_FALSE(run.result.failed) << run.result.failure;
+  EXPECT_EQ(run.result.stopped_by, "duration") << run.result.verdict;   // no fall
+  EXPECT_EQ(run.log.states, 5000);
+  EXPECT_EQ(run.log.solutions, 5000);
+  EXPECT_EQ(run.log.non_optimal, 0);
+  EXPECT_NEAR(run.log.last_height, run.log.first_height, 0.005);
+  EXPECT_LT(run.log.max_xy_drift, 0.005);
 }
 
 TEST(InverseDynamicsStand, TheSolverSwapsFromCascadeToHcodMidRunWithoutATickMissed) {
-  Deployment deployment =
-      load_deployment(std::string(FOOTHOLD_SOURCE_DIR) + "/deploy/stand_inverse_dynamics.xml");
-  ComponentConfig probe;
-  probe.name = "probe";
-  probe.plugin = "stand_probe";
-  probe.process = deployment.processes.back().name;
-  deployment.processes.back().components.push_back(probe);
-  StandLog log;
-  ExecutorOptions options;
-  options.use_dds = false;
-  options.verbose = false;
-  options.max_ticks = 4000;
-  options.builtin_plugins["stand_probe"] = [&log] { return std::make_unique<StandProbe>(log); };
-  Executor executor(deployment, options);
-  executor.setup();
   msg::ExecutorReply reply;
-  std::thread swapper([&] {
+  const StandRun run = run_standing(4000, [&reply](Executor& executor) {
     while (executor.current_tick() < 1000) std::this_thread::sleep_for(std::chrono::milliseconds(1));
     reply = executor.swap("solver", "hqp_hcod");
   });
-  const RunResult result = executor.run();
-  swapper.join();
-  ASSERT_FALSE(result.failed) << result.failure;
+  ASSERT_FALSE(run.result.failed) << run.result.failure;
   ASSERT_TRUE(reply.accepted()) << reply.message();
   EXPECT_NE(reply.message().to_string().find("(state handed over)"), std::string::npos)
       << reply.message();   // the warm start travels with the swap
   EXPECT_LT(reply.applied_tick(), 4000u);
-  EXPECT_EQ(result.stopped_by, "duration") << result.verdict;
-  EXPECT_EQ(log.solutions, 4000);   // a solution at every tick, across the swap
-  EXPECT_EQ(log.non_optimal, 0);
-  EXPECT_NEAR(log.last_height, log.first_height, 0.005);
-  EXPECT_EQ(executor.reports()[2].plugin, "hqp_hcod");
+  EXPECT_EQ(run.result.stopped_by, "duration") << run.result.verdict;
+  EXPECT_EQ(run.log.solutions, 4000);   // a solution at every tick, across the swap
+  EXPECT_EQ(run.log.non_optimal, 0);
+  EXPECT_NEAR(run.log.last_height, run.log.first_height, 0.005);
+  EXPECT_EQ(run.solver_plugin, "hqp_hcod");
 }

@@ -481,15 +481,7 @@ void CascadeHqpSolver::report_level(const HqpProblem& problem, int k,
 }
 
 void CascadeHqpSolver::solve(const HqpProblem& problem, HqpSolution& solution) {
-  const std::string error = validate(problem);
-  if (!error.empty()) {
-    solution.status = HqpStatus::invalid_input;
-    solution.message = error;
-    solution.iterations = 0;
-    solution.x.setZero(std::max(problem.num_variables, 0));
-    solution.levels.clear();
-    return;
-  }
+  if (reject_invalid(problem, solution)) return;
   prepare(problem, solution);
   solution.status = HqpStatus::optimal;
   const int num_levels = static_cast<int>(problem.levels.size());

@@ -586,15 +586,7 @@ void HcodSolver::report(const HqpProblem& problem, HqpSolution& solution) {
 }
 
 void HcodSolver::solve(const HqpProblem& problem, HqpSolution& solution) {
-  const std::string error = validate(problem);
-  if (!error.empty()) {
-    solution.status = HqpStatus::invalid_input;
-    solution.message = error;
-    solution.iterations = 0;
-    solution.x.setZero(std::max(problem.num_variables, 0));
-    solution.levels.clear();
-    return;
-  }
+  if (reject_invalid(problem, solution)) return;
   prepare(problem, solution);
   const int p = static_cast<int>(levels_.size());
   const int total = static_cast<int>(kind_.size());

@@ -1,5 +1,9 @@
 #include "foothold/hqp/problem.hpp"
 
+#include <algorithm>
+
+#include "foothold/hqp/solution.hpp"
+
 #include <cmath>
 #include <sstream>
 
@@ -63,6 +67,17 @@ std::string validate(const HqpProblem& problem) {
     }
   }
   return {};
+}
+
+bool reject_invalid(const HqpProblem& problem, HqpSolution& solution) {
+  std::string error = validate(problem);
+  if (error.empty()) return false;
+  solution.status = HqpStatus::invalid_input;
+  solution.message = std::move(error);
+  solution.iterations = 0;
+  solution.x.setZero(std::max(problem.num_variables, 0));
+  solution.levels.clear();
+  return true;
 }
 
 }  // namespace foothold::hqp

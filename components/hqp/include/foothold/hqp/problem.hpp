@@ -36,4 +36,9 @@ struct HqpProblem {
 /// sizes, negative or non-finite damping.
 std::string validate(const HqpProblem& problem);
 
+struct HqpSolution;
+/// Shared first step of every solver: when validate() fails, fills `solution` with status
+/// invalid_input, the message and x = 0, and returns true.
+bool reject_invalid(const HqpProblem& problem, HqpSolution& solution);
+
 }  // namespace foothold::hqp
