@@ -39,6 +39,7 @@ if(TARGET GTest::gtest_main)
     test/problem_test.cpp
     test/dense_qp_test.cpp
     test/cascade_test.cpp
+    test/solver_examples_test.cpp
     test/hcod_test.cpp
     test/allocation_test.cpp)
   target_link_libraries(foothold_hqp_tests PRIVATE foothold::hqp GTest::gtest_main)

@@ -15,25 +15,9 @@
 namespace foothold::hqp {
 namespace {
 
-constexpr double kInfinity = std::numeric_limits<double>::infinity();
-
-HqpLevel make_level(const Eigen::MatrixXd& A, const Eigen::VectorXd& lower,
-                    const Eigen::VectorXd& upper,
-                    const std::string& name = "") {
-  HqpLevel level;
-  level.A = A;
-  level.lower = lower;
-  level.upper = upper;
-  level.name = name;
-  return level;
-}
-
-Eigen::VectorXd values(std::initializer_list<double> list) {
-  Eigen::VectorXd v(static_cast<Eigen::Index>(list.size()));
-  int i = 0;
-  for (double value : list) v(i++) = value;
-  return v;
-}
+using test::kInfinity;
+using test::make_level;
+using test::values;
 
 // Lexicographic comparison of the per-level violation norms of the HCOD (a)
 // and the cascade (b). Empty when they agree to `tolerance` (relative to
@@ -77,65 +61,6 @@ std::string compare_levels(const HqpSolution& a, const HqpSolution& b,
   }
   if (relaxed && cascade_less_accurate) ++*cascade_less_accurate;
   return {};
-}
-
-TEST(Hcod, StrictPriorityOnSmallExample) {
-  HqpProblem problem;
-  problem.num_variables = 2;
-  problem.levels.push_back(
-      make_level(Eigen::RowVector2d{1, 1}, values({1}), values({1})));
-  problem.levels.push_back(
-      make_level(Eigen::RowVector2d{1, 0}, values({2}), values({kInfinity})));
-  problem.levels.push_back(
-      make_level(Eigen::RowVector2d{0, 1}, values({0}), values({0})));
-  HcodSolver solver;
-  HqpSolution solution;
-  solver.solve(problem, solution);
-  ASSERT_EQ(solution.status, HqpStatus::optimal) << solution.message;
-  EXPECT_NEAR(solution.x(0), 2.0, 1e-9);
-  EXPECT_NEAR(solution.x(1), -1.0, 1e-9);
-  EXPECT_NEAR(solution.levels[2].violation_norm, 1.0, 1e-9);
-  EXPECT_EQ(solution.levels[1].active_set[0], RowStatus::active_lower);
-  EXPECT_GT(solution.levels[2].multipliers(1), 0.1);
-  EXPECT_TRUE(std::isnan(solution.levels[2].multipliers(0)));
-  EXPECT_EQ(test::check_lexicographic(problem, solution, 1e-7), "");
-}
-
-TEST(Hcod, InfeasibleLevelKeepsItsLeastSquaresCompromise) {
-  HqpProblem problem;
-  problem.num_variables = 2;
-  problem.levels.push_back(
-      make_level(Eigen::Matrix<double, 2, 2>{{1, 0}, {1, 0}},
-                 values({-kInfinity, 1}), values({-1, kInfinity})));
-  problem.levels.push_back(
-      make_level(Eigen::RowVector2d{1, 0}, values({5}), values({5})));
-  HcodSolver solver;
-  HqpSolution solution;
-  solver.solve(problem, solution);
-  ASSERT_EQ(solution.status, HqpStatus::optimal);
-  EXPECT_NEAR(solution.x(0), 0.0, 1e-9);
-  EXPECT_NEAR(solution.x(1), 0.0, 1e-9);
-  EXPECT_NEAR(solution.levels[0].violation_norm, std::sqrt(2.0), 1e-9);
-  EXPECT_NEAR(solution.levels[1].violation_norm, 5.0, 1e-9);
-  EXPECT_EQ(test::check_lexicographic(problem, solution, 1e-7), "");
-}
-
-TEST(Hcod, RedundantAndDependentEqualitiesAcrossLevels) {
-  HqpProblem problem;
-  problem.num_variables = 3;
-  const Eigen::Matrix<double, 2, 3> A0{{1, 0, 0}, {0, 1, 0}};
-  problem.levels.push_back(make_level(A0, values({1, 2}), values({1, 2})));
-  const Eigen::Matrix<double, 3, 3> A1{{2, 0, 0}, {1, 1, 0}, {1, 0, 0}};
-  problem.levels.push_back(
-      make_level(A1, values({0, 0, 1}), values({0, 0, 1})));
-  problem.levels.push_back(
-      make_level(Eigen::RowVector3d{1, 1, 1}, values({10}), values({10})));
-  HcodSolver solver;
-  HqpSolution solution;
-  solver.solve(problem, solution);
-  ASSERT_EQ(solution.status, HqpStatus::optimal);
-  EXPECT_LT((solution.x - Eigen::Vector3d{1, 2, 7}).norm(), 1e-9);
-  EXPECT_EQ(test::check_lexicographic(problem, solution, 1e-7), "");
 }
 
 TEST(Hcod, DampingIsIgnoredAndSaidSo) {

@@ -14,8 +14,6 @@ namespace foothold::hqp::test {
 
 namespace {
 
-constexpr double kInfinity = std::numeric_limits<double>::infinity();
-
 Eigen::RowVectorXd random_row(std::mt19937& rng, int n) {
   std::normal_distribution<double> normal;
   Eigen::RowVectorXd row(n);

@@ -1,6 +1,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <initializer_list>
+#include <limits>
 #include <random>
 #include <string>
 
@@ -37,5 +39,26 @@ std::string check_lexicographic(const HqpProblem& problem,
 
 /// True when /usr/bin/python3 can import scipy.
 bool scipy_available();
+
+inline constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+/// A level of rows lower <= A x <= upper.
+inline HqpLevel make_level(const Eigen::MatrixXd& A, const Eigen::VectorXd& lower,
+                           const Eigen::VectorXd& upper, const std::string& name = "") {
+  HqpLevel level;
+  level.A = A;
+  level.lower = lower;
+  level.upper = upper;
+  level.name = name;
+  return level;
+}
+
+/// A vector from a list of numbers.
+inline Eigen::VectorXd values(std::initializer_list<double> list) {
+  Eigen::VectorXd v(static_cast<Eigen::Index>(list.size()));
+  int i = 0;
+  for (double value : list) v(i++) = value;
+  return v;
+}
 
 }  // namespace foothold::hqp::test
