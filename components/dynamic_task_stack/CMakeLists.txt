@@ -1,11 +1,12 @@
-# dynamic_task_stack: the task stack of the paper (sections II and IV). So far: the foot
-# rotation heuristics of section IV-D and the decoupled dynamics of section II (a core
-# library, no DDS).
+# dynamic_task_stack: the walking stack of tasks of the paper (sections II and IV): a core
+# library without DDS (decoupled dynamics, tasks, foot-rotation heuristics, the walking stack)
+# and the plugin.
 add_library(foothold_task_stack STATIC src/foot_rotation.cpp src/decoupled_dynamics.cpp
-  src/tasks.cpp)
+  src/tasks.cpp src/walking_stack.cpp)
 add_library(foothold::task_stack ALIAS foothold_task_stack)
 target_include_directories(foothold_task_stack PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(foothold_task_stack PUBLIC Eigen3::Eigen)
+target_link_libraries(foothold_task_stack PUBLIC Eigen3::Eigen foothold::hqp foothold::robot_model)
+set_target_properties(foothold_task_stack PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(foothold_task_stack PRIVATE ${FOOTHOLD_WARNINGS})
 
 add_executable(foothold_task_stack_tests test/foot_rotation_test.cpp test/decoupled_dynamics_test.cpp

@@ -1,90 +1,192 @@
-// dynamic_task_stack: the stack of tasks of the paper on the decoupled dynamics, as an HQP
-// problem for a solver component (hqp_cascade). This first version holds the robot standing
-// on both feet: levels (7) dynamics, (3) unilateral normal forces with a linearised friction
-// pyramid and the torque limits, CoM x/y, waist z + roll + pitch, posture. Walking (swing
-// foot, contact changes, foot extremes) is not wired yet.
+// dynamic_task_stack: the walking stack of tasks of Ramos et al. 2012 on the decoupled
+// dynamics, as an HQP problem for a solver component (hqp_hcod, hqp_cascade). The core is
+// foothold::stack::WalkingStack (include/foothold/stack/walking_stack.hpp); this plugin
+// converts messages.
 //
-// Ports:   robot_state (in, RobotState)  ->  hqp_problem (out, HqpProblem)
-// Variables x = [u; f] (eq. 6-7); the output maps are eq. (8) (torques) and eq. (10)
-// (accelerations), so the solver publishes the joint command itself.
+// Ports:   robot_state (in)  +  walking_reference (in, asynchronous, optional)
+//          +  detected_contacts (in, asynchronous, optional)
+//          ->  hqp_problem (out)  +  walking_status (out)
+// Without a fresh walking reference for `stale_ticks` updates the robot does not walk blind:
+// it finishes the step it is in and stands (counted in walking_status.stale_references).
+// Variables x = [u; f]; the output maps are eq. (8) (torques) and eq. (10) (accelerations),
+// so the solver publishes the joint command itself.
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
 #include "foothold/model/robot_model.hpp"
 #include "foothold/plugin.hpp"
-#include "foothold/stack/decoupled_dynamics.hpp"
-#include "foothold/stack/tasks.hpp"
+#include "foothold/stack/walking_stack.hpp"
 
 namespace foothold::components {
+
+namespace {
+
+Eigen::Isometry3d to_isometry(const msg::Pose& pose) {
+  const auto& p = pose.position();
+  const auto& o = pose.orientation();   // (w, x, y, z)
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(o[0], o[1], o[2], o[3]).normalized().toRotationMatrix();
+  T.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
+  return T;
+}
+
+void to_pose(const Eigen::Matrix3d& R, const Eigen::Vector3d& t, msg::Pose& pose) {
+  const Eigen::Quaterniond quat(R);
+  for (int k = 0; k < 3; ++k) pose.position()[static_cast<std::size_t>(k)] = t[k];
+  pose.orientation() = {quat.w(), quat.x(), quat.y(), quat.z()};
+}
+
+bool finite_pose(const msg::Pose& pose) {
+  for (double x : pose.position()) if (!std::isfinite(x)) return false;
+  for (double x : pose.orientation()) if (!std::isfinite(x)) return false;
+  return true;
+}
+
+msg::LandingCase to_msg(stack::ContactCase c) {
+  switch (c) {
+    case stack::ContactCase::none: return msg::LANDING_NONE;
+    case stack::ContactCase::one_point: return msg::LANDING_ONE_POINT;
+    case stack::ContactCase::two_points_1_3: return msg::LANDING_TWO_POINTS_1_3;
+    case stack::ContactCase::two_points_2_2: return msg::LANDING_TWO_POINTS_2_2;
+    case stack::ContactCase::support: return msg::LANDING_SUPPORT;
+  }
+  return msg::LANDING_NONE;
+}
+
+msg::FootMode to_msg(stack::FootMode m) {
+  switch (m) {
+    case stack::FootMode::support: return msg::FOOT_SUPPORT;
+    case stack::FootMode::swing: return msg::FOOT_SWING;
+    case stack::FootMode::landing: return msg::FOOT_LANDING;
+  }
+  return msg::FOOT_SUPPORT;
+}
+
+}  // namespace
 
 class DynamicTaskStack final : public Component {
  public:
   void declare(Declarations& d) override {
+    const stack::WalkingStackParameters p;
     d.input(state_in_, "robot_state");
+    d.input(reference_in_, "walking_reference", InputOptions{0, false});
+    d.input(contacts_in_, "detected_contacts", InputOptions{0, false});
     d.output(problem_out_, "hqp_problem");
+    d.output(status_out_, "walking_status");
     d.parameter("robot", robot_, "sim/robots/hrp2/hrp2.urdf", "URDF of the robot");
-    d.parameter("feet", feet_, "RLEG_LINK5 LLEG_LINK5", "foot links (the second mirrors the first)");
-    d.parameter("waist", waist_, "BODY", "waist link");
+    d.parameter("feet", feet_, "RLEG_LINK5 LLEG_LINK5", "right and left foot links (the left mirrors the right)");
+    d.parameter("waist", p_.waist, p.waist, "waist link");
     d.parameter("sole_corners", corners_, {0.11, 0.07, -0.08, 0.07, -0.08, -0.045, 0.11, -0.045},
-                "sole corners of the first foot, x y pairs in its frame, m", {-1.0, 1.0}, 8);
-    d.parameter("sole_height", sole_height_, -0.105, "z of the sole in the foot frame, m", {-1.0, 1.0});
-    d.parameter("kp_com", kp_com_, 10.0, "CoM task gain, 1/s^2 (paper: 10)", {1e-3, 1e5});
-    d.parameter("kp_waist", kp_waist_, 1000.0, "waist task gain, 1/s^2 (paper: 1000)", {1e-3, 1e6});
-    d.parameter("kv_posture", kv_posture_, 20.0, "posture damping Kv, 1/s (Kp = Kv^2 / 4)", {0.0, 1e4});
-    d.parameter("posture", posture_, {}, "reference joint angles, rad (empty: the first measured)",
+                "sole corners of the right foot, x y pairs in its frame, consecutive, m", {-1.0, 1.0}, 8);
+    d.parameter("sole_height", p_.sole_height, p.sole_height, "z of the sole in the foot frame, m", {-1.0, 1.0});
+    d.parameter("kp_com", p_.kp_com, p.kp_com, "CoM task gain, 1/s^2 (paper: 10)", {1e-3, 1e5});
+    d.parameter("kp_waist", p_.kp_waist, p.kp_waist, "waist task gain, 1/s^2 (paper: 1000)", {1e-3, 1e6});
+    d.parameter("kp_foot_orientation", p_.kp_foot_orientation, p.kp_foot_orientation,
+                "swing sole orientation gain, 1/s^2", {1e-3, 1e6});
+    d.parameter("kp_extreme", p_.kp_extreme, p.kp_extreme, "foot-extreme z task gain, 1/s^2", {1e-3, 1e6});
+    d.parameter("extreme_depth", p_.extreme_depth, p.extreme_depth,
+                "extremes are driven this far below the landing height, m", {0.0, 0.5});
+    d.parameter("kv_posture", p_.kv_posture, p.kv_posture, "posture damping Kv, 1/s (Kp = Kv^2 / 4)", {0.0, 1e4});
+    d.parameter("posture", p_.posture, {}, "reference joint angles, rad (empty: the first measured)",
                 {-10.0, 10.0});
-    d.parameter("friction", friction_, 0.6,
+    d.parameter("friction", p_.friction, p.friction,
                 "Coulomb coefficient of the linearised friction cone (4-sided pyramid per point; "
                 "0: normal forces only, as in the paper)", {0.0, 5.0});
-    d.parameter("torque_limits", torque_limits_, true, "torque limits of the URDF as inequality rows");
+    d.parameter("torque_limits", p_.torque_limits, p.torque_limits, "torque limits of the URDF as inequality rows");
+    d.parameter("step_height", p_.step_height, p.step_height, "swing apex above lift-off/landing, m", {0.0, 1.0});
+    d.parameter("hold_below", p_.hold_below, p.hold_below, "eq. 24 holds its value below this time left, s", {0.0, 1.0});
+    d.parameter("landing_velocity", p_.landing_velocity, p.landing_velocity,
+                "downward ankle velocity aimed at the landing time, m/s", {0.0, 1.0});
+    d.parameter("descent_velocity", p_.descent_velocity, p.descent_velocity,
+                "downward velocity after the landing time without contact, m/s", {1e-3, 1.0});
+    d.parameter("contact_damping", p_.contact_damping, p.contact_damping,
+                "contact points accelerate at -kd times their velocity, 1/s", {0.0, 1e4});
+    d.parameter("force_ramp_time", p_.force_ramp_time, p.force_ramp_time,
+                "a new contact's normal force cap rises from 0 to the weight in this time, s", {1e-4, 1.0});
+    d.parameter("unload_time", p_.unload_time, p.unload_time,
+                "the foot lifted next is unloaded over this last part of the double support, s", {1e-4, 1.0});
+    d.parameter("sole_tolerance", p_.sole_tolerance, p.sole_tolerance,
+                "detected points farther than this from the sole are rejected, m", {1e-5, 0.1});
+    d.parameter("rotor_inertia", rotor_inertia_, {0.0},
+                "reflected rotor inertia per joint, kg m^2 (one value: all joints), as in the plant", {0.0, 100.0});
+    d.parameter("joint_damping", p_.joint_damping, {0.0},
+                "viscous joint friction per joint, N m s/rad (one value: all joints), as in the plant", {0.0, 1e4});
+    d.parameter("stale_ticks", stale_ticks_, 20,
+                "updates without a fresh walking reference before the robot stops walking", {1, 100000});
   }
 
   void configure(const ConfigureContext& context) override {
     model_ = std::make_unique<model::RobotModel>(
-        model::RobotModel::fromUrdfFile(context.resolve_path(robot_)));
-    data_ = model::make_data(*model_);
+        model::load_with_rotor_inertia(context.resolve_path(robot_), rotor_inertia_));
     std::istringstream words(feet_);
-    foot_frames_.clear();
-    sole_.clear();
-    for (std::string name; words >> name;) {
-      if (!model_->hasFrame(name))
-        throw std::invalid_argument("parameter 'feet': no link '" + name + "' in " + robot_);
-      foot_frames_.push_back(model_->frameIndex(name));
-    }
-    if (foot_frames_.size() != 2) throw std::invalid_argument("parameter 'feet': give two links");
-    if (!model_->hasFrame(waist_)) throw std::invalid_argument("parameter 'waist': no link '" + waist_ + "'");
-    waist_frame_ = model_->frameIndex(waist_);
-    for (int i = 0; i < 4; ++i) sole_.emplace_back(corners_[2 * i], corners_[2 * i + 1], sole_height_);
-    if (!posture_.empty() && static_cast<int>(posture_.size()) != model_->nj())
-      throw std::invalid_argument("parameter 'posture' has " + std::to_string(posture_.size()) +
-                                  " values, the robot " + std::to_string(model_->nj()) + " joints");
-    have_reference_ = false;
-    const int nv = model_->nv();
+    std::vector<std::string> names;
+    for (std::string name; words >> name;) names.push_back(name);
+    if (names.size() != 2) throw std::invalid_argument("parameter 'feet': give two links, right then left");
+    p_.feet = {names[0], names[1]};
+    for (int i = 0; i < 4; ++i) p_.sole_corners[static_cast<std::size_t>(i)] = Eigen::Vector2d(corners_[2 * i], corners_[2 * i + 1]);
+    stack_ = std::make_unique<stack::WalkingStack>(*model_, p_);   // validates
     q_.setZero(model_->nq());
-    v_.setZero(nv);
-    contacts_.assign(2, stack::ContactBody{});
-    for (auto& c : contacts_) c.jacobian.resize(6, nv);
-    J_.resize(6, nv);
+    v_.setZero(model_->nv());
+    stale_ = static_cast<unsigned long long>(stale_ticks_);   // nothing received yet
+    stale_count_ = 0;
+    trace_ = std::getenv("FOOTHOLD_STACK_TRACE") != nullptr;
   }
 
-  UpdateStatus update(const Tick&) noexcept override {
+  UpdateStatus update(const Tick& tick) noexcept override {
     const msg::RobotState* state = state_in_.get();
     if (!state || !state_in_.fresh()) return UpdateStatus::ok;
+    UpdateStatus status = UpdateStatus::ok;
     try {
-      build(*state);
+      read_state(*state);
+      const stack::WalkingTarget* target = read_reference();
+      read_contacts();
+      const auto rejected_before = stack_->counters().rejected_contacts;
+      stack_->update(tick.time, q_, v_, target, contacts_);
+      const auto rejected = stack_->counters().rejected_contacts - rejected_before;
+      if (rejected > 0) {
+        report("detected_contacts: %llu point(s) rejected at tick %llu (non-finite, unknown body or off the sole; %llu so far)",
+               static_cast<unsigned long long>(rejected), static_cast<unsigned long long>(tick.index),
+               static_cast<unsigned long long>(stack_->counters().rejected_contacts));
+        status = UpdateStatus::warning;
+      }
+      publish_problem();
+      publish_status(target != nullptr);
+      if (trace_ && (tick.index % 20 == 0 || (tick.time > 2.6 && tick.time < 3.2 && tick.index % 5 == 0))) {
+        for (int f = 0; f < 2; ++f) {
+          const auto& P = stack_->foot_placement(f);
+          std::fprintf(stderr, "TRACE   foot %d corners z:", f);
+          for (int i = 0; i < 4; ++i) std::fprintf(stderr, " %.4f", (P.rotation * stack_->sole_corner(f, i) + P.translation).z());
+          std::fprintf(stderr, " sel:");
+          for (int i = 0; i < 4; ++i) std::fprintf(stderr, "%d", stack_->foot(f).selection.bring_down[i] ? 1 : 0);
+          std::fprintf(stderr, " contacts in: %zu\n", contacts_.size());
+        }
+        const auto& c = stack_->com();
+        const auto& r = stack_->com_reference();
+        const auto& a = stack_->foot(0);
+        const auto& b = stack_->foot(1);
+        const auto pa = stack_->foot_placement(0).translation, pb = stack_->foot_placement(1).translation;
+        std::fprintf(stderr, "TRACE t=%.3f sw=%d com=(%.3f %.3f %.3f) ref=(%.3f %.3f) R:%s/%zu (%.3f %.3f %.3f) L:%s/%zu (%.3f %.3f %.3f) steps=%llu tgtR=(%.3f %.3f %.3f) tgtL=(%.3f %.3f %.3f) sel=%d/%d\n",
+                     tick.time, target ? target->swing_foot : -9, c.x(), c.y(), c.z(), r.x(), r.y(),
+                     stack::to_string(a.mode), a.points.size(), pa.x(), pa.y(), pa.z(),
+                     stack::to_string(b.mode), b.points.size(), pb.x(), pb.y(), pb.z(),
+                     stack_->counters().steps, a.target.x(), a.target.y(), a.target.z(), b.target.x(),
+                     b.target.y(), b.target.z(), a.selection.count(), b.selection.count());
+      }
     } catch (const std::exception& error) {
       report("task stack: %s", error.what());
       return UpdateStatus::error;
     }
-    problem_out_.publish();
-    return UpdateStatus::ok;
+    return status;
   }
 
  private:
   void read_state(const msg::RobotState& s) {
     const int nj = model_->nj();
-    if (static_cast<int>(s.joint_position().size()) != nj)
+    if (static_cast<int>(s.joint_position().size()) != nj || static_cast<int>(s.joint_velocity().size()) != nj)
       throw std::invalid_argument("robot_state has " + std::to_string(s.joint_position().size()) +
                                   " joints, the model " + std::to_string(nj));
     const auto& p = s.base_pose().position();
@@ -104,37 +206,70 @@ class DynamicTaskStack final : public Component {
     }
   }
 
-  void build(const msg::RobotState& s) {
-    read_state(s);
-    const int nv = model_->nv(), nj = model_->nj();
-    model::forward_kinematics(*model_, data_, q_, v_);
-    const Eigen::MatrixXd& A = model::crba(*model_, data_, q_);
-    const Eigen::VectorXd& b = model::nonlinear_effects(*model_, data_, q_, v_);
-    for (std::size_t f = 0; f < 2; ++f) {
-      auto& c = contacts_[f];
-      model::frame_jacobian(*model_, data_, foot_frames_[f], model::ReferenceFrame::LocalWorldAligned, c.jacobian);
-      c.drift = model::frame_drift(*model_, data_, foot_frames_[f], model::ReferenceFrame::LocalWorldAligned);
-      c.angular_velocity = model::frame_velocity(*model_, data_, foot_frames_[f],
-                                                 model::ReferenceFrame::LocalWorldAligned).angular;
-      const Eigen::Matrix3d R = model::frame_placement(data_, foot_frames_[f]).rotation;
-      c.points.clear();
-      const double mirror = f == 0 ? 1.0 : -1.0;
-      for (const auto& p : sole_) c.points.push_back(R * Eigen::Vector3d(p.x(), mirror * p.y(), p.z()));
+  // The generator's sample, or null when it is stale (or malformed: counted as stale).
+  const stack::WalkingTarget* read_reference() {
+    const msg::WalkingReference* r = reference_in_.get();
+    if (r && reference_in_.fresh()) {
+      bool ok = finite_pose(r->left_foot()) && finite_pose(r->right_foot());
+      for (int k = 0; k < 3; ++k)
+        ok = ok && std::isfinite(r->com_position()[k]) && std::isfinite(r->com_velocity()[k]) &&
+             std::isfinite(r->com_acceleration()[k]);
+      if (ok) {
+        stale_ = 0;
+        fill_target(*r);
+        return &target_;
+      }
     }
-    dynamics_.compute(A, b, contacts_);
-    const Eigen::Vector3d com = model::center_of_mass(*model_, data_);
-    const auto& Jcom = model::com_jacobian(*model_, data_);
-    const Eigen::Vector3d com_drift = model::com_drift(*model_, data_);
-    const model::SE3& waist = model::frame_placement(data_, waist_frame_);
-    if (!have_reference_) {
-      com_reference_ = com;
-      waist_height_ = waist.translation.z();
-      posture_reference_ = posture_.empty() ? Eigen::VectorXd(q_.tail(nj))
-                                            : Eigen::Map<const Eigen::VectorXd>(posture_.data(), nj).eval();
-      have_reference_ = true;
+    ++stale_;
+    if (stale_ >= static_cast<unsigned long long>(stale_ticks_)) {
+      ++stale_count_;
+      return nullptr;
     }
-    const int nu = dynamics_.motion_dimension(), nf = dynamics_.contact_dimension();
-    const int n = nu + nf;
+    return have_target_ ? &target_ : nullptr;   // a short gap: the last reference holds
+  }
+
+  void fill_target(const msg::WalkingReference& r) {
+    auto& t = target_;
+    for (int k = 0; k < 3; ++k) {
+      t.com[k] = r.com_position()[k];
+      t.com_velocity[k] = r.com_velocity()[k];
+      t.com_acceleration[k] = r.com_acceleration()[k];
+    }
+    t.swing_foot = r.phase() == msg::SUPPORT_LEFT ? 0 : r.phase() == msg::SUPPORT_RIGHT ? 1 : -1;
+    t.foot_reference[0] = to_isometry(r.right_foot());
+    t.foot_reference[1] = to_isometry(r.left_foot());
+    t.has_landing = {false, false};
+    t.next_lift = -1;
+    t.time_to_lift = std::numeric_limits<double>::infinity();
+    for (const auto& step : r.next_steps()) {
+      const std::size_t f = step.foot() == msg::FOOT_RIGHT ? 0 : 1;
+      if (t.next_lift < 0) t.next_lift = static_cast<int>(f);
+      if (t.has_landing[f] || !finite_pose(step.sole_pose()) || !std::isfinite(step.landing_time())) continue;
+      t.has_landing[f] = true;
+      t.landing[f] = to_isometry(step.sole_pose());
+      t.landing_time[f] = step.landing_time();
+    }
+    if (t.swing_foot < 0 && std::isfinite(r.phase_time_left())) t.time_to_lift = r.phase_time_left();
+    if (t.swing_foot >= 0) t.next_lift = -1;
+    have_target_ = true;
+  }
+
+  void read_contacts() {
+    contacts_.clear();
+    const msg::ContactSet* set = contacts_in_.get();
+    if (!set || !contacts_in_.fresh()) return;
+    for (const auto& point : set->points()) {
+      stack::ObservedContact c;
+      c.foot = point.body() == p_.feet[0] ? 0 : point.body() == p_.feet[1] ? 1 : -1;
+      const auto& l = point.position_local();
+      c.local = Eigen::Vector3d(l[0], l[1], l[2]);
+      contacts_.push_back(c);   // the stack rejects unknown bodies and bad points, counted
+    }
+  }
+
+  void publish_problem() {
+    const hqp::HqpProblem& problem = stack_->problem();
+    const int n = problem.num_variables;
     msg::HqpProblem& out = problem_out_.sample();
     out.num_variables(static_cast<std::uint32_t>(n));
     out.levels().clear();
@@ -142,151 +277,95 @@ class DynamicTaskStack final : public Component {
     out.lower().clear();
     out.upper().clear();
     out.equality().clear();
-    auto add_level = [&out](const char* name) {
-      msg::HqpLevel level;
-      level.name(name);
-      level.first_row(static_cast<std::uint32_t>(out.lower().size()));
-      level.row_count(0);
-      level.damping(0.0);
-      out.levels().push_back(level);
-    };
-    auto add_row = [&out, n](const Eigen::RowVectorXd& row_u, const Eigen::RowVectorXd& row_f,
-                             double lower, double upper) {
-      for (Eigen::Index j = 0; j < row_u.size(); ++j) out.a().push_back(row_u[j]);
-      for (Eigen::Index j = 0; j < row_f.size(); ++j) out.a().push_back(row_f[j]);
-      (void)n;
-      out.lower().push_back(lower);
-      out.upper().push_back(upper);
-      out.equality().push_back(lower == upper);
-      out.levels().back().row_count(out.levels().back().row_count() + 1);
-    };
-    const Eigen::RowVectorXd no_f = Eigen::RowVectorXd::Zero(nf), no_u = Eigen::RowVectorXd::Zero(nu);
-    // (7) the torque-free dynamics rows.
-    Eigen::MatrixXd M_u, M_f, M;
-    Eigen::VectorXd rhs;
-    dynamics_.dynamics_rows(M_u, M_f, rhs);
-    add_level("dynamics");
-    for (int i = 0; i < 6; ++i) add_row(M_u.row(i), M_f.row(i), rhs[i], rhs[i]);
-    // (3) unilateral normal forces: the ground pushes (normal z on flat ground), inside a
-    // linearised friction pyramid |f_t| <= mu f_n, and the torques of eq. (8) within limits.
-    constexpr double inf = std::numeric_limits<double>::infinity();
-    add_level("contact_and_limits");
-    for (int p = 0; p < nf / 3; ++p) {
-      Eigen::RowVectorXd row = no_f;
-      row[3 * p + 2] = 1.0;
-      add_row(no_u, row, 0.0, inf);
-      if (friction_ > 0.0) {
-        for (int axis = 0; axis < 2; ++axis) {
-          for (double sign : {1.0, -1.0}) {
-            Eigen::RowVectorXd cone = no_f;   // sign f_t - mu f_n <= 0
-            cone[3 * p + axis] = sign;
-            cone[3 * p + 2] = -friction_;
-            add_row(no_u, cone, -inf, 0.0);
-          }
-        }
+    for (const auto& level : problem.levels) {
+      msg::HqpLevel l;
+      l.name(level.name);
+      l.first_row(static_cast<std::uint32_t>(out.lower().size()));
+      l.row_count(static_cast<std::uint32_t>(level.num_rows()));
+      l.damping(level.damping);
+      out.levels().push_back(l);
+      for (Eigen::Index i = 0; i < level.A.rows(); ++i) {
+        for (Eigen::Index j = 0; j < n; ++j) out.a().push_back(level.A(i, j));
+        out.lower().push_back(level.lower[i]);
+        out.upper().push_back(level.upper[i]);
+        out.equality().push_back(level.lower[i] == level.upper[i]);
       }
     }
-    if (torque_limits_) {
-      Eigen::VectorXd tau0;
-      Eigen::MatrixXd T_u, T_f;
-      dynamics_.torque_map(tau0, T_u, T_f);
-      for (int j = 0; j < nj; ++j) {
-        const double limit = model_->joints()[static_cast<std::size_t>(j)].effort_limit;
-        if (!(limit > 0.0) || !std::isfinite(limit)) continue;
-        add_row(T_u.row(j), T_f.row(j), -limit - tau0[j], limit - tau0[j]);
-      }
-    }
-    // CoM x, y (PD, critically damped).
-    const double kv_com = 2 * std::sqrt(kp_com_);
-    const Eigen::Vector3d com_velocity = Jcom * v_;
-    add_level("com");
-    {
-      Eigen::VectorXd reference(2), drift(2);
-      for (int k = 0; k < 2; ++k) {
-        reference[k] = -kp_com_ * (com[k] - com_reference_[k]) - kv_com * com_velocity[k];
-        drift[k] = com_drift[k];
-      }
-      dynamics_.task_rows(Jcom.topRows(2), drift, reference, M, rhs);
-      for (int i = 0; i < 2; ++i) add_row(M.row(i), no_f, rhs[i], rhs[i]);
-    }
-    // Waist z, roll, pitch.
-    model::frame_jacobian(*model_, data_, waist_frame_, model::ReferenceFrame::LocalWorldAligned, J_);
-    const auto waist_drift = model::frame_drift(*model_, data_, waist_frame_, model::ReferenceFrame::LocalWorldAligned);
-    const Eigen::Matrix<double, 6, 1> waist_velocity = J_ * v_;
-    const Eigen::Matrix3d& R = waist.rotation;
-    // Roll/pitch error: the tilt of the waist's z axis (world x, y components of z_waist x z).
-    const Eigen::Vector3d tilt = R.col(2).cross(Eigen::Vector3d::UnitZ());
-    const double kv_waist = 2 * std::sqrt(kp_waist_);
-    add_level("waist");
-    {
-      Eigen::MatrixXd Jw(3, nv);
-      Jw.row(0) = J_.row(2);
-      Jw.row(1) = J_.row(3);
-      Jw.row(2) = J_.row(4);
-      Eigen::VectorXd drift(3), reference(3);
-      drift << waist_drift[2], waist_drift[3], waist_drift[4];
-      reference << -kp_waist_ * (waist.translation.z() - waist_height_) - kv_waist * waist_velocity[2],
-          kp_waist_ * tilt.x() - kv_waist * waist_velocity[3],
-          kp_waist_ * tilt.y() - kv_waist * waist_velocity[4];
-      dynamics_.task_rows(Jw, drift, reference, M, rhs);
-      for (int i = 0; i < 3; ++i) add_row(M.row(i), no_f, rhs[i], rhs[i]);
-    }
-    // Posture/damping on the actuated joints: qdd_a = -Kp (q - q_ref) - Kv qd, Kp = Kv^2 / 4.
-    add_level("posture");
-    {
-      Eigen::VectorXd y0;
-      Eigen::MatrixXd Y;
-      dynamics_.acceleration_map(y0, Y);
-      const double kp = 0.25 * kv_posture_ * kv_posture_;
-      for (int j = 0; j < nj; ++j) {
-        const double reference = -kp * (q_[7 + j] - posture_reference_[j]) - kv_posture_ * v_[6 + j];
-        const double target = reference - y0[6 + j];
-        add_row(Y.row(6 + j), no_f, target, target);
-      }
-    }
-    // Output maps: eq. (8) torques, eq. (10) accelerations of the actuated joints.
-    Eigen::VectorXd tau0, vdot0;
-    Eigen::MatrixXd Y_u, Y_f, Y_a;
-    dynamics_.torque_map(tau0, Y_u, Y_f);
-    dynamics_.acceleration_map(vdot0, Y_a);
+    const int nj = model_->nj();
+    const Eigen::VectorXd& tau0 = stack_->torque_offset();
+    const Eigen::MatrixXd& T = stack_->torque_matrix();
     out.output_kind(msg::OUTPUT_JOINT_EFFORT);
     out.output_size(static_cast<std::uint32_t>(nj));
     out.y0().assign(tau0.data(), tau0.data() + nj);
     out.y_matrix().clear();
-    for (int i = 0; i < nj; ++i) {
-      for (int j = 0; j < nu; ++j) out.y_matrix().push_back(Y_u(i, j));
-      for (int j = 0; j < nf; ++j) out.y_matrix().push_back(Y_f(i, j));
-    }
+    for (int i = 0; i < nj; ++i)
+      for (int j = 0; j < n; ++j) out.y_matrix().push_back(T(i, j));
+    const Eigen::VectorXd& qdd0 = stack_->acceleration_offset();
+    const Eigen::MatrixXd& Q = stack_->acceleration_matrix();
     out.output2_size(static_cast<std::uint32_t>(nj));
-    out.y0_2().assign(vdot0.data() + 6, vdot0.data() + 6 + nj);
+    out.y0_2().assign(qdd0.data(), qdd0.data() + nj);
     out.y_matrix_2().clear();
-    for (int i = 0; i < nj; ++i) {
-      for (int j = 0; j < nu; ++j) out.y_matrix_2().push_back(Y_a(6 + i, j));
-      for (int j = 0; j < nf; ++j) out.y_matrix_2().push_back(0.0);
+    for (int i = 0; i < nj; ++i)
+      for (int j = 0; j < n; ++j) out.y_matrix_2().push_back(Q(i, j));
+    problem_out_.publish();
+  }
+
+  void fill_foot(int f, msg::FootStatus& out) const {
+    const stack::FootState& foot = stack_->foot(f);
+    out.mode(to_msg(foot.mode));
+    out.contact_points(static_cast<std::uint32_t>(foot.points.size()));
+    out.first_case(to_msg(foot.first_case));
+    const model::SE3& placement = stack_->foot_placement(f);
+    to_pose(placement.rotation, placement.translation, out.measured());
+    if (have_target_) {
+      const Eigen::Isometry3d& ref = target_.foot_reference[static_cast<std::size_t>(f)];
+      // The generator's sole pose, raised to the foot frame (ankle) like `measured`.
+      to_pose(ref.linear(), ref.translation() - ref.linear() * Eigen::Vector3d(0, 0, p_.sole_height), out.reference());
+    } else {
+      to_pose(placement.rotation, placement.translation, out.reference());
     }
+    for (int k = 0; k < 3; ++k) out.target()[static_cast<std::size_t>(k)] = foot.target[k];
+  }
+
+  void publish_status(bool walking) {
+    msg::WalkingStatus& s = status_out_.sample();
+    s.walking(walking);
+    for (int k = 0; k < 3; ++k) {
+      s.com_measured()[static_cast<std::size_t>(k)] = stack_->com()[k];
+      s.com_reference()[static_cast<std::size_t>(k)] = stack_->com_reference()[k];
+    }
+    fill_foot(1, s.left());
+    fill_foot(0, s.right());
+    const stack::WalkingCounters& c = stack_->counters();
+    s.steps(c.steps);
+    s.one_point_landings(c.one_point_landings);
+    s.two_point_landings(c.two_point_landings);
+    s.rejected_contacts(c.rejected_contacts);
+    s.stale_references(stale_count_);
+    status_out_.publish();
   }
 
   InputPort<msg::RobotState> state_in_;
+  InputPort<msg::WalkingReference> reference_in_;
+  InputPort<msg::ContactSet> contacts_in_;
   OutputPort<msg::HqpProblem> problem_out_;
-  std::string robot_, feet_, waist_;
-  std::vector<double> corners_, posture_;
-  double sole_height_ = 0, kp_com_ = 0, kp_waist_ = 0, kv_posture_ = 0, friction_ = 0;
-  bool torque_limits_ = true;
+  OutputPort<msg::WalkingStatus> status_out_;
+  stack::WalkingStackParameters p_;
+  std::string robot_, feet_;
+  std::vector<double> corners_, rotor_inertia_;
+  std::int64_t stale_ticks_ = 20;
   std::unique_ptr<model::RobotModel> model_;
-  model::RobotData data_;
-  std::vector<model::FrameIndex> foot_frames_;
-  model::FrameIndex waist_frame_ = 0;
-  std::vector<Eigen::Vector3d> sole_;
-  std::vector<stack::ContactBody> contacts_;
-  stack::DecoupledDynamics dynamics_;
-  Eigen::VectorXd q_, v_, posture_reference_;
-  Eigen::MatrixXd J_;
-  Eigen::Vector3d com_reference_ = Eigen::Vector3d::Zero();
-  double waist_height_ = 0;
-  bool have_reference_ = false;
+  std::unique_ptr<stack::WalkingStack> stack_;
+  Eigen::VectorXd q_, v_;
+  stack::WalkingTarget target_;
+  bool have_target_ = false;
+  unsigned long long stale_ = 0, stale_count_ = 0;
+  std::vector<stack::ObservedContact> contacts_;
+  bool trace_ = false;
 };
 
 }  // namespace foothold::components
 
 FOOTHOLD_PLUGIN(foothold::components::DynamicTaskStack, "dynamic_task_stack",
-                "stack of tasks on the decoupled dynamics (standing): robot_state -> hqp_problem")
+                "walking stack of tasks on the decoupled dynamics: robot_state + walking_reference + "
+                "detected_contacts -> hqp_problem + walking_status")

@@ -15,6 +15,7 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(urdfdom REQUIRED)
 find_package(console_bridge REQUIRED)
+find_package(tinyxml2 REQUIRED)
 find_package(Simbody QUIET)
 find_package(GTest QUIET)
 find_package(benchmark QUIET)
@@ -25,13 +26,14 @@ add_library(foothold_robot_model
   src/urdf_loader.cpp
   src/configuration.cpp
   src/kinematics.cpp
-  src/dynamics.cpp)
+  src/dynamics.cpp
+  src/rotor_inertia.cpp)
 add_library(foothold::robot_model ALIAS foothold_robot_model)
 target_include_directories(foothold_robot_model PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(foothold_robot_model
   PUBLIC Eigen3::Eigen
-  PRIVATE urdfdom::urdfdom_model ${console_bridge_LIBRARIES})
+  PRIVATE urdfdom::urdfdom_model tinyxml2::tinyxml2 ${console_bridge_LIBRARIES})
 target_include_directories(foothold_robot_model SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS} ${console_bridge_INCLUDE_DIRS})
 target_compile_features(foothold_robot_model PUBLIC cxx_std_17)
 target_compile_options(foothold_robot_model PRIVATE ${_foothold_model_warnings})

@@ -112,7 +112,8 @@ const std::vector<MessageType>& registry() {
   static const std::vector<MessageType> types = {
       message_type<msg::RobotState>(),      message_type<msg::JointCommand>(),
       message_type<msg::ContactSet>(),      message_type<msg::WalkingCommand>(),
-      message_type<msg::WalkingReference>(), message_type<msg::HqpProblem>(),
+      message_type<msg::WalkingReference>(), message_type<msg::WalkingStatus>(),
+      message_type<msg::HqpProblem>(),
       message_type<msg::HqpSolution>(),     message_type<msg::ComponentStatus>(),
       message_type<msg::ExecutorRequest>(), message_type<msg::ExecutorReply>()};
   return types;

@@ -33,75 +33,6 @@ Eigen::Matrix3d to_eigen(const urdf::Rotation& r) {
   return Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
 }
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw PlantError(path + ": cannot open the robot description");
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-std::vector<double> per_joint(const std::vector<double>& values, std::size_t joints, const char* name) {
-  if (values.size() == 1) return std::vector<double>(joints, values[0]);
-  if (values.size() == joints) return values;
-  throw PlantError(std::string(name) + " has " + std::to_string(values.size()) +
-                   " values; expected 1 or " + std::to_string(joints) + " (one per joint)");
-}
-
-Eigen::Vector3d parse_vector(const char* text, const Eigen::Vector3d& fallback) {
-  if (!text) return fallback;
-  Eigen::Vector3d v;
-  std::istringstream in(text);
-  in >> v.x() >> v.y() >> v.z();
-  return in ? v : fallback;
-}
-
-/// The URDF text with each joint's rotor inertia added to its child link as a massless disk
-/// about the joint axis, through the link origin (a pure rotational inertia: where it sits
-/// does not matter). Joint order of `reference`.
-std::string with_rotor_inertia(const std::string& urdf_path, const std::string& xml,
-                               const model::RobotModel& reference, const std::vector<double>& rotor) {
-  tinyxml2::XMLDocument document;
-  if (document.Parse(xml.c_str(), xml.size()) != tinyxml2::XML_SUCCESS)
-    throw PlantError(urdf_path + ": " + document.ErrorStr());
-  tinyxml2::XMLElement* robot = document.RootElement();
-  auto find = [robot](const char* kind, const std::string& name) {
-    for (auto* e = robot->FirstChildElement(kind); e; e = e->NextSiblingElement(kind))
-      if (e->Attribute("name") && name == e->Attribute("name")) return e;
-    return static_cast<tinyxml2::XMLElement*>(nullptr);
-  };
-  for (std::size_t j = 0; j < rotor.size(); ++j) {
-    if (rotor[j] <= 0.0) continue;
-    const std::string& name = reference.joints()[j].name;
-    tinyxml2::XMLElement* joint = find("joint", name);
-    tinyxml2::XMLElement* child = joint ? joint->FirstChildElement("child") : nullptr;
-    tinyxml2::XMLElement* link = child && child->Attribute("link") ? find("link", child->Attribute("link")) : nullptr;
-    tinyxml2::XMLElement* inertial = link ? link->FirstChildElement("inertial") : nullptr;
-    tinyxml2::XMLElement* inertia = inertial ? inertial->FirstChildElement("inertia") : nullptr;
-    if (!inertia)
-      throw PlantError(urdf_path + ": rotor inertia of joint '" + name +
-                       "' needs an <inertial><inertia> on its child link");
-    const tinyxml2::XMLElement* axis_element = joint->FirstChildElement("axis");
-    const Eigen::Vector3d axis =
-        parse_vector(axis_element ? axis_element->Attribute("xyz") : nullptr, Eigen::Vector3d::UnitX()).normalized();
-    const tinyxml2::XMLElement* origin = inertial->FirstChildElement("origin");
-    const Eigen::Vector3d rpy = parse_vector(origin ? origin->Attribute("rpy") : nullptr, Eigen::Vector3d::Zero());
-    const Eigen::Matrix3d R = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
-                               Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
-                               Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX())).toRotationMatrix();
-    // Disk: I along the axis, I/2 across (positive definite, triangle inequality holds).
-    const Eigen::Matrix3d disk_link = rotor[j] / 2 * (Eigen::Matrix3d::Identity() + axis * axis.transpose());
-    const Eigen::Matrix3d disk = R.transpose() * disk_link * R;   // in the inertial frame
-    const char* names[3][3] = {{"ixx", "ixy", "ixz"}, {"ixy", "iyy", "iyz"}, {"ixz", "iyz", "izz"}};
-    for (int r = 0; r < 3; ++r)
-      for (int c = r; c < 3; ++c)
-        inertia->SetAttribute(names[r][c], inertia->DoubleAttribute(names[r][c], 0.0) + disk(r, c));
-  }
-  tinyxml2::XMLPrinter printer;
-  document.Print(&printer);
-  return printer.CStr();
-}
-
 }  // namespace
 
 std::map<std::string, double> load_posture(const std::string& path) {
@@ -207,10 +138,11 @@ PlantCore::PlantCore(const std::string& urdf_path, const sim::Scene& scene,
     : options_(options),
       model_(std::make_unique<model::RobotModel>(model::RobotModel::fromUrdfFile(urdf_path))),
       terrain_(scene) {
-  const std::vector<double> rotor = per_joint(options_.rotor_inertia, model_->joints().size(), "rotor_inertia");
-  if (std::any_of(rotor.begin(), rotor.end(), [](double i) { return i > 0.0; }))
-    model_ = std::make_unique<model::RobotModel>(model::RobotModel::fromUrdfString(
-        with_rotor_inertia(urdf_path, read_text(urdf_path), *model_, rotor), urdf_path));
+  try {
+    model_ = std::make_unique<model::RobotModel>(model::load_with_rotor_inertia(urdf_path, options_.rotor_inertia));
+  } catch (const std::invalid_argument& error) {
+    throw PlantError(error.what());
+  }
   robot_ = model::make_simbody_robot(*model_);
   if (!(options_.integrator_step > 0.0 && options_.integrator_step <= 0.01))
     throw PlantError("integrator_step " + std::to_string(options_.integrator_step) +
@@ -219,7 +151,7 @@ PlantCore::PlantCore(const std::string& urdf_path, const sim::Scene& scene,
   torque_.assign(joints.size(), 0.0);
   for (const auto& joint : joints)
     effort_limit_.push_back(joint.effort_limit * options_.effort_limit_scale);
-  damping_ = per_joint(options_.joint_damping, joints.size(), "joint_damping");
+  damping_ = model::per_joint_values(options_.joint_damping, joints.size(), "joint_damping");
   build_contact_points(urdf_path);
 
   SimTK::Force::Custom(robot_->forces(), new ContactForce(*this));

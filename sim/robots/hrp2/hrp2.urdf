@@ -67,7 +67,7 @@
   </link>
   <joint name="RLEG_JOINT1" type="revolute">
     <parent link="RLEG_LINK0"/><child link="RLEG_LINK1"/>
-    <origin xyz="0 0 -0.1" rpy="0 0 0"/><axis xyz="1 0 0"/>
+    <origin xyz="0 -0.035 -0.1" rpy="0 0 0"/><axis xyz="1 0 0"/>
     <limit lower="-0.610865" upper="0.349066" velocity="3.5" effort="200"/>
   </joint>
   <link name="RLEG_LINK2">
@@ -129,7 +129,7 @@
   </link>
   <joint name="LLEG_JOINT1" type="revolute">
     <parent link="LLEG_LINK0"/><child link="LLEG_LINK1"/>
-    <origin xyz="0 0 -0.1" rpy="0 0 0"/><axis xyz="1 0 0"/>
+    <origin xyz="0 0.035 -0.1" rpy="0 0 0"/><axis xyz="1 0 0"/>
     <limit lower="-0.349066" upper="0.610865" velocity="3.5" effort="200"/>
   </joint>
   <link name="LLEG_LINK2">

@@ -188,6 +188,16 @@ struct RobotData {
 
 RobotData make_data(const RobotModel& model);
 
+/// `values` with one entry per joint: as is when it has `joints` entries, repeated when it has
+/// one; otherwise std::invalid_argument naming `name`.
+std::vector<double> per_joint_values(const std::vector<double>& values, std::size_t joints, const char* name);
+
+/// The URDF model with each joint's reflected rotor inertia (armature, kg m^2: one value, or one
+/// per joint in model order) added to its child link as a massless disk about the joint axis (I
+/// along it, I/2 across). The plant and the controllers load the robot through it so that both
+/// see the same inertia matrix. Throws std::invalid_argument naming the file and joint.
+RobotModel load_with_rotor_inertia(const std::string& urdf_path, const std::vector<double>& rotor_inertia);
+
 // ---------------------------------------------------------------------------------------------
 // Configuration space
 // ---------------------------------------------------------------------------------------------

@@ -1,0 +1,494 @@
+#include "foothold/stack/walking_stack.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace foothold::stack {
+
+namespace {
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+double yaw_of(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
+
+// Rotation vector of R_error = R * R_target^T (world axes): the PD drives it to zero.
+Eigen::Vector3d orientation_error(const Eigen::Matrix3d& R, const Eigen::Matrix3d& R_target) {
+  const Eigen::AngleAxisd aa(R * R_target.transpose());
+  return aa.angle() * aa.axis();
+}
+
+void require(bool ok, const std::string& message) {
+  if (!ok) throw std::invalid_argument(message);
+}
+
+}  // namespace
+
+const char* to_string(FootMode mode) {
+  switch (mode) {
+    case FootMode::support: return "support";
+    case FootMode::swing: return "swing";
+    case FootMode::landing: return "landing";
+  }
+  return "?";
+}
+
+void WalkingStackParameters::validate() const {
+  auto positive = [](double value, const char* name) {
+    require(std::isfinite(value) && value > 0.0, std::string("parameter '") + name + "' must be > 0");
+  };
+  auto non_negative = [](double value, const char* name) {
+    require(std::isfinite(value) && value >= 0.0, std::string("parameter '") + name + "' must be >= 0");
+  };
+  positive(kp_com, "kp_com");
+  positive(kp_waist, "kp_waist");
+  positive(kp_foot_orientation, "kp_foot_orientation");
+  positive(kp_extreme, "kp_extreme");
+  non_negative(extreme_depth, "extreme_depth");
+  non_negative(kv_posture, "kv_posture");
+  non_negative(friction, "friction");
+  non_negative(step_height, "step_height");
+  non_negative(hold_below, "hold_below");
+  non_negative(landing_velocity, "landing_velocity");
+  positive(descent_velocity, "descent_velocity");
+  non_negative(contact_damping, "contact_damping");
+  positive(force_ramp_time, "force_ramp_time");
+  positive(unload_time, "unload_time");
+  positive(sole_tolerance, "sole_tolerance");
+  positive(rank_threshold, "rank_threshold");
+  require(std::isfinite(sole_height), "parameter 'sole_height' must be finite");
+  for (const auto& c : sole_corners)
+    require(c.allFinite(), "parameter 'sole_corners' has a non-finite value");
+}
+
+WalkingStack::WalkingStack(const model::RobotModel& model, const WalkingStackParameters& parameters)
+    : model_(model),
+      p_(parameters),
+      swing_{SwingFootTask(parameters.step_height, parameters.hold_below),
+             SwingFootTask(parameters.step_height, parameters.hold_below)},
+      dynamics_(parameters.rank_threshold) {
+  p_.validate();
+  data_ = model::make_data(model_);
+  for (int f = 0; f < 2; ++f) {
+    const std::string& name = p_.feet[static_cast<std::size_t>(f)];
+    require(model_.hasFrame(name), "parameter 'feet': no link '" + name + "' in the robot");
+    foot_frames_[static_cast<std::size_t>(f)] = model_.frameIndex(name);
+  }
+  require(model_.hasFrame(p_.waist), "parameter 'waist': no link '" + p_.waist + "' in the robot");
+  waist_frame_ = model_.frameIndex(p_.waist);
+  require(p_.posture.empty() || static_cast<int>(p_.posture.size()) == model_.nj(),
+          "parameter 'posture' has " + std::to_string(p_.posture.size()) + " values, the robot " +
+              std::to_string(model_.nj()) + " joints");
+  for (int f = 0; f < 2; ++f) {
+    auto& sole = soles_[static_cast<std::size_t>(f)];
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Vector2d& c = p_.sole_corners[static_cast<std::size_t>(i)];
+      sole.extremes[static_cast<std::size_t>(i)] = Eigen::Vector2d(c.x(), f == 0 ? c.y() : -c.y());
+    }
+    auto& foot = feet_[static_cast<std::size_t>(f)];
+    for (int i = 0; i < 4; ++i) foot.points.push_back(sole_corner(f, i));
+    foot.point_since.assign(4, -kInfinity);   // standing from the start: no ramp
+    foot.first_case = ContactCase::support;
+  }
+  weight_ = model_.totalMass() * 9.81;
+  const std::vector<double> damping =
+      model::per_joint_values(p_.joint_damping, static_cast<std::size_t>(model_.nj()), "parameter 'joint_damping'");
+  damping_ = Eigen::Map<const Eigen::VectorXd>(damping.data(), model_.nj());
+  const int nv = model_.nv();
+  q_.setZero(model_.nq());
+  v_.setZero(nv);
+  J_.resize(6, nv);
+}
+
+Eigen::Vector3d WalkingStack::sole_corner(int f, int i) const {
+  const Eigen::Vector2d& c = soles_[static_cast<std::size_t>(f)].extremes[static_cast<std::size_t>(i)];
+  return Eigen::Vector3d(c.x(), c.y(), p_.sole_height);
+}
+
+const model::SE3& WalkingStack::foot_placement(int f) const {
+  return model::frame_placement(data_, foot_frames_[static_cast<std::size_t>(f)]);
+}
+
+int WalkingStack::contact_points() const {
+  return static_cast<int>(feet_[0].points.size() + feet_[1].points.size());
+}
+
+Eigen::Vector3d WalkingStack::ankle_target(const Eigen::Isometry3d& sole_pose) const {
+  return sole_pose.translation() - sole_pose.linear() * Eigen::Vector3d(0, 0, p_.sole_height);
+}
+
+void WalkingStack::add_point(int f, const Eigen::Vector3d& local, double time) {
+  auto& foot = feet_[static_cast<std::size_t>(f)];
+  for (const auto& p : foot.points)
+    if ((p - local).norm() < 1e-3) return;   // already in the solver
+  foot.points.push_back(local);
+  foot.point_since.push_back(time);
+}
+
+void WalkingStack::accept_contacts(double time, const std::vector<ObservedContact>& contacts) {
+  for (const auto& c : contacts) {
+    const bool finite = c.local.allFinite() && (c.foot == 0 || c.foot == 1);
+    bool on_sole = false;
+    if (finite) {
+      const auto& sole = soles_[static_cast<std::size_t>(c.foot)].extremes;
+      const double x_min = std::min({sole[0].x(), sole[1].x(), sole[2].x(), sole[3].x()});
+      const double x_max = std::max({sole[0].x(), sole[1].x(), sole[2].x(), sole[3].x()});
+      const double y_min = std::min({sole[0].y(), sole[1].y(), sole[2].y(), sole[3].y()});
+      const double y_max = std::max({sole[0].y(), sole[1].y(), sole[2].y(), sole[3].y()});
+      const double tol = p_.sole_tolerance;
+      on_sole = c.local.x() >= x_min - tol && c.local.x() <= x_max + tol && c.local.y() >= y_min - tol &&
+                c.local.y() <= y_max + tol && std::abs(c.local.z() - p_.sole_height) <= tol;
+    }
+    if (!on_sole) {
+      ++counters_.rejected_contacts;
+      continue;
+    }
+    auto& foot = feet_[static_cast<std::size_t>(c.foot)];
+    if (foot.mode == FootMode::swing) {
+      // Contacts count only once the foot comes down (second phase of the swing).
+      if (!swing_[static_cast<std::size_t>(c.foot)].in_second_phase(time)) continue;
+      const std::size_t before = foot.points.size();
+      add_point(c.foot, c.local, time);
+      if (foot.points.size() != before) foot.mode = FootMode::landing;
+    } else {
+      const std::size_t before = foot.points.size();
+      add_point(c.foot, c.local, time);
+      if (foot.mode == FootMode::landing && foot.points.size() != before && foot.selection.count() > 0) {
+        // Section IV-D: the new contact removes the task of the closest extreme still selected.
+        const auto& sole = soles_[static_cast<std::size_t>(c.foot)];
+        const int closest = closest_selected_extreme(sole, foot.selection, c.local.head<2>());
+        if (closest >= 0) foot.selection.bring_down[static_cast<std::size_t>(closest)] = false;
+      }
+    }
+  }
+  // A foot whose contacts just appeared: classify the landing; three points make a support.
+  for (int f = 0; f < 2; ++f) {
+    auto& foot = feet_[static_cast<std::size_t>(f)];
+    if (foot.mode != FootMode::landing) continue;
+    std::vector<Eigen::Vector2d> plane;
+    for (const auto& p : foot.points) plane.push_back(p.head<2>());
+    if (foot.first_case == ContactCase::none) {
+      foot.selection = select_extremes(soles_[static_cast<std::size_t>(f)], plane);
+      foot.first_case = foot.selection.contact_case;
+      if (foot.first_case == ContactCase::one_point) ++counters_.one_point_landings;
+      if (foot.first_case == ContactCase::two_points_1_3 || foot.first_case == ContactCase::two_points_2_2)
+        ++counters_.two_point_landings;
+    }
+    const ExtremeSelection now = select_extremes(soles_[static_cast<std::size_t>(f)], plane);
+    if (now.contact_case == ContactCase::support) {
+      foot.mode = FootMode::support;
+      foot.selection = ExtremeSelection{};
+      ++counters_.steps;
+    } else if (foot.selection.count() == 0) {
+      foot.selection = now;   // every selected extreme was reached without a third point
+    }
+  }
+}
+
+void WalkingStack::start_swing(int f, double time, const WalkingTarget& target) {
+  auto& foot = feet_[static_cast<std::size_t>(f)];
+  const auto fi = static_cast<std::size_t>(f);
+  foot.mode = FootMode::swing;
+  foot.points.clear();
+  foot.point_since.clear();
+  foot.first_case = ContactCase::none;
+  foot.selection = ExtremeSelection{};
+  foot.target = ankle_target(target.landing[fi]);
+  foot.target_yaw = yaw_of(target.landing[fi].linear());
+  foot.t_lift = time;
+  foot.t_land = std::max(target.landing_time[fi], time + 0.1);
+  swing_[fi].start(foot_placement(f).translation, foot.target, foot.t_lift, foot.t_land);
+}
+
+void WalkingStack::update_modes(double time, const WalkingTarget* target) {
+  const int previous = last_swing_phase_;
+  last_swing_phase_ = target ? target->swing_foot : -1;
+  if (!target) {
+    pending_lift_ = -1;
+    return;
+  }
+  const int f = target->swing_foot;
+  if (f != previous) pending_lift_ = f;   // a new single support of the generator: a step
+  if (f < 0 || f > 1) return;
+  const auto fi = static_cast<std::size_t>(f);
+  auto& foot = feet_[fi];
+  if (pending_lift_ == f && foot.mode == FootMode::support && target->has_landing[fi]) {
+    if (feet_[1 - fi].mode != FootMode::support) {
+      if (!lift_postponed_) ++counters_.postponed_lifts;   // a late landing: wait for it
+      lift_postponed_ = true;
+      return;
+    }
+    lift_postponed_ = false;
+    pending_lift_ = -1;
+    start_swing(f, time, *target);
+  } else if (foot.mode == FootMode::swing && target->has_landing[fi]) {
+    // The generator may still move the landing (until its freeze window).
+    foot.target = ankle_target(target->landing[fi]);
+    foot.target_yaw = yaw_of(target->landing[fi].linear());
+    swing_[fi].set_landing(foot.target);
+  }
+}
+
+void WalkingStack::update(double time, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                          const WalkingTarget* target, const std::vector<ObservedContact>& contacts) {
+  require(q.size() == model_.nq() && v.size() == model_.nv(),
+          "walking stack: q has " + std::to_string(q.size()) + " and v " + std::to_string(v.size()) +
+              " entries, the model " + std::to_string(model_.nq()) + " and " + std::to_string(model_.nv()));
+  require(q.allFinite() && v.allFinite(), "walking stack: non-finite robot state");
+  q_ = q;
+  v_ = v;
+  model::forward_kinematics(model_, data_, q_, v_);
+  if (!initialised_) {
+    com_reference_ = model::center_of_mass(model_, data_);
+    stand_point_ = com_reference_;
+    waist_height_ = model::frame_placement(data_, waist_frame_).translation.z();
+    posture_reference_ = p_.posture.empty()
+                             ? Eigen::VectorXd(q_.tail(model_.nj()))
+                             : Eigen::Map<const Eigen::VectorXd>(p_.posture.data(), model_.nj()).eval();
+    initialised_ = true;
+  }
+  update_modes(time, target);
+  accept_contacts(time, contacts);
+  build(time, target);
+}
+
+void WalkingStack::begin_level(const char* name) {
+  hqp::HqpLevel level;
+  level.name = name;
+  level.A.resize(0, problem_.num_variables);
+  problem_.levels.push_back(std::move(level));
+}
+
+void WalkingStack::add_row(const Eigen::Ref<const Eigen::RowVectorXd>& row_u,
+                           const Eigen::Ref<const Eigen::RowVectorXd>& row_f, double lower, double upper) {
+  hqp::HqpLevel& level = problem_.levels.back();
+  const Eigen::Index r = level.A.rows();
+  level.A.conservativeResize(r + 1, problem_.num_variables);
+  level.lower.conservativeResize(r + 1);
+  level.upper.conservativeResize(r + 1);
+  const Eigen::Index nu = row_u.size();
+  level.A.row(r).head(nu) = row_u;
+  if (row_f.size() > 0) level.A.row(r).tail(row_f.size()) = row_f;
+  else level.A.row(r).tail(problem_.num_variables - nu).setZero();
+  level.lower[r] = lower;
+  level.upper[r] = upper;
+}
+
+void WalkingStack::add_task(const Eigen::MatrixXd& J, const Eigen::VectorXd& drift,
+                            const Eigen::VectorXd& reference) {
+  dynamics_.task_rows(J, drift, reference, M_, rhs_);
+  const Eigen::RowVectorXd none;
+  for (Eigen::Index i = 0; i < M_.rows(); ++i) add_row(M_.row(i), none, rhs_[i], rhs_[i]);
+}
+
+void WalkingStack::build(double time, const WalkingTarget* target) {
+  const int nv = model_.nv(), nj = model_.nj();
+  const Eigen::MatrixXd& A = model::crba(model_, data_, q_);
+  b_ = model::nonlinear_effects(model_, data_, q_, v_);
+  b_.tail(nj) += damping_.cwiseProduct(v_.tail(nj));
+  const Eigen::VectorXd& b = b_;
+
+  // Contact bodies: the feet with points, their Jacobians and (damped) drifts.
+  bodies_.clear();
+  body_foot_.clear();
+  for (int f = 0; f < 2; ++f) {
+    const auto& foot = feet_[static_cast<std::size_t>(f)];
+    if (foot.points.empty()) continue;
+    ContactBody body;
+    body.jacobian.resize(6, nv);
+    const auto frame = foot_frames_[static_cast<std::size_t>(f)];
+    model::frame_jacobian(model_, data_, frame, model::ReferenceFrame::LocalWorldAligned, body.jacobian);
+    const model::Motion twist = model::frame_velocity(model_, data_, frame, model::ReferenceFrame::LocalWorldAligned);
+    body.drift = model::frame_drift(model_, data_, frame, model::ReferenceFrame::LocalWorldAligned);
+    // Damped contact: Jdot v + kd J v, so that the points' accelerations are -kd times their
+    // velocities (X applied to the damped twist gives kd times each point's velocity).
+    body.drift.head<3>() += p_.contact_damping * twist.linear;
+    body.drift.tail<3>() += p_.contact_damping * twist.angular;
+    body.angular_velocity = twist.angular;
+    const Eigen::Matrix3d& R = foot_placement(f).rotation;
+    for (const auto& p : foot.points) body.points.push_back(R * p);
+    bodies_.push_back(std::move(body));
+    body_foot_.push_back(f);
+  }
+  dynamics_.compute(A, b, bodies_);
+  const int nu = dynamics_.motion_dimension(), nf = dynamics_.contact_dimension();
+  problem_.num_variables = nu + nf;
+  problem_.levels.clear();
+
+  // Normal force caps: ramps at contact creation and before lift-off.
+  force_cap_.clear();
+  for (std::size_t k = 0; k < bodies_.size(); ++k) {
+    const int f = body_foot_[k];
+    const auto& foot = feet_[static_cast<std::size_t>(f)];
+    double unload = 1.0;
+    if (target && target->swing_foot < 0 && target->next_lift == f && feet_[1 - static_cast<std::size_t>(f)].mode == FootMode::support)
+      unload = std::clamp(target->time_to_lift / p_.unload_time, 0.0, 1.0);
+    for (double since : foot.point_since) {
+      const double ramp = std::clamp((time - since) / p_.force_ramp_time, 0.0, 1.0);
+      const double s = std::min(ramp, unload);
+      force_cap_.push_back(s >= 1.0 ? kInfinity : std::max(s, 0.02) * weight_);
+    }
+  }
+
+  const Eigen::RowVectorXd no_f = Eigen::RowVectorXd::Zero(nf), no_u = Eigen::RowVectorXd::Zero(nu);
+  // (7) the torque-free dynamics.
+  Eigen::VectorXd rhs;
+  dynamics_.dynamics_rows(M_u_, M_f_, rhs);
+  begin_level("dynamics");
+  for (int i = 0; i < 6; ++i) add_row(M_u_.row(i), M_f_.row(i), rhs[i], rhs[i]);
+
+  // (3) unilateral normal forces (world z: the paper's horizontal contacts), the friction
+  // pyramid, the force caps and the torque limits of eq. (8).
+  begin_level("contact_and_limits");
+  for (int k = 0; k < nf / 3; ++k) {
+    Eigen::RowVectorXd row = no_f;
+    row[3 * k + 2] = 1.0;
+    add_row(no_u, row, 0.0, force_cap_[static_cast<std::size_t>(k)]);
+    if (p_.friction > 0.0) {
+      for (int axis = 0; axis < 2; ++axis) {
+        for (double sign : {1.0, -1.0}) {
+          Eigen::RowVectorXd cone = no_f;   // sign f_t - mu f_n <= 0
+          cone[3 * k + axis] = sign;
+          cone[3 * k + 2] = -p_.friction;
+          add_row(no_u, cone, -kInfinity, 0.0);
+        }
+      }
+    }
+  }
+  Eigen::MatrixXd T_u, T_f;
+  dynamics_.torque_map(tau0_, T_u, T_f);
+  if (p_.torque_limits) {
+    for (int j = 0; j < nj; ++j) {
+      const double limit = model_.joints()[static_cast<std::size_t>(j)].effort_limit;
+      if (!(limit > 0.0) || !std::isfinite(limit)) continue;
+      add_row(T_u.row(j), T_f.row(j), -limit - tau0_[j], limit - tau0_[j]);
+    }
+  }
+
+  // CoM x, y: the generator's trajectory with its acceleration as feed-forward; without a
+  // reference, the CoM is held (over the middle of the feet once a walk happened).
+  com_ = model::center_of_mass(model_, data_);
+  const auto& Jcom = model::com_jacobian(model_, data_);
+  const Eigen::Vector3d com_drift = model::com_drift(model_, data_);
+  const Eigen::Vector3d com_velocity = Jcom * v_;
+  Eigen::Vector3d ref_v = Eigen::Vector3d::Zero(), ref_a = Eigen::Vector3d::Zero();
+  if (target) {
+    com_reference_ = target->com;
+    ref_v = target->com_velocity;
+    ref_a = target->com_acceleration;
+    ever_walked_ = true;
+  } else if (ever_walked_ && feet_[0].mode == FootMode::support && feet_[1].mode == FootMode::support) {
+    const Eigen::Vector3d mid = 0.5 * (foot_placement(0).translation + foot_placement(1).translation);
+    com_reference_.head<2>() = mid.head<2>();
+  }
+  {
+    const double kp = p_.kp_com, kv = 2.0 * std::sqrt(kp);
+    Eigen::VectorXd reference(2), drift(2);
+    for (int k = 0; k < 2; ++k) {
+      reference[k] = ref_a[k] - kp * (com_[k] - com_reference_[k]) - kv * (com_velocity[k] - ref_v[k]);
+      drift[k] = com_drift[k];
+    }
+    begin_level("com");
+    add_task(Jcom.topRows(2), drift, reference);
+  }
+
+  // Waist z, roll, pitch.
+  {
+    model::frame_jacobian(model_, data_, waist_frame_, model::ReferenceFrame::LocalWorldAligned, J_);
+    const model::Vector6d drift6 = model::frame_drift(model_, data_, waist_frame_, model::ReferenceFrame::LocalWorldAligned);
+    const model::Motion velocity = model::frame_velocity(model_, data_, waist_frame_, model::ReferenceFrame::LocalWorldAligned);
+    const model::SE3& waist = model::frame_placement(data_, waist_frame_);
+    // Roll/pitch error: the tilt of the waist's z axis (world x, y of z_waist x z).
+    const Eigen::Vector3d tilt = waist.rotation.col(2).cross(Eigen::Vector3d::UnitZ());
+    const double kp = p_.kp_waist, kv = 2.0 * std::sqrt(kp);
+    Eigen::MatrixXd Jw(3, nv);
+    Jw.row(0) = J_.row(2);
+    Jw.row(1) = J_.row(3);
+    Jw.row(2) = J_.row(4);
+    Eigen::VectorXd drift(3), reference(3);
+    drift << drift6[2], drift6[3], drift6[4];
+    reference << -kp * (waist.translation.z() - waist_height_) - kv * velocity.linear.z(),
+        kp * tilt.x() - kv * velocity.angular.x(), kp * tilt.y() - kv * velocity.angular.y();
+    begin_level("waist");
+    add_task(Jw, drift, reference);
+  }
+
+  // Swing foot: eq. (24) on the ankle position (two phases), the sole level and turned to the
+  // landing yaw; past the landing time without contact, it keeps coming down slowly.
+  bool swing_level = false;
+  for (int f = 0; f < 2; ++f) {
+    const auto fi = static_cast<std::size_t>(f);
+    const auto& foot = feet_[fi];
+    if (foot.mode != FootMode::swing) continue;
+    if (!swing_level) begin_level("swing_foot");
+    swing_level = true;
+    const auto frame = foot_frames_[fi];
+    model::frame_jacobian(model_, data_, frame, model::ReferenceFrame::LocalWorldAligned, J_);
+    const model::Vector6d drift = model::frame_drift(model_, data_, frame, model::ReferenceFrame::LocalWorldAligned);
+    const model::Motion velocity = model::frame_velocity(model_, data_, frame, model::ReferenceFrame::LocalWorldAligned);
+    const model::SE3& placement = foot_placement(f);
+    Eigen::Vector3d linear;
+    if (time < foot.t_land) {
+      linear = swing_[fi].reference(time, placement.translation, velocity.linear);
+    } else {
+      const double kp = p_.kp_foot_orientation, kv = 2.0 * std::sqrt(kp);
+      linear.head<2>() = -kp * (placement.translation.head<2>() - foot.target.head<2>()) - kv * velocity.linear.head<2>();
+      linear.z() = -kv * (velocity.linear.z() + p_.descent_velocity);
+    }
+    const Eigen::Matrix3d R_target = Eigen::AngleAxisd(foot.target_yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const double kp = p_.kp_foot_orientation, kv = 2.0 * std::sqrt(kp);
+    const Eigen::Vector3d angular = -kp * orientation_error(placement.rotation, R_target) - kv * velocity.angular;
+    Eigen::VectorXd reference(6);
+    reference << linear, angular;
+    add_task(J_, drift, reference);
+  }
+
+  // Foot extremes (IV-D): the selected sole corners of a landing foot go down (z only).
+  bool extreme_level = false;
+  for (int f = 0; f < 2; ++f) {
+    const auto fi = static_cast<std::size_t>(f);
+    const auto& foot = feet_[fi];
+    if (foot.mode != FootMode::landing) continue;
+    const auto frame = foot_frames_[fi];
+    const model::SE3& placement = foot_placement(f);
+    const double ground = foot.target.z() + p_.sole_height;   // the generator's landing height
+    for (int i = 0; i < 4; ++i) {
+      if (!foot.selection.bring_down[static_cast<std::size_t>(i)]) continue;
+      if (!extreme_level) begin_level("foot_extremes");
+      extreme_level = true;
+      const Eigen::Vector3d corner = sole_corner(f, i);
+      Eigen::MatrixXd Jp(3, nv);
+      model::point_jacobian(model_, data_, frame, corner, Jp);
+      const Eigen::Vector3d drift = model::point_drift(model_, data_, frame, corner);
+      const Eigen::Vector3d position = placement.rotation * corner + placement.translation;
+      const double z_velocity = Jp.row(2).dot(v_);
+      const double kp = p_.kp_extreme, kv = 2.0 * std::sqrt(kp);
+      Eigen::VectorXd reference(1), drift_z(1);
+      reference[0] = -kp * (position.z() - (ground - p_.extreme_depth)) - kv * z_velocity;
+      drift_z[0] = drift.z();
+      add_task(Jp.row(2), drift_z, reference);
+    }
+  }
+
+  // Posture: qdd_a = -Kp (q - q_ref) - Kv qd on the actuated joints, Kp = Kv^2 / 4.
+  dynamics_.acceleration_map(qdd0_, M_);
+  begin_level("posture");
+  {
+    const double kv = p_.kv_posture, kp = 0.25 * kv * kv;
+    for (int j = 0; j < nj; ++j) {
+      const double reference = -kp * (q_[7 + j] - posture_reference_[j]) - kv * v_[6 + j];
+      const double value = reference - qdd0_[6 + j];
+      add_row(M_.row(6 + j), no_f, value, value);
+    }
+  }
+
+  // Output maps: eq. (8) torques, eq. (10) accelerations of the actuated joints.
+  T_.resize(nj, nu + nf);
+  T_ << T_u, T_f;
+  Q_.setZero(nj, nu + nf);
+  Q_.leftCols(nu) = M_.bottomRows(nj);
+  qdd0_ = qdd0_.tail(nj).eval();
+}
+
+}  // namespace foothold::stack
