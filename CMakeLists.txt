@@ -52,6 +52,11 @@ foreach(component_dir IN ITEMS hqp hqp_solver herdt_pattern_generator robot_mode
     add_subdirectory(components/${component_dir})
   endif()
 endforeach()
+if(TARGET foothold_plant_tests)   # test/plant/walk_test.cpp loads the walking deployment's plugins
+  add_dependencies(foothold_plant_tests foothold_herdt_pattern_generator foothold_walking_script
+    foothold_walk_recorder foothold_fcl_contact_detector foothold_dynamic_task_stack
+    foothold_hqp_hcod foothold_hqp_cascade)
+endif()
 add_subdirectory(deploy)
 add_subdirectory(test)
 

@@ -39,7 +39,7 @@ cmake --build "$build_dir" -j"$jobs"
 
 case "$what" in
   run)
-    exec "$build_dir/bin/foothold" run deploy/stand_flat.xml ;;
+    exec "$build_dir/bin/foothold" run deploy/walk_obstacles.xml ;;
   test)
     exec ctest --test-dir "$build_dir" --output-on-failure -j1 ;;
   bench)

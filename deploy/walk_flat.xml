@@ -16,6 +16,9 @@
       <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
       <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
       <param name="fall_height" value="0.45"/>
+      <!-- 5 x 3 contact points per sole (corners included): obstacles smaller than the sole
+           touch it where they are, not only at its corners. -->
+      <param name="sole_grid" value="5 3"/>
     </component>
   </process>
   <process name="control">
@@ -27,6 +30,7 @@
       <param name="initial_right_foot" value="0.0093 -0.095 0"/>
     </component>
     <component name="detector" plugin="fcl_contact_detector">
+      <param name="sole_grid" value="5 3"/>
       <param name="scene" value="sim/scenes/flat.xml"/>
     </component>
     <!-- The controller's model has the plant's rotor inertias and joint damping (the same
@@ -35,7 +39,7 @@
       <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
       <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
     </component>
-    <component name="solver" plugin="hqp_cascade"/>
+    <component name="solver" plugin="hqp_hcod"/>
     <component name="recorder" plugin="walk_recorder">
       <param name="output" value="build/walk_flat"/>
       <param name="duration_hint" value="26"/>

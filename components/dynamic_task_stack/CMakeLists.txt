@@ -10,7 +10,7 @@ set_target_properties(foothold_task_stack PROPERTIES POSITION_INDEPENDENT_CODE O
 target_compile_options(foothold_task_stack PRIVATE ${FOOTHOLD_WARNINGS})
 
 add_executable(foothold_task_stack_tests test/foot_rotation_test.cpp test/decoupled_dynamics_test.cpp
-  test/tasks_test.cpp)
+  test/tasks_test.cpp test/walking_stack_test.cpp)
 target_link_libraries(foothold_task_stack_tests PRIVATE foothold::task_stack foothold::robot_model
   GTest::gtest_main)
 target_compile_definitions(foothold_task_stack_tests PRIVATE FOOTHOLD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -23,5 +23,14 @@ if(TARGET foothold_plant_tests)   # test/plant/inverse_dynamics_stand_test.cpp l
   add_dependencies(foothold_plant_tests foothold_dynamic_task_stack)
   if(TARGET foothold_hqp_cascade)
     add_dependencies(foothold_plant_tests foothold_hqp_cascade foothold_hqp_hcod)
+  endif()
+endif()
+
+# Controller tick (stack + HQP solve) and the walk's real-time factor (part of `make bench`).
+if(COMMAND foothold_add_benchmark AND TARGET foothold_plant_core)
+  foothold_add_benchmark(foothold_walking_stack_bench SOURCES bench/walking_stack_bench.cpp
+    LIBRARIES foothold::task_stack foothold::hqp foothold_plant_core foothold::runtime)
+  if(TARGET foothold_walking_stack_bench)
+    target_compile_definitions(foothold_walking_stack_bench PRIVATE FOOTHOLD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
 endif()

@@ -11,8 +11,6 @@
 // Variables x = [u; f]; the output maps are eq. (8) (torques) and eq. (10) (accelerations),
 // so the solver publishes the joint command itself.
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -133,7 +131,6 @@ class DynamicTaskStack final : public Component {
     v_.setZero(model_->nv());
     stale_ = static_cast<unsigned long long>(stale_ticks_);   // nothing received yet
     stale_count_ = 0;
-    trace_ = std::getenv("FOOTHOLD_STACK_TRACE") != nullptr;
   }
 
   UpdateStatus update(const Tick& tick) noexcept override {
@@ -155,27 +152,6 @@ class DynamicTaskStack final : public Component {
       }
       publish_problem();
       publish_status(target != nullptr);
-      if (trace_ && (tick.index % 20 == 0 || (tick.time > 2.6 && tick.time < 3.2 && tick.index % 5 == 0))) {
-        for (int f = 0; f < 2; ++f) {
-          const auto& P = stack_->foot_placement(f);
-          std::fprintf(stderr, "TRACE   foot %d corners z:", f);
-          for (int i = 0; i < 4; ++i) std::fprintf(stderr, " %.4f", (P.rotation * stack_->sole_corner(f, i) + P.translation).z());
-          std::fprintf(stderr, " sel:");
-          for (int i = 0; i < 4; ++i) std::fprintf(stderr, "%d", stack_->foot(f).selection.bring_down[i] ? 1 : 0);
-          std::fprintf(stderr, " contacts in: %zu\n", contacts_.size());
-        }
-        const auto& c = stack_->com();
-        const auto& r = stack_->com_reference();
-        const auto& a = stack_->foot(0);
-        const auto& b = stack_->foot(1);
-        const auto pa = stack_->foot_placement(0).translation, pb = stack_->foot_placement(1).translation;
-        std::fprintf(stderr, "TRACE t=%.3f sw=%d com=(%.3f %.3f %.3f) ref=(%.3f %.3f) R:%s/%zu (%.3f %.3f %.3f) L:%s/%zu (%.3f %.3f %.3f) steps=%llu tgtR=(%.3f %.3f %.3f) tgtL=(%.3f %.3f %.3f) sel=%d/%d\n",
-                     tick.time, target ? target->swing_foot : -9, c.x(), c.y(), c.z(), r.x(), r.y(),
-                     stack::to_string(a.mode), a.points.size(), pa.x(), pa.y(), pa.z(),
-                     stack::to_string(b.mode), b.points.size(), pb.x(), pb.y(), pb.z(),
-                     stack_->counters().steps, a.target.x(), a.target.y(), a.target.z(), b.target.x(),
-                     b.target.y(), b.target.z(), a.selection.count(), b.selection.count());
-      }
     } catch (const std::exception& error) {
       report("task stack: %s", error.what());
       return UpdateStatus::error;
@@ -361,7 +337,6 @@ class DynamicTaskStack final : public Component {
   bool have_target_ = false;
   unsigned long long stale_ = 0, stale_count_ = 0;
   std::vector<stack::ObservedContact> contacts_;
-  bool trace_ = false;
 };
 
 }  // namespace foothold::components

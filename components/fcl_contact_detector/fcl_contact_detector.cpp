@@ -4,6 +4,7 @@
 // The foot placements come from the robot model's forward kinematics of the measured state;
 // the points from `sole_corners` (x, y pairs of the first foot; mirrored in y for the second)
 // at height `sole_height` in the foot frame. Thresholds: see ContactDetector.
+#include <algorithm>
 #include <sstream>
 #include <stdexcept>
 
@@ -24,6 +25,9 @@ class FclContactDetector final : public Component {
     d.parameter("sole_corners", corners_, {0.11, 0.07, -0.08, 0.07, -0.08, -0.045, 0.11, -0.045},
                 "sole corners of the first foot, x y pairs in its frame, m", {-1.0, 1.0}, 8);
     d.parameter("sole_height", sole_height_, -0.105, "z of the sole in the foot frame, m", {-1.0, 1.0});
+    d.parameter("sole_grid", grid_, {2, 2},
+                "sole points: nx ny grid over the corners' rectangle, corners included (2 2: the corners)",
+                {2.0, 5.0}, 2);
     d.parameter("touch_distance", settings_.touch_distance, 0.002, "a point touches at or below, m",
                 {0.0, 0.1});
     d.parameter("release_distance", settings_.release_distance, 0.005,
@@ -42,13 +46,25 @@ class FclContactDetector final : public Component {
         throw std::invalid_argument("parameter 'feet': no link '" + name + "' in " + robot_);
       const double mirror = feet.empty() ? 1.0 : -1.0;
       contacts::Foot foot{name, {}};
-      for (int i = 0; i < 4; ++i)
-        foot.sole_points.emplace_back(corners_[2 * i], mirror * corners_[2 * i + 1], sole_height_);
+      // A grid over the rectangle spanned by the corners (2 x 2: the corners themselves); the
+      // plant's `sole_grid` samples the same sole, so both see the same points.
+      double x_min = corners_[0], x_max = corners_[0], y_min = corners_[1], y_max = corners_[1];
+      for (int i = 1; i < 4; ++i) {
+        x_min = std::min(x_min, corners_[2 * i]), x_max = std::max(x_max, corners_[2 * i]);
+        y_min = std::min(y_min, corners_[2 * i + 1]), y_max = std::max(y_max, corners_[2 * i + 1]);
+      }
+      const int nx = static_cast<int>(grid_[0]), ny = static_cast<int>(grid_[1]);
+      for (int i = 0; i < nx; ++i)
+        for (int j = 0; j < ny; ++j)
+          foot.sole_points.emplace_back(x_max - (x_max - x_min) * i / (nx - 1),
+                                        mirror * (y_min + (y_max - y_min) * j / (ny - 1)), sole_height_);
       feet.push_back(std::move(foot));
       frames_.push_back(model_->frameIndex(name));
     }
     if (feet.empty() || feet.size() > 2)
       throw std::invalid_argument("parameter 'feet': give one or two foot links");
+    if (grid_[0] * grid_[1] * static_cast<double>(feet.size()) > 32)
+      throw std::invalid_argument("parameter 'sole_grid': more than 32 sole points in all (the capacity of a ContactSet)");
     detector_ = std::make_unique<contacts::ContactDetector>(
         sim::load_scene(context.resolve_path(scene_)), std::move(feet), settings_);
     q_.setZero(model_->nq());
@@ -105,7 +121,7 @@ class FclContactDetector final : public Component {
   InputPort<msg::RobotState> state_in_;
   OutputPort<msg::ContactSet> contacts_out_;
   std::string robot_, scene_, feet_;
-  std::vector<double> corners_;
+  std::vector<double> corners_, grid_;
   double sole_height_ = 0;
   contacts::DetectorSettings settings_;
   std::unique_ptr<model::RobotModel> model_;

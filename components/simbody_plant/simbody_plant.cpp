@@ -36,6 +36,8 @@ class SimbodyPlant final : public Component {
     d.parameter("posture", posture_, "sim/robots/hrp2/half_sitting.txt",
                 "initial joint angles file, 'joint angle' per line (empty: all zero)");
     d.parameter("feet", feet_, "RLEG_LINK5 LLEG_LINK5", "foot links (their collision box is the sole)");
+    d.parameter("sole_grid", sole_grid_, {3, 2},
+                "contact points on each sole: nx ny grid over its bottom face, corners included", {2.0, 20.0}, 2);
     d.parameter("initial_base_xy", base_xy_, {0.0, 0.0}, "initial base x y, m", {-1e3, 1e3}, 2);
     d.parameter("drop_height", options_.drop_height, 0.0,
                 "lowest sole point above the terrain at t = 0, m (0: feet exactly on it)", {0.0, 2.0});
@@ -68,6 +70,8 @@ class SimbodyPlant final : public Component {
   }
 
   void configure(const ConfigureContext& context) override {
+    options_.sole_grid_x = static_cast<int>(sole_grid_[0]);
+    options_.sole_grid_y = static_cast<int>(sole_grid_[1]);
     options_.feet.clear();
     std::istringstream words(feet_);
     for (std::string foot; words >> foot;) options_.feet.push_back(foot);
@@ -213,7 +217,7 @@ class SimbodyPlant final : public Component {
   OutputPort<msg::ContactSet> contacts_;
   msg::ContactPoint blank_point_;
   std::string robot_, scene_, posture_, feet_, integrator_;
-  std::vector<double> base_xy_;
+  std::vector<double> base_xy_, sole_grid_;
   double report_margin_ = 0.01;
   plant::PlantOptions options_;
   std::unique_ptr<plant::PlantCore> core_;

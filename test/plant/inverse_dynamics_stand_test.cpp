@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "foothold/runtime/executor.hpp"
+#include "test_support.hpp"
 
 using namespace foothold;
 using namespace foothold::runtime;
@@ -58,26 +59,12 @@ struct StandRun {
   std::string solver_plugin;
 };
 StandRun run_standing(std::uint64_t ticks, const std::function<void(Executor&)>& during = {}) {
-  Deployment deployment =
-      load_deployment(std::string(FOOTHOLD_SOURCE_DIR) + "/deploy/stand_inverse_dynamics.xml");
-  ComponentConfig probe;
-  probe.name = "probe";
-  probe.plugin = "stand_probe";
-  probe.process = deployment.processes.back().name;
-  deployment.processes.back().components.push_back(probe);
   StandRun run;
-  ExecutorOptions options;
-  options.use_dds = false;
-  options.verbose = false;
-  options.max_ticks = ticks;
-  options.builtin_plugins["stand_probe"] = [&run] { return std::make_unique<StandProbe>(run.log); };
-  Executor executor(deployment, options);
-  executor.setup();
-  std::thread side;
-  if (during) side = std::thread([&] { during(executor); });
-  run.result = executor.run();
-  if (side.joinable()) side.join();
-  run.solver_plugin = executor.reports()[2].plugin;
+  const test::ProbedRun probed = test::run_with_probe(
+      load_deployment(test::source("deploy/stand_inverse_dynamics.xml")), ticks,
+      [&run] { return std::make_unique<StandProbe>(run.log); }, during);
+  run.result = probed.result;
+  run.solver_plugin = probed.reports[2].plugin;
   return run;
 }
 

@@ -73,7 +73,7 @@ int side_of_line(const Eigen::Vector2d& c1, const Eigen::Vector2d& c2, const Eig
 
 ExtremeSelection select_extremes(const SoleGeometry& sole,
                                  const std::vector<Eigen::Vector2d>& contacts,
-                                 double merge_distance) {
+                                 double merge_distance, double min_support_area) {
   // Distinct contact points only (a detector may report one touch from two sole samples).
   std::vector<Eigen::Vector2d> distinct;
   for (const auto& c : contacts) {
@@ -85,8 +85,17 @@ ExtremeSelection select_extremes(const SoleGeometry& sole,
   const auto& e = sole.extremes;
   if (distinct.empty()) return selection;
   if (distinct.size() >= 3) {
-    selection.contact_case = ContactCase::support;
-    return selection;
+    if (convex_area(distinct) >= min_support_area) {
+      selection.contact_case = ContactCase::support;
+      return selection;
+    }
+    // Three or more points on (nearly) one line, e.g. a row of sole samples along an obstacle
+    // edge: the foot still rotates about that line; keep its two farthest points.
+    std::size_t a = 0, b = 1;
+    for (std::size_t i = 0; i < distinct.size(); ++i)
+      for (std::size_t j = i + 1; j < distinct.size(); ++j)
+        if ((distinct[i] - distinct[j]).norm() > (distinct[a] - distinct[b]).norm()) a = i, b = j;
+    distinct = {distinct[a], distinct[b]};
   }
   if (distinct.size() == 1) {
     // Eq. 25: the consecutive pair forming the largest triangle with the contact is farthest.

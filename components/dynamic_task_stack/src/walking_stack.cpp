@@ -88,6 +88,7 @@ WalkingStack::WalkingStack(const model::RobotModel& model, const WalkingStackPar
     }
     auto& foot = feet_[static_cast<std::size_t>(f)];
     for (int i = 0; i < 4; ++i) foot.points.push_back(sole_corner(f, i));
+    foot.seen = foot.points;
     foot.point_since.assign(4, -kInfinity);   // standing from the start: no ramp
     foot.first_case = ContactCase::support;
   }
@@ -120,10 +121,44 @@ Eigen::Vector3d WalkingStack::ankle_target(const Eigen::Isometry3d& sole_pose) c
 
 void WalkingStack::add_point(int f, const Eigen::Vector3d& local, double time) {
   auto& foot = feet_[static_cast<std::size_t>(f)];
-  for (const auto& p : foot.points)
-    if ((p - local).norm() < 1e-3) return;   // already in the solver
+  for (const auto& p : foot.seen)
+    if ((p - local).norm() < 1e-3) return;   // already known in this contact phase
+  foot.seen.push_back(local);
   foot.points.push_back(local);
   foot.point_since.push_back(time);
+}
+
+void WalkingStack::keep_widest_points(int f) {
+  // A dense sole sampling may report many points; four spanning the largest area carry the
+  // same support polygon with fewer force variables (and keep the solver's size bounded).
+  auto& foot = feet_[static_cast<std::size_t>(f)];
+  const std::size_t n = foot.points.size();
+  if (n <= 4) return;
+  std::array<std::size_t, 4> best{0, 1, 2, 3};
+  double best_score = -1.0;
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = a + 1; b < n; ++b)
+      for (std::size_t c = b + 1; c < n; ++c)
+        for (std::size_t d = c + 1; d < n; ++d) {
+          const std::array<std::size_t, 4> pick{a, b, c, d};
+          std::vector<Eigen::Vector2d> plane;
+          double spread = 0.0;
+          for (std::size_t i : pick) {
+            plane.push_back(foot.points[i].head<2>());
+            for (std::size_t j : pick) spread += (foot.points[i] - foot.points[j]).norm();
+          }
+          // Area first; on a line (no area) the most spread-out points.
+          const double score = convex_area(plane) + 1e-6 * spread;
+          if (score > best_score) best_score = score, best = pick;
+        }
+  std::vector<Eigen::Vector3d> points;
+  std::vector<double> since;
+  for (std::size_t i : best) {
+    points.push_back(foot.points[i]);
+    since.push_back(foot.point_since[i]);
+  }
+  foot.points = std::move(points);
+  foot.point_since = std::move(since);
 }
 
 void WalkingStack::accept_contacts(double time, const std::vector<ObservedContact>& contacts) {
@@ -162,6 +197,7 @@ void WalkingStack::accept_contacts(double time, const std::vector<ObservedContac
       }
     }
   }
+  for (int f = 0; f < 2; ++f) keep_widest_points(f);
   // A foot whose contacts just appeared: classify the landing; three points make a support.
   for (int f = 0; f < 2; ++f) {
     auto& foot = feet_[static_cast<std::size_t>(f)];
@@ -192,6 +228,7 @@ void WalkingStack::start_swing(int f, double time, const WalkingTarget& target) 
   foot.mode = FootMode::swing;
   foot.points.clear();
   foot.point_since.clear();
+  foot.seen.clear();
   foot.first_case = ContactCase::none;
   foot.selection = ExtremeSelection{};
   foot.target = ankle_target(target.landing[fi]);
@@ -254,25 +291,39 @@ void WalkingStack::update(double time, const Eigen::VectorXd& q, const Eigen::Ve
 }
 
 void WalkingStack::begin_level(const char* name) {
+  finish_level();
   hqp::HqpLevel level;
   level.name = name;
-  level.A.resize(0, problem_.num_variables);
   problem_.levels.push_back(std::move(level));
+  // Rows are staged in buffers sized once per problem size, then copied into the level
+  // (growing the level's matrix row by row would copy it at every row).
+  const Eigen::Index capacity = 2 * problem_.num_variables + 200;
+  if (stage_A_.rows() < capacity || stage_A_.cols() != problem_.num_variables) {
+    stage_A_.resize(capacity, problem_.num_variables);
+    stage_lower_.resize(capacity);
+    stage_upper_.resize(capacity);
+  }
+  staged_ = 0;
+}
+
+void WalkingStack::finish_level() {
+  if (problem_.levels.empty()) return;
+  hqp::HqpLevel& level = problem_.levels.back();
+  level.A = stage_A_.topRows(staged_);
+  level.lower = stage_lower_.head(staged_);
+  level.upper = stage_upper_.head(staged_);
 }
 
 void WalkingStack::add_row(const Eigen::Ref<const Eigen::RowVectorXd>& row_u,
                            const Eigen::Ref<const Eigen::RowVectorXd>& row_f, double lower, double upper) {
-  hqp::HqpLevel& level = problem_.levels.back();
-  const Eigen::Index r = level.A.rows();
-  level.A.conservativeResize(r + 1, problem_.num_variables);
-  level.lower.conservativeResize(r + 1);
-  level.upper.conservativeResize(r + 1);
+  const Eigen::Index r = staged_++;
+  if (r >= stage_A_.rows()) throw std::logic_error("walking stack: level staging capacity exceeded");
   const Eigen::Index nu = row_u.size();
-  level.A.row(r).head(nu) = row_u;
-  if (row_f.size() > 0) level.A.row(r).tail(row_f.size()) = row_f;
-  else level.A.row(r).tail(problem_.num_variables - nu).setZero();
-  level.lower[r] = lower;
-  level.upper[r] = upper;
+  stage_A_.row(r).head(nu) = row_u;
+  if (row_f.size() > 0) stage_A_.row(r).tail(row_f.size()) = row_f;
+  else stage_A_.row(r).tail(problem_.num_variables - nu).setZero();
+  stage_lower_[r] = lower;
+  stage_upper_[r] = upper;
 }
 
 void WalkingStack::add_task(const Eigen::MatrixXd& J, const Eigen::VectorXd& drift,
@@ -483,6 +534,7 @@ void WalkingStack::build(double time, const WalkingTarget* target) {
     }
   }
 
+  finish_level();
   // Output maps: eq. (8) torques, eq. (10) accelerations of the actuated joints.
   T_.resize(nj, nu + nf);
   T_ << T_u, T_f;

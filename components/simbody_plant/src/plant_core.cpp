@@ -195,6 +195,9 @@ PlantCore::PlantCore(const std::string& urdf_path, const sim::Scene& scene,
 PlantCore::~PlantCore() = default;
 
 void PlantCore::build_contact_points(const std::string& urdf_path) {
+  if (options_.sole_grid_x < 2 || options_.sole_grid_y < 2 || options_.sole_grid_x > 20 || options_.sole_grid_y > 20)
+    throw PlantError("sole_grid " + std::to_string(options_.sole_grid_x) + " x " +
+                     std::to_string(options_.sole_grid_y) + " out of range; expected 2..20 points per side");
   const urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDFFile(urdf_path);
   if (!urdf) throw PlantError(urdf_path + ": urdfdom cannot read the collision shapes");
   auto add = [this](const std::string& link, const Eigen::Vector3d& local, double radius, int foot) {
@@ -229,9 +232,14 @@ void PlantCore::build_contact_points(const std::string& urdf_path) {
     const model::Frame& frame = model_->frames()[static_cast<std::size_t>(model_->frameIndex(name))];
     foot_frames_.emplace_back(frame.body, frame.placement.translation);
     const double hx = sole->dim.x / 2, hy = sole->dim.y / 2, hz = sole->dim.z / 2;
-    // Bottom face: 4 corners and the mid-points of the long (x) edges.
-    for (double x : {hx, 0.0, -hx})
-      for (double y : {-hy, hy}) add(name, c + R * Eigen::Vector3d(x, y, -hz), 0.0, static_cast<int>(foot));
+    // Bottom face: a grid of sole_grid_x by sole_grid_y points, corners included.
+    for (int i = 0; i < options_.sole_grid_x; ++i) {
+      const double x = hx - 2 * hx * i / (options_.sole_grid_x - 1);
+      for (int j = 0; j < options_.sole_grid_y; ++j) {
+        const double y = -hy + 2 * hy * j / (options_.sole_grid_y - 1);
+        add(name, c + R * Eigen::Vector3d(x, y, -hz), 0.0, static_cast<int>(foot));
+      }
+    }
   }
   std::vector<urdf::LinkSharedPtr> links;
   urdf->getLinks(links);

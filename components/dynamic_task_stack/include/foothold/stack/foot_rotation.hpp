@@ -53,11 +53,12 @@ int side_of_line(const Eigen::Vector2d& c1, const Eigen::Vector2d& c2, const Eig
                  double tolerance = 1e-9);
 
 /// The selection for the contact points seen so far (sole-plane coordinates, foot frame).
-/// 0 points: none; 1: eq. 25; 2: eq. 26 (1-3 or 2-2); 3 or more: support. Two contacts closer
-/// than `merge_distance` count as one.
+/// 0 points: none; 1: eq. 25; 2: eq. 26 (1-3 or 2-2); 3 or more spanning at least
+/// `min_support_area` (m^2): support; 3 or more on a line: eq. 26 with its two farthest points.
+/// Two contacts closer than `merge_distance` count as one.
 ExtremeSelection select_extremes(const SoleGeometry& sole,
                                  const std::vector<Eigen::Vector2d>& contacts,
-                                 double merge_distance = 1e-3);
+                                 double merge_distance = 1e-3, double min_support_area = 1e-3);
 
 /// When a new contact appears while extremes are being brought down, the task of the extreme
 /// closest to it is removed: its index among those still selected, or -1 if none is.

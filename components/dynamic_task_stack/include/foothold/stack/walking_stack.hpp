@@ -105,6 +105,7 @@ struct FootState {
   FootMode mode = FootMode::support;
   std::vector<Eigen::Vector3d> points;           ///< contact points in the solver, foot frame
   std::vector<double> point_since;               ///< time each point entered the solver, s
+  std::vector<Eigen::Vector3d> seen;             ///< every point reported since the foot landed
   ContactCase first_case = ContactCase::none;    ///< of the current/last landing
   ExtremeSelection selection;                    ///< extremes being brought down (landing)
   Eigen::Vector3d target = Eigen::Vector3d::Zero();   ///< ankle landing target, world
@@ -151,11 +152,13 @@ class WalkingStack {
  private:
   void accept_contacts(double time, const std::vector<ObservedContact>& contacts);
   void add_point(int f, const Eigen::Vector3d& local, double time);
+  void keep_widest_points(int f);
   void start_swing(int f, double time, const WalkingTarget& target);
   void update_modes(double time, const WalkingTarget* target);
   Eigen::Vector3d ankle_target(const Eigen::Isometry3d& sole_pose) const;
   void build(double time, const WalkingTarget* target);
   void begin_level(const char* name);
+  void finish_level();
   void add_row(const Eigen::Ref<const Eigen::RowVectorXd>& row_u,
                const Eigen::Ref<const Eigen::RowVectorXd>& row_f, double lower, double upper);
   void add_task(const Eigen::MatrixXd& J, const Eigen::VectorXd& drift, const Eigen::VectorXd& reference);
@@ -189,6 +192,9 @@ class WalkingStack {
   Eigen::MatrixXd J_, M_u_, M_f_, M_;
   Eigen::VectorXd rhs_;
   std::vector<double> force_cap_;   // per contact point, N (inf: none)
+  Eigen::MatrixXd stage_A_;         // rows of the level being built
+  Eigen::VectorXd stage_lower_, stage_upper_;
+  Eigen::Index staged_ = 0;
 };
 
 }  // namespace foothold::stack

@@ -56,6 +56,10 @@ enum class Integrator { semi_explicit_euler, runge_kutta_merson };
 
 struct PlantOptions {
   std::vector<std::string> feet = {"RLEG_LINK5", "LLEG_LINK5"};  ///< links whose collision box is a sole
+  /// Contact points on the bottom face of each sole box: a grid of nx (along x) by ny points,
+  /// corners included (3 x 2: the corners and the mid-points of the long edges). A denser grid
+  /// lets obstacles smaller than the sole touch it somewhere other than its corners.
+  int sole_grid_x = 3, sole_grid_y = 2;
   std::map<std::string, double> initial_joints;   ///< rad; joints not listed start at 0
   Eigen::Vector2d initial_base_xy = Eigen::Vector2d::Zero();   ///< m
   double initial_base_yaw = 0.0;                  ///< rad

@@ -1,0 +1,224 @@
+// The walking stack core on the HRP-2-class model (no plant, no DDS): foot modes driven by the
+// pattern generator's phase and by detected contacts, the levels it builds, bad contact
+// points, and its output maps solved by the cascade HQP against the model's forward dynamics.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "foothold/hqp/cascade.hpp"
+#include "foothold/hqp/solution.hpp"
+#include "foothold/model/robot_model.hpp"
+#include "foothold/stack/walking_stack.hpp"
+
+using namespace foothold;
+using namespace foothold::stack;
+
+namespace {
+
+const std::string kRobot = std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/hrp2.urdf";
+
+// Half-sitting, the base placed so that the soles are on z = 0.
+struct Standing {
+  model::RobotModel model = model::RobotModel::fromUrdfFile(kRobot);
+  Eigen::VectorXd q, v;
+  Standing() {
+    q = model::neutral_configuration(model);
+    std::ifstream in(std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/half_sitting.txt");
+    std::map<std::string, double> posture;
+    std::string line;
+    while (std::getline(in, line)) {
+      std::istringstream words(line.substr(0, line.find('#')));
+      std::string name;
+      double angle;
+      if (words >> name >> angle) posture[name] = angle;
+    }
+    for (int j = 0; j < model.nj(); ++j) {
+      const auto it = posture.find(model.joints()[static_cast<std::size_t>(j)].name);
+      if (it != posture.end()) q[7 + j] = it->second;
+    }
+    model::RobotData data = model::make_data(model);
+    model::forward_kinematics(model, data, q);
+    const double ankle = model::frame_placement(data, model.frameIndex("RLEG_LINK5")).translation.z();
+    q[2] += 0.105 - ankle;
+    v = Eigen::VectorXd::Zero(model.nv());
+  }
+};
+
+const hqp::HqpLevel* level(const hqp::HqpProblem& p, const std::string& name) {
+  for (const auto& l : p.levels)
+    if (l.name == name) return &l;
+  return nullptr;
+}
+
+// A generator sample: single support on the left foot (the right one swings to 0.15 m ahead).
+WalkingTarget right_swing(const WalkingStack& stack, double landing_time) {
+  WalkingTarget t;
+  t.com = stack.com();
+  t.swing_foot = 0;
+  for (int f = 0; f < 2; ++f) {
+    t.foot_reference[static_cast<std::size_t>(f)].translation() = stack.foot_placement(f).translation - Eigen::Vector3d(0, 0, 0.105);
+  }
+  t.has_landing[0] = true;
+  t.landing[0].translation() = t.foot_reference[0].translation() + Eigen::Vector3d(0.15, 0, 0);
+  t.landing_time[0] = landing_time;
+  return t;
+}
+
+}  // namespace
+
+TEST(WalkingStack, StandsOnEightCornersWithoutAReference) {
+  Standing s;
+  WalkingStack stack(s.model, WalkingStackParameters{});
+  stack.update(0.0, s.q, s.v, nullptr, {});
+  EXPECT_EQ(stack.foot(0).mode, FootMode::support);
+  EXPECT_EQ(stack.foot(1).mode, FootMode::support);
+  EXPECT_EQ(stack.contact_points(), 8);
+  const hqp::HqpProblem& p = stack.problem();
+  EXPECT_EQ(p.num_variables, stack.dynamics().motion_dimension() + 24);
+  ASSERT_NE(level(p, "dynamics"), nullptr);
+  EXPECT_EQ(level(p, "dynamics")->num_rows(), 6);
+  EXPECT_EQ(level(p, "com")->num_rows(), 2);
+  EXPECT_EQ(level(p, "waist")->num_rows(), 3);
+  EXPECT_EQ(level(p, "posture")->num_rows(), s.model.nj());
+  EXPECT_EQ(level(p, "swing_foot"), nullptr);
+  EXPECT_EQ(level(p, "foot_extremes"), nullptr);
+  EXPECT_TRUE(hqp::validate(p).empty()) << hqp::validate(p);
+}
+
+TEST(WalkingStack, SwingsWhenTheGeneratorSaysSoAndLandsOnDetectedContacts) {
+  Standing s;
+  WalkingStack stack(s.model, WalkingStackParameters{});
+  stack.update(0.0, s.q, s.v, nullptr, {});
+  WalkingTarget target = right_swing(stack, 0.7);
+  stack.update(0.001, s.q, s.v, &target, {});
+  ASSERT_EQ(stack.foot(0).mode, FootMode::swing);
+  EXPECT_EQ(stack.foot(0).points.size(), 0u);
+  EXPECT_EQ(stack.contact_points(), 4);
+  ASSERT_NE(level(stack.problem(), "swing_foot"), nullptr);
+  EXPECT_EQ(level(stack.problem(), "swing_foot")->num_rows(), 6);
+  // Contacts during the first (rising) phase are ignored.
+  const Eigen::Vector3d heel_outer = stack.sole_corner(0, 2);
+  stack.update(0.1, s.q, s.v, &target, {{0, heel_outer}});
+  EXPECT_EQ(stack.foot(0).mode, FootMode::swing);
+  // Coming down: one point touches -> landing, eq. 25 selects two extremes to bring down.
+  stack.update(0.5, s.q, s.v, &target, {{0, heel_outer}});
+  ASSERT_EQ(stack.foot(0).mode, FootMode::landing);
+  EXPECT_EQ(stack.foot(0).first_case, ContactCase::one_point);
+  EXPECT_EQ(stack.foot(0).selection.count(), 2);
+  EXPECT_EQ(stack.counters().one_point_landings, 1u);
+  EXPECT_EQ(level(stack.problem(), "swing_foot"), nullptr);
+  ASSERT_NE(level(stack.problem(), "foot_extremes"), nullptr);
+  EXPECT_EQ(level(stack.problem(), "foot_extremes")->num_rows(), 2);
+  // A second contact removes the closest selected extreme's task.
+  const Eigen::Vector3d heel_inner = stack.sole_corner(0, 1);
+  stack.update(0.51, s.q, s.v, &target, {{0, heel_outer}, {0, heel_inner}});
+  EXPECT_EQ(stack.foot(0).mode, FootMode::landing);
+  EXPECT_EQ(stack.foot(0).selection.count(), 1);
+  EXPECT_FALSE(stack.foot(0).selection.bring_down[1]);
+  // A third, off the line: support, the step ends.
+  stack.update(0.52, s.q, s.v, &target, {{0, heel_outer}, {0, heel_inner}, {0, stack.sole_corner(0, 0)}});
+  EXPECT_EQ(stack.foot(0).mode, FootMode::support);
+  EXPECT_EQ(stack.counters().steps, 1u);
+  EXPECT_EQ(level(stack.problem(), "foot_extremes"), nullptr);
+  // The generator still says "right swings" for this step: the landed foot is not lifted again.
+  stack.update(0.53, s.q, s.v, &target, {});
+  EXPECT_EQ(stack.foot(0).mode, FootMode::support);
+}
+
+TEST(WalkingStack, NewContactsAreRampedIn) {
+  Standing s;
+  WalkingStackParameters parameters;
+  parameters.force_ramp_time = 0.1;
+  WalkingStack stack(s.model, parameters);
+  stack.update(0.0, s.q, s.v, nullptr, {});
+  WalkingTarget target = right_swing(stack, 0.7);
+  stack.update(0.001, s.q, s.v, &target, {});
+  stack.update(0.5, s.q, s.v, &target, {{0, stack.sole_corner(0, 2)}});
+  stack.update(0.55, s.q, s.v, &target, {{0, stack.sole_corner(0, 2)}});
+  // The right foot's point is the first body's only point: its normal force row is the first
+  // row of the contact level, capped at half the weight 0.05 s into a 0.1 s ramp.
+  const hqp::HqpLevel* contact = level(stack.problem(), "contact_and_limits");
+  ASSERT_NE(contact, nullptr);
+  const double weight = s.model.totalMass() * 9.81;
+  EXPECT_NEAR(contact->upper[0], 0.5 * weight, 1e-9 * weight);
+  EXPECT_EQ(contact->lower[0], 0.0);
+}
+
+TEST(WalkingStack, RejectsNonFiniteAndOffSoleContactsWithACount) {
+  Standing s;
+  WalkingStack stack(s.model, WalkingStackParameters{});
+  stack.update(0.0, s.q, s.v, nullptr, {});
+  WalkingTarget target = right_swing(stack, 0.7);
+  stack.update(0.001, s.q, s.v, &target, {});
+  const double nan = std::nan("");
+  stack.update(0.5, s.q, s.v, &target,
+               {{0, Eigen::Vector3d(nan, 0.0, -0.105)},        // NaN
+                {0, Eigen::Vector3d(0.3, 0.0, -0.105)},        // ahead of the toe
+                {0, Eigen::Vector3d(0.0, 0.0, 0.0)},           // at the ankle, not the sole
+                {5, stack.sole_corner(0, 0)}});                // no such foot
+  EXPECT_EQ(stack.counters().rejected_contacts, 4u);
+  EXPECT_EQ(stack.foot(0).mode, FootMode::swing);   // nothing was accepted
+}
+
+TEST(WalkingStack, TorquesOfItsOutputMapRealiseItsAccelerationsThroughTheModel) {
+  Standing s;
+  WalkingStack stack(s.model, WalkingStackParameters{});
+  stack.update(0.0, s.q, s.v, nullptr, {});
+  WalkingTarget target = right_swing(stack, 0.7);
+  stack.update(0.001, s.q, s.v, &target, {});   // single support: 4 points, the swing level
+  hqp::CascadeHqpSolver solver;
+  hqp::HqpSolution solution;
+  solver.solve(stack.problem(), solution);
+  ASSERT_EQ(solution.status, hqp::HqpStatus::optimal) << solution.message;
+  const Eigen::VectorXd& x = solution.x;
+  const Eigen::VectorXd tau = stack.torque_offset() + stack.torque_matrix() * x;      // eq. 8
+  const Eigen::VectorXd qdd = stack.acceleration_offset() + stack.acceleration_matrix() * x;   // eq. 10
+  const DecoupledDynamics& d = stack.dynamics();
+  const int nu = d.motion_dimension();
+  Eigen::VectorXd generalized = d.J_f().transpose() * x.tail(x.size() - nu);
+  generalized.tail(s.model.nj()) += tau;
+  model::RobotData data = model::make_data(s.model);
+  const Eigen::VectorXd vdot = model::forward_dynamics(s.model, data, s.q, s.v, generalized);
+  EXPECT_LT((vdot.tail(s.model.nj()) - qdd).norm(), 1e-8 * (1 + qdd.norm()));
+  // The left foot's points carry the robot: unilateral, about its weight in total.
+  double total = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    const double fz = x[nu + 3 * k + 2];
+    EXPECT_GE(fz, -1e-9);
+    total += fz;
+  }
+  EXPECT_NEAR(total, s.model.totalMass() * 9.81, 0.05 * s.model.totalMass() * 9.81);
+}
+
+TEST(WalkingStack, CollinearContactsAreNotASupport) {
+  const SoleGeometry sole = SoleGeometry::hrp2_right();
+  // Three samples along the heel edge: the foot still rotates about that edge (eq. 26): the
+  // two front extremes (0 front-right, 1 front-left) go down, the heel ones are on the line.
+  const auto selection = select_extremes(sole, {{-0.08, -0.045}, {-0.08, 0.0125}, {-0.08, 0.07}});
+  EXPECT_EQ(selection.contact_case, ContactCase::two_points_1_3);
+  EXPECT_TRUE(selection.bring_down[0]);
+  EXPECT_TRUE(selection.bring_down[1]);
+  EXPECT_FALSE(selection.bring_down[2]);
+  EXPECT_FALSE(selection.bring_down[3]);
+}
+
+TEST(WalkingStack, BadParametersNameTheField) {
+  Standing s;
+  WalkingStackParameters p;
+  p.kp_com = -1;
+  try {
+    WalkingStack stack(s.model, p);
+    FAIL() << "accepted a negative gain";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("kp_com"), std::string::npos) << e.what();
+  }
+  p = WalkingStackParameters{};
+  p.feet[1] = "NO_SUCH_FOOT";
+  EXPECT_THROW(WalkingStack(s.model, p), std::invalid_argument);
+  p = WalkingStackParameters{};
+  p.joint_damping = {1.0, 2.0};
+  EXPECT_THROW(WalkingStack(s.model, p), std::invalid_argument);
+}

@@ -1,0 +1,49 @@
+<?xml version="1.0"?>
+<!-- The paper's experiment (section V): the HRP-2-class humanoid walks about 2 m straight at
+     0.1 m/s, then turns slightly left, over seeded random obstacles lower than the step height
+     (sim/scenes/random_obstacles.xml), under the walking stack of tasks.
+       script (walking_command) -> pattern_generator (walking_reference)
+       plant (robot_state) -> detector (detected_contacts)
+       -> stack (hqp_problem, walking_status) -> solver (joint_command) -> plant
+       recorder: logs, Figs. 6-8 and the summary at the end of the run. -->
+<deployment name="walk_obstacles" period="0.001" mode="lockstep" duration="26" root=".."
+            xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+            xsi:noNamespaceSchemaLocation="deployment.xsd">
+  <process name="sim">
+    <component name="plant" plugin="simbody_plant">
+      <param name="robot" value="sim/robots/hrp2/hrp2.urdf"/>
+      <param name="scene" value="sim/scenes/random_obstacles.xml"/>
+      <param name="posture" value="sim/robots/hrp2/half_sitting.txt"/>
+      <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
+      <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
+      <param name="fall_height" value="0.45"/>
+      <!-- 5 x 3 contact points per sole (corners included): obstacles smaller than the sole
+           touch it where they are, not only at its corners. -->
+      <param name="sole_grid" value="5 3"/>
+    </component>
+  </process>
+  <process name="control">
+    <component name="script" plugin="walking_script">
+      <param name="schedule" value="1.0 0.1 0 0; 21.0 0.1 0 0.1"/>
+    </component>
+    <component name="pattern_generator" plugin="herdt_pattern_generator">
+      <param name="com_height" value="0.8085"/>
+      <param name="initial_right_foot" value="0.0093 -0.095 0"/>
+    </component>
+    <component name="detector" plugin="fcl_contact_detector">
+      <param name="sole_grid" value="5 3"/>
+      <param name="scene" value="sim/scenes/random_obstacles.xml"/>
+    </component>
+    <!-- The controller's model has the plant's rotor inertias and joint damping (the same
+         lists), so the torques of eq. (8) realise the accelerations it plans. -->
+    <component name="stack" plugin="dynamic_task_stack">
+      <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
+      <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
+    </component>
+    <component name="solver" plugin="hqp_hcod"/>
+    <component name="recorder" plugin="walk_recorder">
+      <param name="output" value="build/walk_obstacles"/>
+      <param name="duration_hint" value="26"/>
+    </component>
+  </process>
+</deployment>
