@@ -113,6 +113,8 @@ class DynamicTaskStack final : public Component {
                 "reflected rotor inertia per joint, kg m^2 (one value: all joints), as in the plant", {0.0, 100.0});
     d.parameter("joint_damping", p_.joint_damping, {0.0},
                 "viscous joint friction per joint, N m s/rad (one value: all joints), as in the plant", {0.0, 1e4});
+    d.parameter("release_time", p_.release_time, p.release_time,
+                "a contact point the detector no longer reports leaves the solver after this time, s (0: never)", {0.0, 1.0});
     d.parameter("stale_ticks", stale_ticks_, 20,
                 "updates without a fresh walking reference before the robot stops walking", {1, 100000});
   }
@@ -140,9 +142,9 @@ class DynamicTaskStack final : public Component {
     try {
       read_state(*state);
       const stack::WalkingTarget* target = read_reference();
-      read_contacts();
+      const bool have_contacts = read_contacts();
       const auto rejected_before = stack_->counters().rejected_contacts;
-      stack_->update(tick.time, q_, v_, target, contacts_);
+      stack_->update(tick.time, q_, v_, target, have_contacts ? &contacts_ : nullptr);
       const auto rejected = stack_->counters().rejected_contacts - rejected_before;
       if (rejected > 0) {
         report("detected_contacts: %llu point(s) rejected at tick %llu (non-finite, unknown body or off the sole; %llu so far)",
@@ -230,10 +232,11 @@ class DynamicTaskStack final : public Component {
     have_target_ = true;
   }
 
-  void read_contacts() {
+  // False when no detector sample arrived this tick (then the assumed contacts stay).
+  bool read_contacts() {
     contacts_.clear();
     const msg::ContactSet* set = contacts_in_.get();
-    if (!set || !contacts_in_.fresh()) return;
+    if (!set || !contacts_in_.fresh()) return false;
     for (const auto& point : set->points()) {
       stack::ObservedContact c;
       c.foot = point.body() == p_.feet[0] ? 0 : point.body() == p_.feet[1] ? 1 : -1;
@@ -241,6 +244,7 @@ class DynamicTaskStack final : public Component {
       c.local = Eigen::Vector3d(l[0], l[1], l[2]);
       contacts_.push_back(c);   // the stack rejects unknown bodies and bad points, counted
     }
+    return true;
   }
 
   void publish_problem() {

@@ -36,6 +36,9 @@ class SimbodyPlant final : public Component {
     d.parameter("posture", posture_, "sim/robots/hrp2/half_sitting.txt",
                 "initial joint angles file, 'joint angle' per line (empty: all zero)");
     d.parameter("feet", feet_, "RLEG_LINK5 LLEG_LINK5", "foot links (their collision box is the sole)");
+    d.parameter("sole_box", options_.sole_box, {},
+                "sole box of the first foot in its frame: centre x y z, size x y z, m (mirrored in y for "
+                "the second; empty: the foot's URDF collision box)", {-10.0, 10.0});
     d.parameter("sole_grid", sole_grid_, {3, 2},
                 "contact points on each sole: nx ny grid over its bottom face, corners included", {2.0, 20.0}, 2);
     d.parameter("initial_base_xy", base_xy_, {0.0, 0.0}, "initial base x y, m", {-1e3, 1e3}, 2);

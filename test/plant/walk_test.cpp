@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <sstream>
@@ -91,7 +92,7 @@ std::string scene_with_seed(int seed) {
   std::stringstream text;
   text << in.rdbuf();
   std::string xml = text.str();
-  const std::string key = "seed=\"2012\"";
+  const std::string key = "seed=\"1\"";
   const auto at = xml.find(key);
   EXPECT_NE(at, std::string::npos);
   xml.replace(at, key.size(), "seed=\"" + std::to_string(seed) + "\"");
@@ -154,20 +155,58 @@ TEST(Walk, SolverSwappedFromHcodToCascadeMidWalk) {
   EXPECT_GE(run.log.last.steps(), 9u);
 }
 
-// Obstacles 4-40 mm high (below the 5 cm step height) in the walking corridor. The issue asks
-// for 9 of 10 seeds; the controller does not reach that yet (README: status), so this checks
-// the seeds measured to complete, and that their landings meet both heuristics' cases.
-TEST(Walk, ObstacleSeedsOneAndTwoCompleteWithOneAndTwoPointLandings) {
-  for (int seed : {1, 2}) {
+// Obstacles 4-40 mm high (below the 5 cm step height) in the walking corridor, seeds 1-10.
+// The issue asks for 9 of 10 walks without a fall; measured here: 7 (seeds 5, 6 and 7 fall,
+// at 22.6, 23.9 and 19.9 s). This test holds that measured floor and checks that every
+// completed walk met both heuristics' cases (one- and two-point first contacts).
+TEST(Walk, ObstacleSeedsOneToTen) {
+  int completed = 0;
+  for (int seed = 1; seed <= 10; ++seed) {
     const WalkRun run = run_walk("walk_obstacles.xml", 26000, use_scene(scene_with_seed(seed)));
     ASSERT_FALSE(run.result.failed) << run.result.failure;
-    EXPECT_EQ(run.result.stopped_by, "duration") << "seed " << seed << ": " << run.result.verdict;
+    const bool walked = run.result.stopped_by == "duration";
+    completed += walked;
+    std::printf("obstacles seed %d: %s, CoM RMS %.4f m, %llu steps, %llu one-point and %llu two-point landings\n",
+                seed, walked ? "completed" : run.result.verdict.c_str(), run.rms(),
+                static_cast<unsigned long long>(run.log.last.steps()),
+                static_cast<unsigned long long>(run.log.last.one_point_landings()),
+                static_cast<unsigned long long>(run.log.last.two_point_landings()));
+    if (!walked) continue;
     EXPECT_GE(run.log.last.one_point_landings(), 1u) << "seed " << seed;
     EXPECT_GE(run.log.last.two_point_landings(), 1u) << "seed " << seed;
     EXPECT_GE(run.log.last.steps(), 25u) << "seed " << seed;
-    std::printf("obstacles seed %d: CoM RMS %.4f m, %llu steps, %llu one-point and %llu two-point landings\n",
-                seed, run.rms(), static_cast<unsigned long long>(run.log.last.steps()),
-                static_cast<unsigned long long>(run.log.last.one_point_landings()),
-                static_cast<unsigned long long>(run.log.last.two_point_landings()));
   }
+  EXPECT_GE(completed, 7) << "walks completed without a fall, of 10";
+}
+
+TEST(Walk, ObstacleWalkWithTheSolverSwappedFromHcodToCascadeMidWalk) {
+  msg::ExecutorReply reply;
+  const WalkRun run = run_walk("walk_obstacles.xml", 26000, use_scene(scene_with_seed(1)), [&reply](Executor& executor) {
+    while (executor.current_tick() < 13000) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    reply = executor.swap("solver", "hqp_cascade");
+  });
+  ASSERT_FALSE(run.result.failed) << run.result.failure;
+  ASSERT_TRUE(reply.accepted()) << reply.message();
+  EXPECT_EQ(run.solver_plugin, "hqp_cascade");
+  EXPECT_EQ(run.result.stopped_by, "duration") << run.result.verdict;
+  EXPECT_GE(run.log.last.one_point_landings() + run.log.last.two_point_landings(), 2u);
+}
+
+// Another robot, the same code: JVRC-1 from ../shared (skipped when absent) with a deployment
+// of its own (deploy/walk_flat_jvrc1.xml: its links, sole, posture and pattern-generator set-up).
+TEST(Walk, Jvrc1WalksTenStepsOnFlatGround) {
+  const char* env = std::getenv("FOOTHOLD_SHARED_DIR");
+  const std::string shared = env ? env : test::source("../shared");
+  const std::string urdf = shared + "/robots/jvrc1/jvrc1.urdf";
+  if (!std::ifstream(urdf)) GTEST_SKIP() << urdf << " not found";
+  const WalkRun run = run_walk("walk_flat_jvrc1.xml", 14000, [&urdf](Deployment& d) {
+    for (const char* name : {"plant", "detector", "stack"}) find(d, name)->parameters["robot"] = {urdf, 0};
+  });
+  ASSERT_FALSE(run.result.failed) << run.result.failure;
+  EXPECT_EQ(run.result.stopped_by, "duration") << run.result.verdict;
+  EXPECT_GE(run.log.last.steps(), 10u);
+  EXPECT_LE(run.rms(), 0.01);
+  EXPECT_GT(run.log.last.right().measured().position()[0], 0.8);
+  std::printf("jvrc1 flat: CoM RMS %.4f m, %llu steps\n", run.rms(),
+              static_cast<unsigned long long>(run.log.last.steps()));
 }

@@ -44,7 +44,7 @@ void ControllerTick(benchmark::State& state) {
   const bool single_support = state.range(0) != 0;
   Robot robot;
   stack::WalkingStack stack(robot.model, stack::WalkingStackParameters{});
-  stack.update(0.0, robot.q, robot.v, nullptr, {});
+  stack.update(0.0, robot.q, robot.v, nullptr, nullptr);
   stack::WalkingTarget target;
   target.com = stack.com();
   target.swing_foot = 0;
@@ -55,7 +55,7 @@ void ControllerTick(benchmark::State& state) {
   hqp::HqpSolution solution;
   double t = 0.001;
   for (auto _ : state) {
-    stack.update(t, robot.q, robot.v, single_support ? &target : nullptr, {});
+    stack.update(t, robot.q, robot.v, single_support ? &target : nullptr, nullptr);
     solver.solve(stack.problem(), solution);   // warm-started from the previous tick
     benchmark::DoNotOptimize(solution.x.data());
     t += 0.001;
@@ -71,7 +71,7 @@ void StackBuildOnly(benchmark::State& state) {
   stack::WalkingStack stack(robot.model, stack::WalkingStackParameters{});
   double t = 0.0;
   for (auto _ : state) {
-    stack.update(t, robot.q, robot.v, nullptr, {});
+    stack.update(t, robot.q, robot.v, nullptr, nullptr);
     benchmark::DoNotOptimize(stack.problem().levels.data());
     t += 0.001;
   }

@@ -10,6 +10,7 @@ namespace foothold::stack {
 namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double yaw_of(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
 
@@ -53,6 +54,7 @@ void WalkingStackParameters::validate() const {
   non_negative(landing_velocity, "landing_velocity");
   positive(descent_velocity, "descent_velocity");
   non_negative(contact_damping, "contact_damping");
+  non_negative(release_time, "release_time");
   positive(force_ramp_time, "force_ramp_time");
   positive(unload_time, "unload_time");
   positive(sole_tolerance, "sole_tolerance");
@@ -90,6 +92,7 @@ WalkingStack::WalkingStack(const model::RobotModel& model, const WalkingStackPar
     for (int i = 0; i < 4; ++i) foot.points.push_back(sole_corner(f, i));
     foot.seen = foot.points;
     foot.point_since.assign(4, -kInfinity);   // standing from the start: no ramp
+    foot.point_missing_since.assign(4, kNaN);
     foot.first_case = ContactCase::support;
   }
   weight_ = model_.totalMass() * 9.81;
@@ -126,6 +129,7 @@ void WalkingStack::add_point(int f, const Eigen::Vector3d& local, double time) {
   foot.seen.push_back(local);
   foot.points.push_back(local);
   foot.point_since.push_back(time);
+  foot.point_missing_since.push_back(kNaN);
 }
 
 void WalkingStack::keep_widest_points(int f) {
@@ -152,16 +156,64 @@ void WalkingStack::keep_widest_points(int f) {
           if (score > best_score) best_score = score, best = pick;
         }
   std::vector<Eigen::Vector3d> points;
-  std::vector<double> since;
+  std::vector<double> since, missing;
   for (std::size_t i : best) {
     points.push_back(foot.points[i]);
     since.push_back(foot.point_since[i]);
+    missing.push_back(foot.point_missing_since[i]);
   }
   foot.points = std::move(points);
   foot.point_since = std::move(since);
+  foot.point_missing_since = std::move(missing);
 }
 
-void WalkingStack::accept_contacts(double time, const std::vector<ObservedContact>& contacts) {
+void WalkingStack::release_points(double time, const std::array<std::vector<Eigen::Vector3d>, 2>& reported) {
+  // A point the detector has not reported for `release_time` left the terrain (the foot rolled
+  // off an edge, or lifts): it leaves the solver, so that the solver never leans on a point the
+  // robot no longer touches. A support left with fewer than 3 points rotates down again (IV-D).
+  for (int f = 0; f < 2; ++f) {
+    auto& foot = feet_[static_cast<std::size_t>(f)];
+    // Only a foot that still touches somewhere has rolled off points; a foot the detector does
+    // not see at all (bouncing, unloading before lift-off) keeps its contacts.
+    if (foot.mode == FootMode::swing || p_.release_time <= 0.0) continue;
+    if (reported[static_cast<std::size_t>(f)].empty()) {
+      std::fill(foot.point_missing_since.begin(), foot.point_missing_since.end(), kNaN);
+      continue;
+    }
+    for (std::size_t i = 0; i < foot.points.size();) {
+      bool seen_now = false;
+      for (const auto& r : reported[static_cast<std::size_t>(f)]) seen_now = seen_now || (r - foot.points[i]).norm() < 1e-3;
+      if (seen_now || std::isnan(foot.point_missing_since[i])) foot.point_missing_since[i] = seen_now ? kNaN : time;
+      if (!seen_now && time - foot.point_missing_since[i] >= p_.release_time) {
+        for (std::size_t k = 0; k < foot.seen.size(); ++k)
+          if ((foot.seen[k] - foot.points[i]).norm() < 1e-3) {
+            foot.seen.erase(foot.seen.begin() + static_cast<std::ptrdiff_t>(k));
+            break;
+          }
+        foot.points.erase(foot.points.begin() + static_cast<std::ptrdiff_t>(i));
+        foot.point_since.erase(foot.point_since.begin() + static_cast<std::ptrdiff_t>(i));
+        foot.point_missing_since.erase(foot.point_missing_since.begin() + static_cast<std::ptrdiff_t>(i));
+        ++counters_.released_points;
+        continue;
+      }
+      ++i;
+    }
+    if (foot.mode == FootMode::support && !foot.points.empty()) {
+      std::vector<Eigen::Vector2d> plane;
+      for (const auto& p : foot.points) plane.push_back(p.head<2>());
+      const ExtremeSelection now = select_extremes(soles_[static_cast<std::size_t>(f)], plane);
+      if (now.contact_case != ContactCase::support) {
+        foot.mode = FootMode::landing;
+        foot.selection = now;
+      }
+    }
+  }
+}
+
+void WalkingStack::accept_contacts(double time, const std::vector<ObservedContact>* observed) {
+  if (!observed) return;   // no detector: the assumed contacts stay
+  const std::vector<ObservedContact>& contacts = *observed;
+  std::array<std::vector<Eigen::Vector3d>, 2> reported;
   for (const auto& c : contacts) {
     const bool finite = c.local.allFinite() && (c.foot == 0 || c.foot == 1);
     bool on_sole = false;
@@ -179,6 +231,7 @@ void WalkingStack::accept_contacts(double time, const std::vector<ObservedContac
       ++counters_.rejected_contacts;
       continue;
     }
+    reported[static_cast<std::size_t>(c.foot)].push_back(c.local);
     auto& foot = feet_[static_cast<std::size_t>(c.foot)];
     if (foot.mode == FootMode::swing) {
       // Contacts count only once the foot comes down (second phase of the swing).
@@ -197,6 +250,7 @@ void WalkingStack::accept_contacts(double time, const std::vector<ObservedContac
       }
     }
   }
+  release_points(time, reported);
   for (int f = 0; f < 2; ++f) keep_widest_points(f);
   // A foot whose contacts just appeared: classify the landing; three points make a support.
   for (int f = 0; f < 2; ++f) {
@@ -215,7 +269,8 @@ void WalkingStack::accept_contacts(double time, const std::vector<ObservedContac
     if (now.contact_case == ContactCase::support) {
       foot.mode = FootMode::support;
       foot.selection = ExtremeSelection{};
-      ++counters_.steps;
+      if (foot.stepping) ++counters_.steps;
+      foot.stepping = false;
     } else if (foot.selection.count() == 0) {
       foot.selection = now;   // every selected extreme was reached without a third point
     }
@@ -228,7 +283,9 @@ void WalkingStack::start_swing(int f, double time, const WalkingTarget& target) 
   foot.mode = FootMode::swing;
   foot.points.clear();
   foot.point_since.clear();
+  foot.point_missing_since.clear();
   foot.seen.clear();
+  foot.stepping = true;
   foot.first_case = ContactCase::none;
   foot.selection = ExtremeSelection{};
   foot.target = ankle_target(target.landing[fi]);
@@ -268,7 +325,7 @@ void WalkingStack::update_modes(double time, const WalkingTarget* target) {
 }
 
 void WalkingStack::update(double time, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
-                          const WalkingTarget* target, const std::vector<ObservedContact>& contacts) {
+                          const WalkingTarget* target, const std::vector<ObservedContact>* contacts) {
   require(q.size() == model_.nq() && v.size() == model_.nv(),
           "walking stack: q has " + std::to_string(q.size()) + " and v " + std::to_string(v.size()) +
               " entries, the model " + std::to_string(model_.nq()) + " and " + std::to_string(model_.nv()));

@@ -67,12 +67,18 @@ WalkingTarget right_swing(const WalkingStack& stack, double landing_time) {
   return t;
 }
 
+// What the detector reports: `right` plus the four corners of the standing left foot.
+std::vector<ObservedContact> touching(const WalkingStack& stack, std::vector<ObservedContact> right) {
+  for (int i = 0; i < 4; ++i) right.push_back({1, stack.sole_corner(1, i)});
+  return right;
+}
+
 }  // namespace
 
 TEST(WalkingStack, StandsOnEightCornersWithoutAReference) {
   Standing s;
   WalkingStack stack(s.model, WalkingStackParameters{});
-  stack.update(0.0, s.q, s.v, nullptr, {});
+  stack.update(0.0, s.q, s.v, nullptr, nullptr);
   EXPECT_EQ(stack.foot(0).mode, FootMode::support);
   EXPECT_EQ(stack.foot(1).mode, FootMode::support);
   EXPECT_EQ(stack.contact_points(), 8);
@@ -91,9 +97,10 @@ TEST(WalkingStack, StandsOnEightCornersWithoutAReference) {
 TEST(WalkingStack, SwingsWhenTheGeneratorSaysSoAndLandsOnDetectedContacts) {
   Standing s;
   WalkingStack stack(s.model, WalkingStackParameters{});
-  stack.update(0.0, s.q, s.v, nullptr, {});
+  stack.update(0.0, s.q, s.v, nullptr, nullptr);
   WalkingTarget target = right_swing(stack, 0.7);
-  stack.update(0.001, s.q, s.v, &target, {});
+  std::vector<ObservedContact> contacts;
+  stack.update(0.001, s.q, s.v, &target, nullptr);
   ASSERT_EQ(stack.foot(0).mode, FootMode::swing);
   EXPECT_EQ(stack.foot(0).points.size(), 0u);
   EXPECT_EQ(stack.contact_points(), 4);
@@ -101,10 +108,10 @@ TEST(WalkingStack, SwingsWhenTheGeneratorSaysSoAndLandsOnDetectedContacts) {
   EXPECT_EQ(level(stack.problem(), "swing_foot")->num_rows(), 6);
   // Contacts during the first (rising) phase are ignored.
   const Eigen::Vector3d heel_outer = stack.sole_corner(0, 2);
-  stack.update(0.1, s.q, s.v, &target, {{0, heel_outer}});
+  stack.update(0.1, s.q, s.v, &target, &(contacts = touching(stack, {{0, heel_outer}})));
   EXPECT_EQ(stack.foot(0).mode, FootMode::swing);
   // Coming down: one point touches -> landing, eq. 25 selects two extremes to bring down.
-  stack.update(0.5, s.q, s.v, &target, {{0, heel_outer}});
+  stack.update(0.5, s.q, s.v, &target, &(contacts = touching(stack, {{0, heel_outer}})));
   ASSERT_EQ(stack.foot(0).mode, FootMode::landing);
   EXPECT_EQ(stack.foot(0).first_case, ContactCase::one_point);
   EXPECT_EQ(stack.foot(0).selection.count(), 2);
@@ -114,17 +121,17 @@ TEST(WalkingStack, SwingsWhenTheGeneratorSaysSoAndLandsOnDetectedContacts) {
   EXPECT_EQ(level(stack.problem(), "foot_extremes")->num_rows(), 2);
   // A second contact removes the closest selected extreme's task.
   const Eigen::Vector3d heel_inner = stack.sole_corner(0, 1);
-  stack.update(0.51, s.q, s.v, &target, {{0, heel_outer}, {0, heel_inner}});
+  stack.update(0.51, s.q, s.v, &target, &(contacts = touching(stack, {{0, heel_outer}, {0, heel_inner}})));
   EXPECT_EQ(stack.foot(0).mode, FootMode::landing);
   EXPECT_EQ(stack.foot(0).selection.count(), 1);
   EXPECT_FALSE(stack.foot(0).selection.bring_down[1]);
   // A third, off the line: support, the step ends.
-  stack.update(0.52, s.q, s.v, &target, {{0, heel_outer}, {0, heel_inner}, {0, stack.sole_corner(0, 0)}});
+  stack.update(0.52, s.q, s.v, &target, &(contacts = touching(stack, {{0, heel_outer}, {0, heel_inner}, {0, stack.sole_corner(0, 0)}})));
   EXPECT_EQ(stack.foot(0).mode, FootMode::support);
   EXPECT_EQ(stack.counters().steps, 1u);
   EXPECT_EQ(level(stack.problem(), "foot_extremes"), nullptr);
   // The generator still says "right swings" for this step: the landed foot is not lifted again.
-  stack.update(0.53, s.q, s.v, &target, {});
+  stack.update(0.53, s.q, s.v, &target, &(contacts = touching(stack, {})));
   EXPECT_EQ(stack.foot(0).mode, FootMode::support);
 }
 
@@ -133,11 +140,12 @@ TEST(WalkingStack, NewContactsAreRampedIn) {
   WalkingStackParameters parameters;
   parameters.force_ramp_time = 0.1;
   WalkingStack stack(s.model, parameters);
-  stack.update(0.0, s.q, s.v, nullptr, {});
+  stack.update(0.0, s.q, s.v, nullptr, nullptr);
   WalkingTarget target = right_swing(stack, 0.7);
-  stack.update(0.001, s.q, s.v, &target, {});
-  stack.update(0.5, s.q, s.v, &target, {{0, stack.sole_corner(0, 2)}});
-  stack.update(0.55, s.q, s.v, &target, {{0, stack.sole_corner(0, 2)}});
+  std::vector<ObservedContact> contacts;
+  stack.update(0.001, s.q, s.v, &target, nullptr);
+  stack.update(0.5, s.q, s.v, &target, &(contacts = touching(stack, {{0, stack.sole_corner(0, 2)}})));
+  stack.update(0.55, s.q, s.v, &target, &(contacts = touching(stack, {{0, stack.sole_corner(0, 2)}})));
   // The right foot's point is the first body's only point: its normal force row is the first
   // row of the contact level, capped at half the weight 0.05 s into a 0.1 s ramp.
   const hqp::HqpLevel* contact = level(stack.problem(), "contact_and_limits");
@@ -150,15 +158,15 @@ TEST(WalkingStack, NewContactsAreRampedIn) {
 TEST(WalkingStack, RejectsNonFiniteAndOffSoleContactsWithACount) {
   Standing s;
   WalkingStack stack(s.model, WalkingStackParameters{});
-  stack.update(0.0, s.q, s.v, nullptr, {});
+  stack.update(0.0, s.q, s.v, nullptr, nullptr);
   WalkingTarget target = right_swing(stack, 0.7);
-  stack.update(0.001, s.q, s.v, &target, {});
+  std::vector<ObservedContact> contacts;
+  stack.update(0.001, s.q, s.v, &target, nullptr);
   const double nan = std::nan("");
-  stack.update(0.5, s.q, s.v, &target,
-               {{0, Eigen::Vector3d(nan, 0.0, -0.105)},        // NaN
+  stack.update(0.5, s.q, s.v, &target, &(contacts = touching(stack, {{0, Eigen::Vector3d(nan, 0.0, -0.105)},        // NaN
                 {0, Eigen::Vector3d(0.3, 0.0, -0.105)},        // ahead of the toe
                 {0, Eigen::Vector3d(0.0, 0.0, 0.0)},           // at the ankle, not the sole
-                {5, stack.sole_corner(0, 0)}});                // no such foot
+                {5, stack.sole_corner(0, 0)}})));                // no such foot
   EXPECT_EQ(stack.counters().rejected_contacts, 4u);
   EXPECT_EQ(stack.foot(0).mode, FootMode::swing);   // nothing was accepted
 }
@@ -166,9 +174,9 @@ TEST(WalkingStack, RejectsNonFiniteAndOffSoleContactsWithACount) {
 TEST(WalkingStack, TorquesOfItsOutputMapRealiseItsAccelerationsThroughTheModel) {
   Standing s;
   WalkingStack stack(s.model, WalkingStackParameters{});
-  stack.update(0.0, s.q, s.v, nullptr, {});
+  stack.update(0.0, s.q, s.v, nullptr, nullptr);
   WalkingTarget target = right_swing(stack, 0.7);
-  stack.update(0.001, s.q, s.v, &target, {});   // single support: 4 points, the swing level
+  stack.update(0.001, s.q, s.v, &target, nullptr);   // single support: 4 points, the swing level
   hqp::CascadeHqpSolver solver;
   hqp::HqpSolution solution;
   solver.solve(stack.problem(), solution);
@@ -221,4 +229,29 @@ TEST(WalkingStack, BadParametersNameTheField) {
   p = WalkingStackParameters{};
   p.joint_damping = {1.0, 2.0};
   EXPECT_THROW(WalkingStack(s.model, p), std::invalid_argument);
+}
+
+TEST(WalkingStack, PointsTheDetectorNoLongerReportsLeaveTheSolver) {
+  Standing s;
+  WalkingStackParameters parameters;
+  parameters.release_time = 0.02;
+  WalkingStack stack(s.model, parameters);
+  std::vector<ObservedContact> contacts = touching(stack, {});
+  for (int i = 0; i < 4; ++i) contacts.push_back({0, stack.sole_corner(0, i)});
+  stack.update(0.0, s.q, s.v, nullptr, &contacts);
+  ASSERT_EQ(stack.contact_points(), 8);
+  // The right foot rolls off its outer edge: corners 2 and 3 (y = -0.045) are not reported.
+  std::vector<ObservedContact> rolled = touching(stack, {{0, stack.sole_corner(0, 0)}, {0, stack.sole_corner(0, 1)}});
+  stack.update(0.01, s.q, s.v, nullptr, &rolled);
+  EXPECT_EQ(stack.contact_points(), 8);   // not yet: 10 ms < release_time
+  stack.update(0.035, s.q, s.v, nullptr, &rolled);
+  EXPECT_EQ(stack.foot(0).points.size(), 2u);
+  EXPECT_EQ(stack.counters().released_points, 2u);
+  // Two points left on a line: the foot rotates down again (eq. 26), it is not a support.
+  EXPECT_EQ(stack.foot(0).mode, FootMode::landing);
+  EXPECT_GT(stack.foot(0).selection.count(), 0);
+  EXPECT_EQ(stack.counters().steps, 0u);   // not a step
+  // Without a detector sample the assumed contacts stay.
+  stack.update(0.5, s.q, s.v, nullptr, nullptr);
+  EXPECT_EQ(stack.foot(0).points.size(), 2u);
 }

@@ -225,13 +225,26 @@ void PlantCore::build_contact_points(const std::string& urdf_path) {
         break;
       }
     }
-    if (!sole)
-      throw PlantError(urdf_path + ": foot link '" + name + "' has no <collision> box (the sole)");
-    const Eigen::Matrix3d R = to_eigen(pose.rotation);
-    const Eigen::Vector3d c = to_eigen(pose.position);
+    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d c = Eigen::Vector3d::Zero(), size = Eigen::Vector3d::Zero();
+    if (!options_.sole_box.empty()) {
+      if (options_.sole_box.size() != 6)
+        throw PlantError("sole_box has " + std::to_string(options_.sole_box.size()) +
+                         " values; expected 6: centre x y z, size x y z (m)");
+      const double mirror = foot == 0 ? 1.0 : -1.0;
+      c = Eigen::Vector3d(options_.sole_box[0], mirror * options_.sole_box[1], options_.sole_box[2]);
+      size = Eigen::Vector3d(options_.sole_box[3], options_.sole_box[4], options_.sole_box[5]);
+    } else {
+      if (!sole)
+        throw PlantError(urdf_path + ": foot link '" + name +
+                         "' has no <collision> box (the sole); give the plant a sole_box");
+      R = to_eigen(pose.rotation);
+      c = to_eigen(pose.position);
+      size = Eigen::Vector3d(sole->dim.x, sole->dim.y, sole->dim.z);
+    }
     const model::Frame& frame = model_->frames()[static_cast<std::size_t>(model_->frameIndex(name))];
     foot_frames_.emplace_back(frame.body, frame.placement.translation);
-    const double hx = sole->dim.x / 2, hy = sole->dim.y / 2, hz = sole->dim.z / 2;
+    const double hx = size.x() / 2, hy = size.y() / 2, hz = size.z() / 2;
     // Bottom face: a grid of sole_grid_x by sole_grid_y points, corners included.
     for (int i = 0; i < options_.sole_grid_x; ++i) {
       const double x = hx - 2 * hx * i / (options_.sole_grid_x - 1);
@@ -297,8 +310,10 @@ void PlantCore::place_initially() {
     if (point.foot < 0) continue;
     const Eigen::Vector3d p = to_eigen(bodies[static_cast<std::size_t>(point.body)].findStationLocationInGround(
         robot_->state(), to_simbody(point.body_local)));
-    const double d = terrain_.query(p).distance;
-    lowest = std::min(lowest, d);
+    // Height above the terrain right below the point (a Euclidean distance from high above
+    // would pick a raised box next to the feet instead of the ground under them).
+    const double below = terrain_.height_below(p.x(), p.y(), p.z());
+    if (std::isfinite(below)) lowest = std::min(lowest, p.z() - below);
   }
   if (std::isfinite(lowest) && lowest < 1e8) {
     q[2] += options_.drop_height - lowest;

@@ -67,10 +67,16 @@ TerrainQuery Terrain::query(const Eigen::Vector3d& point) const {
 
 double Terrain::height_below(double x, double y, double from_z) const {
   double height = has_ground_ ? ground_height_ : -std::numeric_limits<double>::infinity();
-  // March down from `from_z`: good enough for placing a robot at start-up (1 mm steps).
+  // March down from `from_z` in 1 mm steps to the first solid, then bisect the last step
+  // (exact to 1e-12 m: the plant places feet on box tops with it).
   for (double z = from_z; z > height; z -= 1e-3) {
-    const TerrainQuery q = query({x, y, z});
-    if (q.distance <= 0.0) return z;
+    if (query({x, y, z}).distance > 0.0) continue;
+    double inside = z, outside = z + 1e-3;
+    while (outside - inside > 1e-12) {
+      const double mid = 0.5 * (inside + outside);
+      (query({x, y, mid}).distance > 0.0 ? outside : inside) = mid;
+    }
+    return inside;
   }
   return height;
 }

@@ -65,6 +65,10 @@ struct WalkingStackParameters {
   double force_ramp_time = 0.03;    ///< s
   double unload_time = 0.08;        ///< s
   double sole_tolerance = 0.01;     ///< m: a detected point farther from the sole is rejected
+  /// s: a point the detector has not reported for this long leaves the solver; 0 (default):
+  /// never, contacts leave only when the generator lifts the foot, as in the paper (measured
+  /// on the obstacle seeds 1-10: 0.02 s completes 1 of 10 walks, never 7 of 10).
+  double release_time = 0.0;
   double rank_threshold = 1e-9;
   std::vector<double> posture;      ///< actuated joints' reference, rad (empty: first measured)
   /// Viscous joint friction the actuators must overcome, N m s/rad (one value or one per
@@ -106,6 +110,8 @@ struct FootState {
   std::vector<Eigen::Vector3d> points;           ///< contact points in the solver, foot frame
   std::vector<double> point_since;               ///< time each point entered the solver, s
   std::vector<Eigen::Vector3d> seen;             ///< every point reported since the foot landed
+  std::vector<double> point_missing_since;       ///< NaN while the detector reports the point
+  bool stepping = false;                         ///< lifted by the generator, not landed yet
   ContactCase first_case = ContactCase::none;    ///< of the current/last landing
   ExtremeSelection selection;                    ///< extremes being brought down (landing)
   Eigen::Vector3d target = Eigen::Vector3d::Zero();   ///< ankle landing target, world
@@ -114,7 +120,7 @@ struct FootState {
 
 struct WalkingCounters {
   unsigned long long steps = 0, one_point_landings = 0, two_point_landings = 0,
-                     rejected_contacts = 0, postponed_lifts = 0;
+                     rejected_contacts = 0, postponed_lifts = 0, released_points = 0;
 };
 
 class WalkingStack {
@@ -125,10 +131,11 @@ class WalkingStack {
 
   /// One control tick. q, v in the model's convention; `target` null when no fresh reference
   /// (the robot finishes any step, then stands with its CoM over the middle of its feet).
-  /// `contacts`: the points the detector reports touching now; invalid ones (non finite, off
-  /// the sole) are skipped and counted. Fills problem() and the output maps.
+  /// `contacts`: the points the detector reports touching now (null: no detector, the assumed
+  /// contacts stay); invalid ones (non finite, off the sole) are skipped and counted; points
+  /// not reported for `release_time` leave the solver. Fills problem() and the output maps.
   void update(double time, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
-              const WalkingTarget* target, const std::vector<ObservedContact>& contacts);
+              const WalkingTarget* target, const std::vector<ObservedContact>* contacts);
 
   const hqp::HqpProblem& problem() const { return problem_; }
   /// Eq. (8): tau = tau0 + T x;  eq. (10): qdd_actuated = qdd0 + Q x.
@@ -150,7 +157,8 @@ class WalkingStack {
   const SoleGeometry& sole(int f) const { return soles_[static_cast<std::size_t>(f)]; }
 
  private:
-  void accept_contacts(double time, const std::vector<ObservedContact>& contacts);
+  void accept_contacts(double time, const std::vector<ObservedContact>* contacts);
+  void release_points(double time, const std::array<std::vector<Eigen::Vector3d>, 2>& reported);
   void add_point(int f, const Eigen::Vector3d& local, double time);
   void keep_widest_points(int f);
   void start_swing(int f, double time, const WalkingTarget& target);

@@ -60,6 +60,9 @@ struct PlantOptions {
   /// corners included (3 x 2: the corners and the mid-points of the long edges). A denser grid
   /// lets obstacles smaller than the sole touch it somewhere other than its corners.
   int sole_grid_x = 3, sole_grid_y = 2;
+  /// Sole box of the first foot in its frame (centre x y z, size x y z, m), mirrored in y for
+  /// the others; empty: each foot's URDF <collision> box (robots with mesh feet need this).
+  std::vector<double> sole_box;
   std::map<std::string, double> initial_joints;   ///< rad; joints not listed start at 0
   Eigen::Vector2d initial_base_xy = Eigen::Vector2d::Zero();   ///< m
   double initial_base_yaw = 0.0;                  ///< rad

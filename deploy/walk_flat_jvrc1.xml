@@ -1,0 +1,56 @@
+<?xml version="1.0"?>
+<!-- The same walk on flat ground with another robot: JVRC-1 (AIST/LIRMM, BSD-2), read from
+     ../shared/robots/jvrc1/jvrc1.urdf (not part of this repository: this deployment needs it).
+     Same components and code as walk_flat.xml; only the robot's own numbers differ. Its URDF
+     has mesh feet, so the sole is given here: a 0.22 m x 0.12 m rectangle 0.1 m below the
+     ankle (our estimate from its foot link's inertia; the meshes are not available), and it
+     has no rotor data, so every joint gets 0.1 kg m^2 of reflected inertia. -->
+<deployment name="walk_flat_jvrc1" period="0.001" mode="lockstep" duration="14" root=".."
+            xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+            xsi:noNamespaceSchemaLocation="deployment.xsd">
+  <process name="sim">
+    <component name="plant" plugin="simbody_plant">
+      <param name="robot" value="../shared/robots/jvrc1/jvrc1.urdf"/>
+      <param name="scene" value="sim/scenes/flat.xml"/>
+      <param name="posture" value="sim/robots/jvrc1/half_sitting.txt"/>
+      <param name="feet" value="R_ANKLE_P_S L_ANKLE_P_S"/>
+      <param name="sole_box" value="0.02 0 -0.09 0.22 0.12 0.02"/>
+      <param name="sole_grid" value="5 3"/>
+      <param name="rotor_inertia" value="0.1"/>
+      <param name="joint_damping" value="1"/>
+      <param name="fall_height" value="0.4"/>
+    </component>
+  </process>
+  <process name="control">
+    <component name="script" plugin="walking_script">
+      <param name="schedule" value="1.0 0.1 0 0"/>
+    </component>
+    <component name="pattern_generator" plugin="herdt_pattern_generator">
+      <param name="com_height" value="0.856"/>
+      <param name="initial_right_foot" value="0.0444 -0.096 0"/>
+      <param name="right_sole" value="-0.09 0.13 -0.06 0.06"/>
+      <param name="standing_feet_distance" value="0.192"/>
+    </component>
+    <component name="detector" plugin="fcl_contact_detector">
+      <param name="robot" value="../shared/robots/jvrc1/jvrc1.urdf"/>
+      <param name="feet" value="R_ANKLE_P_S L_ANKLE_P_S"/>
+      <param name="sole_corners" value="0.13 0.06 -0.09 0.06 -0.09 -0.06 0.13 -0.06"/>
+      <param name="sole_height" value="-0.1"/>
+      <param name="sole_grid" value="5 3"/>
+    </component>
+    <component name="stack" plugin="dynamic_task_stack">
+      <param name="robot" value="../shared/robots/jvrc1/jvrc1.urdf"/>
+      <param name="feet" value="R_ANKLE_P_S L_ANKLE_P_S"/>
+      <param name="waist" value="PELVIS_S"/>
+      <param name="sole_corners" value="0.13 0.06 -0.09 0.06 -0.09 -0.06 0.13 -0.06"/>
+      <param name="sole_height" value="-0.1"/>
+      <param name="rotor_inertia" value="0.1"/>
+      <param name="joint_damping" value="1"/>
+    </component>
+    <component name="solver" plugin="hqp_hcod"/>
+    <component name="recorder" plugin="walk_recorder">
+      <param name="output" value="build/walk_flat_jvrc1"/>
+      <param name="duration_hint" value="14"/>
+    </component>
+  </process>
+</deployment>
