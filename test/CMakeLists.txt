@@ -30,16 +30,22 @@ add_test(NAME system.one_vs_three_processes
 add_test(NAME system.lost_peer_is_reported
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/lost_peer_test.sh
           $<TARGET_FILE:foothold> ${CMAKE_CURRENT_SOURCE_DIR}/deployments/pendulum_realtime.xml)
+# The default deployment (what `./setup.sh run` runs): the paper's walk over the obstacles.
 add_test(NAME system.default_deployment_runs
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh $<TARGET_FILE:foothold> run
+          ${PROJECT_SOURCE_DIR}/deploy/walk_obstacles.xml)
+add_test(NAME system.stand_flat_deployment_runs
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh $<TARGET_FILE:foothold> run
           ${PROJECT_SOURCE_DIR}/deploy/stand_flat.xml)
 add_test(NAME system.pendulum_deployment_runs
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh $<TARGET_FILE:foothold> run
           ${PROJECT_SOURCE_DIR}/deploy/pendulum_hold.xml)
 set_tests_properties(system.one_vs_three_processes system.lost_peer_is_reported
-  system.default_deployment_runs system.pendulum_deployment_runs PROPERTIES TIMEOUT 120)
-# A fall ends the run with a verdict, not an error: the standing test must see none.
-set_tests_properties(system.default_deployment_runs PROPERTIES FAIL_REGULAR_EXPRESSION "verdict|FAILED")
+  system.default_deployment_runs system.stand_flat_deployment_runs system.pendulum_deployment_runs
+  PROPERTIES TIMEOUT 120)
+# A fall ends the run with a verdict, not an error: these runs must see none.
+set_tests_properties(system.default_deployment_runs system.stand_flat_deployment_runs PROPERTIES
+  FAIL_REGULAR_EXPRESSION "verdict|FAILED|ENDED EARLY")
 
 # The shipped schema accepts every shipped deployment (keeps the XSD honest).
 find_program(XMLLINT xmllint)
