@@ -29,6 +29,7 @@
     <component name="pattern_generator" plugin="herdt_pattern_generator">
       <param name="com_height" value="0.8085"/>
       <param name="initial_right_foot" value="0.0093 -0.095 0"/>
+      <param name="step_height" value="0.07"/>
     </component>
     <component name="detector" plugin="fcl_contact_detector">
       <param name="sole_grid" value="5 3"/>
@@ -36,7 +37,11 @@
     </component>
     <!-- The controller's model has the plant's rotor inertias and joint damping (the same
          lists), so the torques of eq. (8) realise the accelerations it plans. -->
+    <!-- Swing apex 7 cm above the higher of lift-off and landing (the paper's 5 cm is kept on
+         flat ground): the obstacles stay lower than the step height, and fewer toes catch an
+         obstacle's edge while the foot rises (seeds 1-10: 8 walks complete, 7 with 5 cm). -->
     <component name="stack" plugin="dynamic_task_stack">
+      <param name="step_height" value="0.07"/>
       <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
       <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
     </component>

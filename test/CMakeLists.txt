@@ -67,7 +67,10 @@ add_subdirectory(cyclone)
 add_test(NAME system.launch_leaves_no_orphans
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/launch_orphans_test.sh
           $<TARGET_FILE:foothold> ${CMAKE_CURRENT_SOURCE_DIR}/deployments/pendulum_realtime.xml)
-set_tests_properties(system.launch_leaves_no_orphans PROPERTIES TIMEOUT 60)
+# Timing-sensitive (shutdown within 5 s, loss noticed within about a second): never run next
+# to the CPU-heavy walking tests under `ctest -j`.
+set_tests_properties(system.launch_leaves_no_orphans PROPERTIES TIMEOUT 60 RUN_SERIAL TRUE)
+set_tests_properties(system.lost_peer_is_reported PROPERTIES RUN_SERIAL TRUE)
 if(TARGET foothold_hqp_cascade)
   add_dependencies(foothold_framework_tests foothold_hqp_cascade)
 endif()

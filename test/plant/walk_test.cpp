@@ -156,8 +156,8 @@ TEST(Walk, SolverSwappedFromHcodToCascadeMidWalk) {
 }
 
 // Obstacles 4-40 mm high (below the 5 cm step height) in the walking corridor, seeds 1-10.
-// The issue asks for 9 of 10 walks without a fall; measured here: 7 (seeds 5, 6 and 7 fall,
-// at 22.6, 23.9 and 19.9 s). This test holds that measured floor and checks that every
+// The issue asks for 9 of 10 walks without a fall; measured here: 8 (seeds 5 and 6 fall in the
+// final turn, at 24.1 and 25.4 s). This test holds that measured floor and checks that every
 // completed walk met both heuristics' cases (one- and two-point first contacts).
 TEST(Walk, ObstacleSeedsOneToTen) {
   int completed = 0;
@@ -176,7 +176,7 @@ TEST(Walk, ObstacleSeedsOneToTen) {
     EXPECT_GE(run.log.last.two_point_landings(), 1u) << "seed " << seed;
     EXPECT_GE(run.log.last.steps(), 25u) << "seed " << seed;
   }
-  EXPECT_GE(completed, 7) << "walks completed without a fall, of 10";
+  EXPECT_GE(completed, 8) << "walks completed without a fall, of 10";
 }
 
 TEST(Walk, ObstacleWalkWithTheSolverSwappedFromHcodToCascadeMidWalk) {

@@ -1,10 +1,13 @@
 #include "foothold/hqp/cascade.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Householder>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
+
+#include "reflectors.hpp"
 
 namespace foothold::hqp {
 
@@ -113,7 +116,9 @@ void CascadeHqpSolver::prepare(const HqpProblem& problem,
   x_.setZero(n);
   Z_.setIdentity(n, n);
   z_is_identity_ = true;
-  reflector_.resize(n);
+  level_eliminated_ = false;
+  projected_equalities_ = 0;
+  x_is_min_norm_ = true;  // x = 0
   row_work_.resize(n);
   column_work_.resize(std::max(max_level_rows, 1));
   rank_ = n;
@@ -137,6 +142,15 @@ void CascadeHqpSolver::prepare(const HqpProblem& problem,
   step_.resize(n);
   lower_.resize(std::max(total_inequalities, 1));
   upper_.resize(std::max(total_inequalities, 1));
+  eq_tau_.resize(std::max(max_level_rows, 1));
+  eq_rhs_.resize(std::max(max_level_rows, 1));
+  eq_perm_.assign(std::max(max_level_rows, 1), 0);
+  x_backup_.resize(n);
+  z_backup_.resize(n, n);
+  gather_.resize(n, std::max({max_level_rows, total_inequalities, 1}));
+  wy_v_.resize(n, n);
+  wy_t_.resize(n, n);
+  wy_zv_.resize(n, n);
   no_rows_.resize(0, 0);
   no_entries_.resize(0);
 
@@ -164,14 +178,257 @@ void CascadeHqpSolver::prepare(const HqpProblem& problem,
   }
 }
 
+void CascadeHqpSolver::project_gathered(int m, int first) {
+  const int r = rank_;
+  auto W = fixed_columns_.block(0, first, r, m);
+  if (z_is_identity_) {
+    W = gather_.leftCols(m);
+  } else {
+    W.noalias() = Z_.leftCols(r).transpose() * gather_.leftCols(m);
+  }
+}
+
+int CascadeHqpSolver::pivoted_qr(int m, double threshold) {
+  const int r = rank_;
+  auto W = fixed_columns_.topLeftCorner(r, m);
+  int rank = 0;
+  for (; rank < std::min(r, m); ++rank) {
+    int pivot = rank;
+    double pivot_norm = -1.0;
+    for (int c = rank; c < m; ++c) {
+      const double norm = W.col(c).tail(r - rank).norm();
+      if (norm > pivot_norm) {
+        pivot_norm = norm;
+        pivot = c;
+      }
+    }
+    if (pivot_norm <= threshold) break;
+    if (pivot != rank) {
+      W.col(rank).swap(W.col(pivot));
+      std::swap(eq_rhs_(rank), eq_rhs_(pivot));
+      std::swap(eq_perm_[rank], eq_perm_[pivot]);
+    }
+    double beta;
+    W.col(rank).tail(r - rank).makeHouseholderInPlace(eq_tau_(rank), beta);
+    W(rank, rank) = beta;
+    if (rank + 1 < m) {
+      W.block(rank, rank + 1, r - rank, m - rank - 1)
+          .applyHouseholderOnTheLeft(W.col(rank).tail(r - rank - 1),
+                                     eq_tau_(rank), column_work_.data());
+    }
+  }
+  return rank;
+}
+
+void CascadeHqpSolver::eliminate_columns(int rank) {
+  const int r = rank_;
+  if (rank == 0) return;
+  detail::apply_reflectors_on_the_right(
+      Z_.leftCols(r), fixed_columns_.topLeftCorner(r, rank),
+      eq_tau_.head(rank), wy_v_.topLeftCorner(r, rank),
+      wy_t_.topLeftCorner(rank, rank), wy_zv_.topLeftCorner(Z_.rows(), rank),
+      z_is_identity_, /*skip_columns=*/rank);
+  // Columns rank..r-1 move to the front (ascending copy is alias-safe).
+  for (int c = 0; c < r - rank; ++c) Z_.col(c) = Z_.col(c + rank);
+  rank_ = r - rank;
+  z_is_identity_ = false;
+}
+
+CascadeHqpSolver::FastLevel CascadeHqpSolver::solve_feasible_level(
+    const HqpProblem& problem, int k, HqpSolution& solution) {
+  const HqpLevel& level = problem.levels[k];
+  const int r = rank_;
+  const int first_own_row = level_offset_[k];
+  const double tol = settings_.violation_tolerance;
+  bool has_own_rows = false;
+  for (int g = first_own_row; g < level_offset_[k + 1]; ++g) {
+    has_own_rows = has_own_rows || row_kind_[g] != RowKind::free;
+  }
+  if (!has_own_rows) return FastLevel::rejected;  // nothing to decide
+  // Equality rows: W = (A_eq Z)^T (r x m), e = b - A_eq x.
+  int m = 0;
+  double scale = 1.0;
+  for (int i = 0; i < level.num_rows(); ++i) {
+    if (row_kind_[first_own_row + i] != RowKind::equality) continue;
+    gather_.col(m) = level.A.row(i).transpose();
+    eq_rhs_(m) = level.lower(i) - gather_.col(m).dot(x_);
+    eq_perm_[m] = i;
+    scale = std::max(scale, gather_.col(m).norm());
+    ++m;
+  }
+  // More equality rows than freedom (a posture task): consistent only in
+  // degenerate cases, leave it to the least-squares path.
+  if (m > r) return FastLevel::rejected;
+  // Pivoted Householder QR W P = Q [R; 0], stopped at the rank threshold.
+  project_gathered(m, 0);
+  auto W = fixed_columns_.topLeftCorner(r, m);
+  const int rank = pivoted_qr(m, settings_.rank_tolerance * scale);
+  // c = R11^-T e_1; the dependent rows must agree (else infeasible).
+  auto c = eq_rhs_.head(rank);
+  W.topLeftCorner(rank, rank)
+      .transpose()
+      .triangularView<Eigen::Lower>()
+      .solveInPlace(c);
+  for (int j = rank; j < m; ++j) {
+    const int i = eq_perm_[j];
+    const double value = W.col(j).head(rank).dot(c);
+    if (std::abs(value - eq_rhs_(j)) >
+        tol * std::max(1.0, level.A.row(i).norm())) {
+      return FastLevel::rejected;
+    }
+  }
+  // Are there inequality rows for a QP after the elimination?
+  bool has_rows = false;
+  for (int g = 0; g < level_offset_[k + 1] && !has_rows; ++g) {
+    has_rows = row_kind_[g] == RowKind::inequality && !row_fixed_[g];
+  }
+  if (has_rows) {
+    x_backup_ = x_;
+    z_backup_.leftCols(r) = Z_.leftCols(r);
+  }
+  const bool was_identity = z_is_identity_;
+  // Step Z Q [c; 0], then Z <- trailing columns of Z Q.
+  if (rank > 0) {
+    auto step = step_.head(r);
+    step.setZero();
+    step.head(rank) = c;
+    for (int j = rank - 1; j >= 0; --j) {
+      step.tail(r - j).applyHouseholderOnTheLeft(
+          W.col(j).tail(r - j - 1), eq_tau_(j), row_work_.data());
+    }
+    if (z_is_identity_) {
+      x_ += step;
+    } else {
+      x_.noalias() += Z_.leftCols(r) * step;
+    }
+    eliminate_columns(rank);
+  }
+  const auto restore = [&]() {
+    x_ = x_backup_;
+    Z_.leftCols(r) = z_backup_.leftCols(r);
+    rank_ = r;
+    z_is_identity_ = was_identity;
+    return FastLevel::rejected;
+  };
+  // Row g (level j, row i) outside its (widened) bounds: the correction of
+  // the equality rows may push higher rows out, the QP brings them back if
+  // the level is feasible.
+  const auto violated = [&](int g, int j, int i) {
+    const HqpLevel& owner = problem.levels[j];
+    const double value = owner.A.row(i).dot(x_);
+    const double clamped = std::clamp(value, lower_eff_(g), upper_eff_(g));
+    return std::abs(value - clamped) >
+           tol * std::max(1.0, owner.A.row(i).norm());
+  };
+  Eigen::VectorXd& multipliers = solution.levels[k].multipliers;
+  std::vector<RowStatus>& next_warm = warm_[k];
+  if (has_rows) {
+    // min 1/2 ||z||^2: the smallest step keeping every row in its bounds.
+    const int rz = rank_;
+    int num_rows = 0;
+    qp_.clear_warm_start();
+    const std::vector<RowStatus>& warm = warm_[k];
+    // Candidate rows a_i Z by one matrix product, then compacted.
+    int candidates = 0;
+    for (int g = 0; g < level_offset_[k + 1]; ++g) {
+      if (row_kind_[g] != RowKind::inequality || row_fixed_[g]) continue;
+      int j = 0;
+      while (level_offset_[j + 1] <= g) ++j;
+      gather_.col(candidates) =
+          problem.levels[j].A.row(g - level_offset_[j]).transpose();
+      global_of_qp_row_[candidates++] = g;
+    }
+    if (rz > 0) {
+      C_in_.topLeftCorner(candidates, rz).noalias() =
+          gather_.leftCols(candidates).transpose() * Z_.leftCols(rz);
+    }
+    for (int q = 0; q < candidates; ++q) {
+      const int g = global_of_qp_row_[q];
+      int j = 0;
+      while (level_offset_[j + 1] <= g) ++j;
+      const int i = g - level_offset_[j];
+      const double norm = gather_.col(q).norm();
+      if (rz == 0 || C_in_.row(q).head(rz).norm() <=
+                         settings_.rank_tolerance * std::max(1.0, norm)) {
+        // Constant over the remaining freedom: it must already hold.
+        if (violated(g, j, i)) return restore();
+        continue;
+      }
+      if (q != num_rows) C_in_.row(num_rows).head(rz) = C_in_.row(q).head(rz);
+      const double value = gather_.col(q).dot(x_);
+      lower_(num_rows) = lower_eff_(g) - value;
+      upper_(num_rows) = upper_eff_(g) - value;
+      global_of_qp_row_[num_rows] = g;
+      if (g < static_cast<int>(warm.size()))
+        qp_.set_warm_start(num_rows, warm[g]);
+      ++num_rows;
+    }
+    if (num_rows > 0) {
+      auto H = H_.topLeftCorner(rz, rz);
+      H.setIdentity();
+      g_.head(rz).setZero();
+      const QpStatus status =
+          qp_.solve(H, g_.head(rz), no_rows_, no_entries_,
+                    C_in_.topLeftCorner(num_rows, rz), lower_.head(num_rows),
+                    upper_.head(num_rows));
+      solution.iterations += qp_.iterations();
+      if (status != QpStatus::optimal) return restore();
+      x_.noalias() += Z_.leftCols(rz) * qp_.x();
+      for (int row = 0; row < num_rows; ++row) {
+        const int g = global_of_qp_row_[row];
+        int j = 0;
+        while (level_offset_[j + 1] <= g) ++j;
+        if (violated(g, j, g - level_offset_[j])) return restore();
+      }
+    }
+    // At a feasible level the objective and its gradient vanish: every
+    // multiplier of the level's problem is 0.
+    std::fill(next_warm.begin(), next_warm.end(), RowStatus::inactive);
+    for (int row = 0; row < num_rows; ++row) {
+      const int g = global_of_qp_row_[row];
+      if (g < static_cast<int>(next_warm.size()))
+        next_warm[g] = qp_.inequality_status(row);
+    }
+  } else {
+    std::fill(next_warm.begin(), next_warm.end(), RowStatus::inactive);
+  }
+  for (int g = 0; g < level_offset_[k + 1]; ++g) {
+    const bool eliminated =
+        g < first_own_row && row_kind_[g] != RowKind::free && row_fixed_[g];
+    if (!eliminated) multipliers(g) = 0.0;
+  }
+  for (int i = 0; i < level.num_rows(); ++i) {
+    const int g = first_own_row + i;
+    if (row_kind_[g] == RowKind::equality)
+      multipliers(g) = level.lower(i) - level.A.row(i).dot(x_);
+  }
+  level_eliminated_ = true;
+  return FastLevel::accepted;
+}
+
 bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
-                                   HqpSolution& solution) {
+                                   HqpSolution& solution, bool recentre) {
   const int num_levels = static_cast<int>(problem.levels.size());
-  const bool final_level = k == num_levels;
+  // The minimum-norm step over levels 0..k-1: the final level, or the
+  // re-centring before a damped level k.
+  const bool final_level = k == num_levels || recentre;
   const int r = rank_;
   const int first_own_row = level_offset_[k];
   Eigen::VectorXd* multipliers =
       final_level ? nullptr : &solution.levels[k].multipliers;
+  if (!final_level && problem.levels[k].damping == 0.0 && r > 0) {
+    const FastLevel fast = solve_feasible_level(problem, k, solution);
+    if (fast == FastLevel::accepted) {
+      // The exact min-norm step from the min-norm point of an affine set
+      // (no unfixed inequality row above) lands on the min-norm point of
+      // the new set (Pythagoras): the final level then has nothing to do.
+      for (int g = 0; g < level_offset_[k] && x_is_min_norm_; ++g) {
+        x_is_min_norm_ = row_kind_[g] != RowKind::inequality || row_fixed_[g];
+      }
+      return true;
+    }
+  }
+  x_is_min_norm_ = false;
   const auto Z = Z_.leftCols(r);
 
   // Multipliers of rows absent from the QP: eliminated rows are NaN (already
@@ -194,13 +451,23 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
     for (int i = 0; i < level.num_rows(); ++i) {
       const RowKind kind = row_kind_[level_offset_[k] + i];
       if (kind == RowKind::equality) {
-        project_row(level.A.row(i), AZ_.row(num_equalities).head(r));
-        residual_(num_equalities) = level.A.row(i).dot(x_) - level.lower(i);
+        gather_.col(num_equalities) = level.A.row(i).transpose();
+        residual_(num_equalities) =
+            gather_.col(num_equalities).dot(x_) - level.lower(i);
         ++num_equalities;
       } else if (kind == RowKind::inequality) {
         ++num_slacks;
       }
     }
+  }
+  if (num_equalities > 0 && r > 0) {  // A_eq Z by one matrix product
+    auto AZ = AZ_.topLeftCorner(num_equalities, r);
+    if (z_is_identity_) {
+      AZ = gather_.leftCols(num_equalities).transpose();
+    } else {
+      AZ.noalias() = gather_.leftCols(num_equalities).transpose() * Z;
+    }
+    projected_equalities_ = num_equalities;  // reused by fix_rows
   }
   const int num_qp_variables = r + num_slacks;
   if (r == 0 || (!final_level && num_equalities == 0 && num_slacks == 0)) {
@@ -243,7 +510,8 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
   // higher levels (all levels for the final one).
   int num_rows = 0;
   qp_.clear_warm_start();
-  const std::vector<RowStatus>& warm = warm_[k];
+  // The re-centring QP keeps no warm start of its own.
+  const std::vector<RowStatus>& warm = recentre ? no_warm_ : warm_[k];
   // Appends a row, unless it is (nearly) constant over the remaining
   // freedom and without slack: such a row cannot bind.
   auto add_row = [&](int g, const HqpLevel& level, int i, int slack) {
@@ -347,7 +615,7 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
     x_.noalias() += Z * step;
   }
 
-  std::vector<RowStatus>& next_warm = warm_[k];
+  std::vector<RowStatus>& next_warm = recentre ? no_warm_ : warm_[k];
   std::fill(next_warm.begin(), next_warm.end(), RowStatus::inactive);
   for (int row = 0; row < num_rows; ++row) {
     const int g = global_of_qp_row_[row];
@@ -375,7 +643,7 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
 void CascadeHqpSolver::fix_rows(const HqpProblem& problem, int k) {
   const HqpLevel& level = problem.levels[k];
   const int r = rank_;
-  int num_fixed = 0;
+  int num_reused = 0, num_gathered = 0;
   double scale = 1.0;
   for (int i = 0; i < level.num_rows(); ++i) {
     const int g = level_offset_[k] + i;
@@ -391,15 +659,27 @@ void CascadeHqpSolver::fix_rows(const HqpProblem& problem, int k) {
     }
     if (fix) {
       row_fixed_[g] = 1;
-      if (r > 0)
-        project_row(level.A.row(i),
-                    fixed_columns_.col(num_fixed++).head(r).transpose());
       scale = std::max(scale, row_norm);
+      // Equality rows already eliminated by solve_feasible_level.
+      const bool eliminated =
+          level_eliminated_ && row_kind_[g] == RowKind::equality;
+      if (r > 0 && !eliminated) {
+        if (projected_equalities_ > 0 && row_kind_[g] == RowKind::equality) {
+          // Projected by the level's least-squares objective (same Z).
+          fixed_columns_.col(num_reused).head(r) =
+              AZ_.row(num_reused).head(r).transpose();
+          ++num_reused;
+        } else {
+          gather_.col(num_gathered++) = level.A.row(i).transpose();
+        }
+      }
     } else {
       lower_eff_(g) = std::min(lower_eff_(g), value);
       upper_eff_(g) = std::max(upper_eff_(g), value);
     }
   }
+  level_eliminated_ = false;
+  projected_equalities_ = 0;
   // Keep every surviving higher row feasible at the current x despite the
   // QP's feasibility tolerance.
   for (int g = 0; g < level_offset_[k]; ++g) {
@@ -410,50 +690,15 @@ void CascadeHqpSolver::fix_rows(const HqpProblem& problem, int k) {
     lower_eff_(g) = std::min(lower_eff_(g), value);
     upper_eff_(g) = std::max(upper_eff_(g), value);
   }
+  const int num_fixed = num_reused + num_gathered;
   if (num_fixed == 0 || r == 0) return;
 
   // Null space of B = A_fixed Z: Householder QR with column pivoting of
   // W = B^T (r x num_fixed), stopped when the largest remaining column is
-  // below the rank threshold (redundant rows). With W P = Q R and
-  // Q = H_0 ... H_{rank-1}, the last r - rank columns of Z Q span the new
-  // null space. In place, without allocation.
-  auto W = fixed_columns_.topLeftCorner(r, num_fixed);
-  const double threshold = settings_.rank_tolerance * scale;
-  auto Z = Z_.leftCols(r);
-  int rank = 0;
-  for (; rank < std::min(r, num_fixed); ++rank) {
-    int pivot = rank;
-    double pivot_norm = -1.0;
-    for (int c = rank; c < num_fixed; ++c) {
-      const double norm = W.col(c).tail(r - rank).norm();
-      if (norm > pivot_norm) {
-        pivot_norm = norm;
-        pivot = c;
-      }
-    }
-    if (pivot_norm <= threshold) break;
-    W.col(rank).swap(W.col(pivot));
-    // Reflector I - beta v v^T mapping W(rank.., rank) onto e_0.
-    auto v = reflector_.head(r - rank);
-    v = W.col(rank).tail(r - rank);
-    const double alpha = v(0) > 0.0 ? -pivot_norm : pivot_norm;
-    const double beta = 1.0 / (pivot_norm * (pivot_norm + std::abs(v(0))));
-    v(0) -= alpha;
-    const int remaining = num_fixed - rank - 1;
-    if (remaining > 0) {
-      auto rest = W.block(rank, rank + 1, r - rank, remaining);
-      column_work_.head(remaining).noalias() = rest.transpose() * v;
-      rest.noalias() -= (beta * v) * column_work_.head(remaining).transpose();
-    }
-    auto Z_tail = Z.rightCols(r - rank);
-    row_work_.head(Z.rows()).noalias() = Z_tail * v;
-    Z_tail.noalias() -= (beta * row_work_.head(Z.rows())) * v.transpose();
-  }
-  if (rank == 0) return;
-  // Columns rank..r-1 move to the front (ascending copy is alias-safe).
-  for (int c = 0; c < r - rank; ++c) Z_.col(c) = Z_.col(c + rank);
-  rank_ = r - rank;
-  z_is_identity_ = false;
+  // below the rank threshold (redundant rows). With W P = Q R, the last
+  // r - rank columns of Z Q span the new null space.
+  project_gathered(num_gathered, num_reused);
+  eliminate_columns(pivoted_qr(num_fixed, settings_.rank_tolerance * scale));
 }
 
 void CascadeHqpSolver::report_level(const HqpProblem& problem, int k,
@@ -487,10 +732,15 @@ void CascadeHqpSolver::solve(const HqpProblem& problem, HqpSolution& solution) {
   const int num_levels = static_cast<int>(problem.levels.size());
   bool ok = true;
   for (int k = 0; k < num_levels && ok; ++k) {
-    ok = solve_level(problem, k, solution);
+    // A damped level's reference is the minimum-norm solution of the
+    // higher levels (as in HcodSolver).
+    if (k > 0 && problem.levels[k].damping > 0.0) {
+      ok = solve_level(problem, k, solution, /*recentre=*/true);
+    }
+    if (ok) ok = solve_level(problem, k, solution);
     if (ok) fix_rows(problem, k);
   }
-  if (ok && settings_.final_min_norm) {
+  if (ok && settings_.final_min_norm && !x_is_min_norm_) {
     solve_level(problem, num_levels, solution);
   }
   solution.x = x_;

@@ -166,13 +166,18 @@ bool DenseQpSolver::eliminate_equalities(
     }
   }
   apply_equality_q(c, /*transpose=*/false);
-  // Z_eq = Q [0; I].
+  // Z_eq = Q [0; I], the reflectors applied to the whole block at once
+  // (matrix-vector products rather than one column at a time).
   n_reduced_ = n - rank;
-  auto Z = z_eq_.topLeftCorner(n, n_reduced_);
+  const int nr = n_reduced_;
+  auto Z = z_eq_.topLeftCorner(n, nr);
   Z.setZero();
-  for (int j = 0; j < n_reduced_; ++j) {
-    Z(rank + j, j) = 1.0;
-    apply_equality_q(Z.col(j), /*transpose=*/false);
+  for (int j = 0; j < nr; ++j) Z(rank + j, j) = 1.0;
+  for (int k = rank - 1; k >= 0 && nr > 0; --k) {
+    const auto v = eq_reflectors_.col(k).segment(k, n - k);
+    auto block = Z.middleRows(k, n - k);
+    work_.head(nr).noalias() = block.transpose() * v;
+    block.noalias() -= (eq_beta_(k) * v) * work_.head(nr).transpose();
   }
   hz_.topLeftCorner(n, n_reduced_).noalias() =
       H.selfadjointView<Eigen::Lower>() * Z;
@@ -191,24 +196,39 @@ bool DenseQpSolver::factorize_hessian(
     L(j, j) += settings_.hessian_regularization;
     max_diagonal = std::max(max_diagonal, std::abs(L(j, j)));
   }
+  // Trailing rows without off-diagonal entries (the identity block of
+  // slack variables, or a diagonal H) decouple: only the leading
+  // `lead` x `lead` block needs a Cholesky factor and a triangular inverse.
+  int lead = n;
+  while (lead > 0 &&
+         (lead == 1 || L.row(lead - 1).head(lead - 1).cwiseAbs().maxCoeff() ==
+                           0.0)) {
+    --lead;
+  }
   // Left-looking column Cholesky; a pivot this small relative to the
   // largest diagonal entry means H is singular to working precision.
   const double min_pivot = 1e-13 * std::max(max_diagonal, 1e-300);
   for (int j = 0; j < n; ++j) {
-    if (j > 0) {
-      L.col(j).segment(j, n - j).noalias() -=
-          L.block(j, 0, n - j, j) * L.row(j).head(j).transpose();
+    const int end = j < lead ? lead : j + 1;
+    if (j > 0 && j < lead) {
+      L.col(j).segment(j, end - j).noalias() -=
+          L.block(j, 0, end - j, j) * L.row(j).head(j).transpose();
     }
     const double pivot = L(j, j);
     if (!(pivot > min_pivot)) return false;
     L(j, j) = std::sqrt(pivot);
-    L.col(j).segment(j + 1, n - j - 1) /= L(j, j);
+    L.col(j).segment(j + 1, end - j - 1) /= L(j, j);
   }
   // J = L^-T. Eigen's blocked triangular solve keeps its workspace on the
   // stack for n up to ~120 (EIGEN_STACK_ALLOCATION_LIMIT), so no heap use.
   auto J = J_.topLeftCorner(n, n);
-  J.setIdentity();
-  L.transpose().triangularView<Eigen::Upper>().solveInPlace(J);
+  J.setZero();
+  J.topLeftCorner(lead, lead).setIdentity();
+  L.topLeftCorner(lead, lead)
+      .transpose()
+      .triangularView<Eigen::Upper>()
+      .solveInPlace(J.topLeftCorner(lead, lead));
+  for (int j = lead; j < n; ++j) J(j, j) = 1.0 / L(j, j);
   return true;
 }
 

@@ -1,11 +1,14 @@
 #include "foothold/hqp/hcod.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Householder>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
 #include <string>
+
+#include "reflectors.hpp"
 
 namespace foothold::hqp {
 
@@ -58,6 +61,7 @@ bool HcodSolver::prepare(const HqpProblem& problem, HqpSolution& solution) {
       level.L_tau.resize(m);
       level.x_star.resize(n);
       level.lambda.resize(m);
+      level.W.resize(m, m);
     }
     level_of_.assign(total, 0);
     local_of_.assign(total, 0);
@@ -79,6 +83,20 @@ bool HcodSolver::prepare(const HqpProblem& problem, HqpSolution& solution) {
     d_.resize(n);
     g_.resize(n);
     work_.resize(std::max(n, total) + 2 * max_m + 1);
+    lo_.resize(total);
+    ax_.resize(total);
+    ad_.resize(total);
+    up_.resize(total);
+    ref_.resize(n);
+    damp_c_.resize(n);
+    damp_y_.resize(max_m);
+    damp_m_.resize(max_m, max_m);
+    multipliers_done_.assign(p, 0);
+    wy_v_.resize(std::max(n, max_m), std::max(max_m, 1));
+    wy_t_.resize(std::max(max_m, 1), std::max(max_m, 1));
+    wy_zv_.resize(std::max(n, max_m), std::max(max_m, 1));
+    damp_f_.resize(max_m);
+    damp_r_.resize(max_m + 1, max_m);
     rhs_.resize(2 * max_m + n + 1);
     strong_.assign(total, 0);
     locked_.assign(total, 0);
@@ -91,6 +109,8 @@ bool HcodSolver::prepare(const HqpProblem& problem, HqpSolution& solution) {
     bound_tau_.resize(total + 1);
     lambda_.resize(total + 1);
     bound_rows_.assign(total + 1, 0);
+    fixed_rows_.assign(total + 1, 0);
+    cached_fixed_rows_.assign(total + 1, 0);
     bound_perm_.assign(total + 1, 0);
   }
   solution.x.resize(n);
@@ -127,16 +147,197 @@ void HcodSolver::deactivate(int global) {
   --level.num_active;
 }
 
-double HcodSolver::residual(const HqpProblem& problem, int global) const {
-  const HqpLevel& level = problem.levels[level_of_[global]];
+// ---------------------------------------------------------------------------
+// Updates of one level's factors after a change of its active rows, valid
+// while the level has no dependent rows (rank == num_active, L = R^T lower
+// triangular with A_p U = L). The levels below depend on Z_k and are
+// refactorised by the caller.
+
+int HcodSolver::append_row(const HqpProblem& problem, int global) {
+  const int k = level_of_[global];
+  Level& level = levels_[k];
+  const int m = level.num_active;  // the new row is active position m - 1
+  const int rank = level.rank;
+  const int r = level.dim_in;
+  if (!level.w_mode && rank != m - 1) return k;
+  const HqpLevel& data = problem.levels[k];
   const int i = local_of_[global];
-  const double value = level.A.row(i).dot(x_);
+  level.A_act.row(m - 1) = data.A.row(i);
+  level.b_act(m - 1) = status_[global] == kUpper ? up_(global) : lo_(global);
+  // c = Y^T a: components along U_k and Z_k.
+  auto c = rhs_.head(r);
+  if (r > 0) {
+    c.noalias() = level.Y.leftCols(r).transpose() * data.A.row(i).transpose();
+  }
+  const double outside = rank < r ? c.tail(r - rank).norm() : 0.0;
+  if (outside > settings_.rank_tolerance *
+                    std::max(row_norm_(global),
+                             std::numeric_limits<double>::min())) {
+    if (level.w_mode) return k;  // rank increase with a W factor: rebuild
+    // One reflector on Z_k folds the new component onto column `rank`.
+    double tau, beta;
+    c.tail(r - rank).makeHouseholderInPlace(tau, beta);
+    level.Y.block(0, rank, n_, r - rank)
+        .applyHouseholderOnTheRight(c.tail(r - rank - 1), tau, work_.data());
+    level.L.row(rank).head(rank) = c.head(rank).transpose();
+    level.L(rank, rank) = beta;
+    level.perm[rank] = m - 1;
+    level.rank = rank + 1;
+    return k + 1;  // Z_k changed
+  }
+  // Dependent row: U_k and Z_k stay, the new row of A_p U is l = c_U.
+  if (!level.w_mode) {
+    level.L.topLeftCorner(m - 1, m - 1)
+        .triangularView<Eigen::StrictlyUpper>()
+        .setZero();
+    factor_w(level, m - 1);
+  }
+  if (!level.w_explicit) form_w(level, m - 1);
+  // W <- diag(W, 1); Givens rotations of l against the rows of T restore
+  // [T; 0] (the new row becomes zero).
+  auto W = level.W.topLeftCorner(m, m);
+  W.row(m - 1).setZero();
+  W.col(m - 1).setZero();
+  W(m - 1, m - 1) = 1.0;
+  auto T = level.L.topLeftCorner(rank, rank);
+  auto l = c.head(rank);
+  for (int j = 0; j < rank; ++j) {
+    const double a = T(j, j), b = l(j);
+    if (b == 0.0) continue;
+    const double h = std::hypot(a, b);
+    const double cs = a / h, sn = b / h;
+    for (int col = j; col < rank; ++col) {
+      const double top = T(j, col), bottom = l(col);
+      T(j, col) = cs * top + sn * bottom;
+      l(col) = cs * bottom - sn * top;
+    }
+    for (int row = 0; row < m; ++row) {
+      const double left = W(row, j), right = W(row, m - 1);
+      W(row, j) = cs * left + sn * right;
+      W(row, m - 1) = cs * right - sn * left;
+    }
+  }
+  level.perm[m - 1] = m - 1;
+  return p_;  // the lower levels' factors are unchanged
+}
+
+int HcodSolver::remove_row(int k, int position) {
+  Level& level = levels_[k];
+  const int m = level.num_active + 1;  // before the removal
+  const int rank = level.rank;
+  if (!level.w_mode && rank != m) return k;
+  int q = 0;
+  while (level.perm[q] != position) ++q;
+  if (level.w_mode) {
+    // Rank kept (the remaining rows still span U) unless the removed row
+    // was needed: rotate row q of W onto e_0 by Givens rotations of its
+    // columns; [T; 0] becomes upper Hessenberg, and dropping row q of W,
+    // its column 0 and row 0 of the rotated R leaves W' [T'; 0].
+    if (m - 1 < rank) return k;
+    if (!level.w_explicit) form_w(level, m);
+    auto W = level.W.topLeftCorner(m, m);
+    auto R = damp_r_.topLeftCorner(rank + 1, rank);
+    R.setZero();
+    R.topRows(rank).triangularView<Eigen::Upper>() =
+        level.L.topLeftCorner(rank, rank).triangularView<Eigen::Upper>();
+    for (int i = m - 1; i >= 1; --i) {
+      const double a = W(q, i - 1), b = W(q, i);
+      if (b == 0.0) continue;
+      const double h = std::hypot(a, b);
+      const double cs = a / h, sn = b / h;
+      for (int row = 0; row < m; ++row) {
+        const double left = W(row, i - 1), right = W(row, i);
+        W(row, i - 1) = cs * left + sn * right;
+        W(row, i) = cs * right - sn * left;
+      }
+      if (i <= rank) {
+        for (int col = 0; col < rank; ++col) {
+          const double top = R(i - 1, col), bottom = R(i, col);
+          R(i - 1, col) = cs * top + sn * bottom;
+          R(i, col) = cs * bottom - sn * top;
+        }
+      }
+    }
+    // T' = rows 1..rank of R; a diagonal entry this small against the
+    // rows' norms means the rank drops: rebuild instead.
+    double scale = 0.0, smallest = kInfinity;
+    for (int t = 0; t + 1 < m; ++t) {
+      scale = std::max(scale, row_norm_(level.offset + level.active[t]));
+    }
+    for (int j = 0; j < rank; ++j) {
+      scale = std::max(scale, std::abs(R(j + 1, j)));
+      smallest = std::min(smallest, std::abs(R(j + 1, j)));
+    }
+    if (rank > 0 && !(smallest > 1e-6 * scale)) return k;
+    for (int j = 0; j < rank; ++j) {
+      level.L.row(j).segment(j, rank - j) = R.row(j + 1).segment(j, rank - j);
+    }
+    for (int col = 0; col + 1 < m; ++col) W.col(col) = W.col(col + 1);
+    for (int row = q; row + 1 < m; ++row) {
+      W.row(row).head(m - 1) = W.row(row + 1).head(m - 1);
+    }
+  }
+  // Drop row q of L / perm (pivoted order) and the row of A_act / b_act.
+  if (!level.w_mode) {
+    for (int t = q; t + 1 < m; ++t) {
+      level.L.row(t).head(m) = level.L.row(t + 1).head(m);
+    }
+  }
+  for (int t = q; t + 1 < m; ++t) level.perm[t] = level.perm[t + 1];
+  for (int t = 0; t + 1 < m; ++t) {
+    if (level.perm[t] > position) --level.perm[t];
+  }
+  for (int t = position; t + 1 < m; ++t) {
+    level.A_act.row(t) = level.A_act.row(t + 1);
+    level.b_act(t) = level.b_act(t + 1);
+  }
+  if (level.w_mode) return p_;  // U_k and Z_k unchanged
+  // Rows q.. now have one entry above the diagonal: Givens rotations of
+  // columns (t, t + 1), applied to U as well, restore the lower triangle;
+  // the last column of U then belongs to Z_k.
+  auto L = level.L.topLeftCorner(m - 1, m);
+  for (int t = q; t + 1 < m; ++t) {
+    const double a = L(t, t);
+    const double b = L(t, t + 1);
+    if (b == 0.0) continue;
+    const double h = std::hypot(a, b);
+    const double cs = a / h, sn = b / h;
+    for (int row = t; row < m - 1; ++row) {
+      const double left = L(row, t), right = L(row, t + 1);
+      L(row, t) = cs * left + sn * right;
+      L(row, t + 1) = cs * right - sn * left;
+    }
+    L(t, t + 1) = 0.0;
+    auto y0 = level.Y.col(t);
+    auto y1 = level.Y.col(t + 1);
+    for (int row = 0; row < n_; ++row) {
+      const double left = y0(row), right = y1(row);
+      y0(row) = cs * left + sn * right;
+      y1(row) = cs * right - sn * left;
+    }
+  }
+  level.rank = m - 1;
+  return k + 1;  // Z_k gained a column
+}
+
+void HcodSolver::products(const HqpProblem& problem, int num_levels,
+                          const Eigen::VectorXd& v, Eigen::VectorXd& out) {
+  for (int k = 0; k < num_levels; ++k) {
+    const Level& level = levels_[k];
+    if (level.rows > 0) {
+      out.segment(level.offset, level.rows).noalias() = problem.levels[k].A * v;
+    }
+  }
+}
+
+double HcodSolver::residual(int global) const {
+  const double value = ax_(global);
   switch (status_[global]) {
     case kLower:
     case kEq:
-      return value - level.lower(i);
+      return value - lo_(global);
     case kUpper:
-      return value - level.upper(i);
+      return value - up_(global);
     default:
       return 0.0;
   }
@@ -150,7 +351,7 @@ double HcodSolver::residual(const HqpProblem& problem, int global) const {
 // with Y_k = Z_{k-1} Q = [U_k | Z_k], Z_k the null space passed down.
 
 void HcodSolver::factorize(const HqpProblem& problem, int from) {
-  const int p = static_cast<int>(levels_.size());
+  const int p = p_;
   for (int k = std::max(from, 0); k < p; ++k) factorize_level(problem, k);
 }
 
@@ -181,14 +382,22 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
     const int i = level.active[t];
     const int global = level.offset + i;
     level.A_act.row(t) = data.A.row(i);
-    level.b_act(t) =
-        status_[global] == kUpper ? data.upper(i) : data.lower(i);
+    level.b_act(t) = status_[global] == kUpper ? up_(global) : lo_(global);
+    level.perm[t] = t;
   }
-  if (m == 0 || r == 0) return;
+  level.w_mode = false;
+  if (m == 0 || r == 0) {
+    // Dependent rows only (r == 0): W = I, T empty.
+    if (m > 0) factor_w(level, m);
+    return;
+  }
   // B = M^T = Z^T A_act^T (r x m).
   auto B = level.qr.topLeftCorner(r, m);
-  B.noalias() = Z.transpose() * level.A_act.topRows(m).transpose();
-  for (int t = 0; t < m; ++t) level.perm[t] = t;
+  if (k == 0) {
+    B = level.A_act.topRows(m).transpose();
+  } else {
+    B.noalias() = Z.transpose() * level.A_act.topRows(m).transpose();
+  }
   const double tol = settings_.rank_tolerance;
   int rank = 0;
   const int steps = std::min(r, m);
@@ -222,18 +431,28 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
     ++rank;
   }
   level.rank = rank;
-  if (rank == 0) return;
-  // Y = Z Q (first rank reflectors).
-  for (int j = 0; j < rank; ++j) {
-    level.Y.block(0, j, n, r - j)
-        .applyHouseholderOnTheRight(B.col(j).tail(r - j - 1), level.qr_tau(j),
-                                    work_.data());
+  if (rank == 0) {
+    factor_w(level, m);
+    return;
   }
-  // L = R^T in pivoted row order (m x rank), then L = W [T; 0].
+  // Y = Z Q (first rank reflectors, blocked).
+  detail::apply_reflectors_on_the_right(
+      level.Y.leftCols(r), B, level.qr_tau.head(rank),
+      wy_v_.topLeftCorner(r, rank), wy_t_.topLeftCorner(rank, rank),
+      wy_zv_.topLeftCorner(n, rank), k == 0);
+  // L = R^T in pivoted row order (m x rank), then L = W [T; 0]; without
+  // dependent rows (rank == m) L stays R^T, lower triangular (W = I).
   auto L = level.L.topLeftCorner(m, rank);
   for (int c = 0; c < rank; ++c) {
     for (int i = 0; i < m; ++i) L(i, c) = i >= c ? B(c, i) : 0.0;
   }
+  if (rank == m) return;
+  factor_w(level, m);
+}
+
+void HcodSolver::factor_w(Level& level, int m) {
+  const int rank = level.rank;
+  auto L = level.L.topLeftCorner(m, rank);
   for (int j = 0; j < rank; ++j) {
     double beta;
     L.col(j).tail(m - j).makeHouseholderInPlace(level.L_tau(j), beta);
@@ -244,19 +463,69 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
                                      work_.data());
     }
   }
+  level.w_mode = true;
+  level.w_explicit = false;
+}
+
+void HcodSolver::form_w(Level& level, int m) {
+  const int rank = level.rank;
+  auto W = level.W.topLeftCorner(m, m);
+  W.setIdentity();
+  detail::apply_reflectors_on_the_right(
+      W, level.L.topLeftCorner(m, rank), level.L_tau.head(rank),
+      wy_v_.topLeftCorner(m, rank), wy_t_.topLeftCorner(rank, rank),
+      wy_zv_.topLeftCorner(m, rank), true);
+  level.w_explicit = true;
+}
+
+void HcodSolver::w_transpose_times(const Level& level, int m,
+                                   Eigen::Ref<Eigen::VectorXd> e,
+                                   Eigen::Ref<Eigen::VectorXd> f) {
+  const int rank = level.rank;
+  if (level.w_explicit) {
+    f.noalias() = level.W.topLeftCorner(m, rank).transpose() * e;
+    return;
+  }
+  const auto L = level.L.topLeftCorner(m, rank);
+  for (int j = 0; j < rank; ++j) {
+    e.tail(m - j).applyHouseholderOnTheLeft(L.col(j).tail(m - j - 1),
+                                            level.L_tau(j), work_.data() + m);
+  }
+  f = e.head(rank);
+}
+
+void HcodSolver::w_times(const Level& level, int m,
+                         const Eigen::Ref<const Eigen::VectorXd>& t,
+                         Eigen::Ref<Eigen::VectorXd> mu) {
+  const int rank = level.rank;
+  if (level.w_explicit) {
+    mu.noalias() = level.W.topLeftCorner(m, rank) * t;
+    return;
+  }
+  const auto L = level.L.topLeftCorner(m, rank);
+  mu.setZero();
+  mu.head(rank) = t;
+  for (int q = rank - 1; q >= 0; --q) {
+    mu.tail(m - q).applyHouseholderOnTheLeft(L.col(q).tail(m - q - 1),
+                                             level.L_tau(q), work_.data() + m);
+  }
 }
 
 // Hierarchical least-squares solution of the active rows, as the smallest
 // correction of the current x level by level (then, if final_min_norm, the
 // projection of x onto the range of the active rows).
 void HcodSolver::solve_levels() {
-  const int p = static_cast<int>(levels_.size());
+  const int p = p_;
   for (int k = 0; k < p; ++k) {
     Level& level = levels_[k];
     const Eigen::VectorXd& before = k == 0 ? x_ : levels_[k - 1].x_star;
     level.x_star = before;
     const int m = level.num_active;
     const int rank = level.rank;
+    if (k == damped_) {
+      damped_step(k);
+      continue;
+    }
     if (rank == 0) continue;
     auto e = rhs_.head(m);
     for (int i = 0; i < m; ++i) {
@@ -264,19 +533,21 @@ void HcodSolver::solve_levels() {
       e(i) = level.b_act(t) - level.A_act.row(t).dot(before);
     }
     auto L = level.L.topLeftCorner(m, rank);
-    for (int j = 0; j < rank; ++j) {
-      e.tail(m - j).applyHouseholderOnTheLeft(L.col(j).tail(m - j - 1),
-                                              level.L_tau(j),
-                                              work_.data() + rank);
-    }
     auto y = work_.head(rank);
-    y = e.head(rank);
-    L.topLeftCorner(rank, rank).triangularView<Eigen::Upper>().solveInPlace(y);
+    if (!level.w_mode) {  // A_p U = L lower triangular
+      y = e;
+      L.triangularView<Eigen::Lower>().solveInPlace(y);
+    } else {  // A_p U = W [T; 0]
+      w_transpose_times(level, m, e, y);
+      L.topLeftCorner(rank, rank)
+          .triangularView<Eigen::Upper>()
+          .solveInPlace(y);
+    }
     level.x_star.noalias() += level.Y.leftCols(rank) * y;
   }
   const Eigen::VectorXd& last = p == 0 ? x_ : levels_[p - 1].x_star;
   x_star_ = last;
-  if (settings_.final_min_norm) {
+  if (min_norm_) {
     if (p == 0) {
       x_star_.setZero();
     } else {
@@ -292,14 +563,59 @@ void HcodSolver::solve_levels() {
   }
 }
 
+// Damped last level k: min 1/2 ||A_act x - b||^2 + damping/2 ||x - ref||^2
+// over x = before + Y z, Y = [U | Z_k]: the Z_k part is Z_k^T (ref - before),
+// the U part solves (T^T T + damping I) y = T^T f + damping U^T (ref - before)
+// with A_p U = W [T; 0] (or L) and f the matching part of W^T e.
+void HcodSolver::damped_step(int k) {
+  Level& level = levels_[k];
+  const Eigen::VectorXd& before = k == 0 ? x_ : levels_[k - 1].x_star;
+  const int m = level.num_active;
+  const int rank = level.rank;
+  const int r = level.dim_in;
+  level.x_star = before;
+  d_ = ref_ - before;  // d_ is free until the step after solve_levels()
+  auto c = damp_c_.head(r);
+  c.noalias() = level.Y.leftCols(r).transpose() * d_;
+  level.x_star.noalias() +=
+      level.Y.middleCols(rank, r - rank) * c.tail(r - rank);
+  if (rank == 0) return;
+  auto e = rhs_.head(m);
+  for (int i = 0; i < m; ++i) {
+    const int t = level.perm[i];
+    e(i) = level.b_act(t) - level.A_act.row(t).dot(before);
+  }
+  auto L = level.L.topLeftCorner(m, rank);
+  auto M = damp_m_.topLeftCorner(rank, rank);
+  auto y = damp_y_.head(rank);
+  // T (rank x rank, lower L when rank == m) copied without the reflectors
+  // stored beside it.
+  auto T = wy_t_.topLeftCorner(rank, rank);
+  auto f = damp_f_.head(rank);
+  if (!level.w_mode) {
+    T = L.triangularView<Eigen::Lower>();
+    f = e;
+  } else {
+    T = L.topLeftCorner(rank, rank).triangularView<Eigen::Upper>();
+    w_transpose_times(level, m, e, f);
+  }
+  M.noalias() = T.transpose() * T;
+  y.noalias() = T.transpose() * f;
+  M.diagonal().array() += damping_;
+  y += damping_ * c.head(rank);
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> cholesky(M);
+  cholesky.solveInPlace(y);
+  level.x_star.noalias() += level.Y.leftCols(rank) * y;
+}
+
 // ---------------------------------------------------------------------------
 // Lexicographic multipliers of level j: g = grad f_j at x (plus the damping
 // term), in the row space of the higher active rows; back substitution
 // level by level: lambda_k = P W [T^-T U_k^T g; 0], g -= A_k^T lambda_k.
 
-int HcodSolver::gradient(const HqpProblem& problem, int j,
+int HcodSolver::gradient(int j,
                          double& worst_value) {
-  const int p = static_cast<int>(levels_.size());
+  const int p = p_;
   int worst = -1;
   worst_value = 0.0;
   if (j < p) {
@@ -308,10 +624,11 @@ int HcodSolver::gradient(const HqpProblem& problem, int j,
     double scale = 0.0;
     for (int t = 0; t < level.num_active; ++t) {
       const int global = level.offset + level.active[t];
-      const double r = residual(problem, global);
+      const double r = residual(global);
       g_.noalias() += r * level.A_act.row(t).transpose();
       scale += std::abs(r) * row_norm_(global);
     }
+    if (j == damped_) g_.noalias() += damping_ * (x_ - ref_);
     // An own row's multiplier is -r_i: compared in gradient units with the
     // level's least-squares noise, like the higher rows' multipliers.
     const double threshold =
@@ -319,7 +636,7 @@ int HcodSolver::gradient(const HqpProblem& problem, int j,
     for (int t = 0; t < level.num_active; ++t) {
       const int global = level.offset + level.active[t];
       if (kind_[global] != kInequality || locked_[global]) continue;
-      const double r = residual(problem, global);
+      const double r = residual(global);
       const double tol =
           settings_.feasibility_tolerance * std::max(1.0, row_norm_(global));
       const double wrong = status_[global] == kLower ? r : -r;
@@ -336,10 +653,10 @@ int HcodSolver::gradient(const HqpProblem& problem, int j,
   return worst;
 }
 
-int HcodSolver::multipliers(const HqpProblem& problem, int j) {
-  const int p = static_cast<int>(levels_.size());
+int HcodSolver::multipliers(int j) {
+  const int p = p_;
   double worst_value;
-  int worst = gradient(problem, j, worst_value);
+  int worst = gradient(j, worst_value);
   const double threshold =
       settings_.multiplier_tolerance * std::max(1.0, g_.norm());
   for (int k = std::min(j, p) - 1; k >= 0; --k) {
@@ -351,17 +668,16 @@ int HcodSolver::multipliers(const HqpProblem& problem, int j) {
     auto t = work_.head(rank);
     t.noalias() = level.Y.leftCols(rank).transpose() * g_;
     auto L = level.L.topLeftCorner(m, rank);
-    L.topLeftCorner(rank, rank)
-        .triangularView<Eigen::Upper>()
-        .transpose()
-        .solveInPlace(t);
     auto mu = rhs_.head(m);
-    mu.setZero();
-    mu.head(rank) = t;
-    for (int q = rank - 1; q >= 0; --q) {
-      mu.tail(m - q).applyHouseholderOnTheLeft(L.col(q).tail(m - q - 1),
-                                               level.L_tau(q),
-                                               work_.data() + rank);
+    if (!level.w_mode) {  // L^T mu = U^T g
+      L.triangularView<Eigen::Lower>().transpose().solveInPlace(t);
+      mu = t;
+    } else {  // mu = W [T^-T U^T g; 0]
+      L.topLeftCorner(rank, rank)
+          .triangularView<Eigen::Upper>()
+          .transpose()
+          .solveInPlace(t);
+      w_times(level, m, t, mu);
     }
     for (int i = 0; i < m; ++i) level.lambda(level.perm[i]) = mu(i);
     g_.noalias() -= level.A_act.topRows(m).transpose() * level.lambda.head(m);
@@ -369,7 +685,7 @@ int HcodSolver::multipliers(const HqpProblem& problem, int j) {
     for (int a = 0; a < m; ++a) {
       const int global = level.offset + level.active[a];
       if (kind_[global] != kInequality) continue;
-      const double r = residual(problem, global);
+      const double r = residual(global);
       const double tol =
           settings_.feasibility_tolerance * std::max(1.0, row_norm_(global));
       // Violated, or strongly active for a level above j: fixed for j.
@@ -386,11 +702,11 @@ int HcodSolver::multipliers(const HqpProblem& problem, int j) {
   return worst;
 }
 
-int HcodSolver::verify_multipliers(const HqpProblem& problem, int j) {
-  const int p = static_cast<int>(levels_.size());
+int HcodSolver::verify_multipliers(int j) {
+  const int p = p_;
   const int n = n_;
   double worst_value;
-  int worst = gradient(problem, j, worst_value);
+  int worst = gradient(j, worst_value);
   if (worst >= 0) return worst;  // own-level residual of the wrong sign
   const double threshold =
       settings_.multiplier_tolerance * std::max(1.0, g_.norm());
@@ -399,12 +715,12 @@ int HcodSolver::verify_multipliers(const HqpProblem& problem, int j) {
     const Level& level = levels_[k];
     for (int a = 0; a < level.num_active; ++a) {
       const int global = level.offset + level.active[a];
-      const double r = residual(problem, global);
+      const double r = residual(global);
       const double tol =
           settings_.feasibility_tolerance * std::max(1.0, row_norm_(global));
       if (kind_[global] != kInequality || std::abs(r) > tol ||
           strong_[global]) {
-        fixed_.col(nf++) = level.A_act.row(a).transpose();
+        fixed_rows_[nf++] = global;
       } else {
         bound_.col(nb) = level.A_act.row(a).transpose();
         bound_rows_[nb++] = global;
@@ -413,10 +729,30 @@ int HcodSolver::verify_multipliers(const HqpProblem& problem, int j) {
   }
   if (nb == 0) return -1;
   // Householder QR of the fixed rows (n x nf), rank revealing by column
-  // pivoting; apply Q^T to g and to the bound rows.
-  int rf = 0;
-  for (int q = 0; q < nf; ++q) lambda_(q) = fixed_.col(q).norm();
-  while (rf < std::min(nf, n)) {
+  // pivoting, kept while the fixed rows are the same (within a search);
+  // then Q^T applied to g and to the bound rows.
+  const bool cached =
+      cached_fixed_ == nf &&
+      std::equal(fixed_rows_.begin(), fixed_rows_.begin() + nf,
+                 cached_fixed_rows_.begin());
+  int rf = cached ? cached_rank_ : 0;
+  if (!cached) {
+    for (int q = 0; q < nf; ++q) {
+      const int global = fixed_rows_[q];
+      const Level& level = levels_[level_of_[global]];
+      fixed_.col(q) = level.A_act.row(position_[global]).transpose();
+      lambda_(q) = fixed_.col(q).norm();
+      cached_fixed_rows_[q] = global;
+    }
+  }
+  for (int q = 0; q < rf; ++q) {
+    bound_.block(q, 0, n - q, nb)
+        .applyHouseholderOnTheLeft(fixed_.col(q).tail(n - q - 1),
+                                   fixed_tau_(q), work_.data());
+    g_.tail(n - q).applyHouseholderOnTheLeft(fixed_.col(q).tail(n - q - 1),
+                                             fixed_tau_(q), work_.data());
+  }
+  while (!cached && rf < std::min(nf, n)) {
     int best = -1;
     double best_value = settings_.rank_tolerance;
     for (int q = rf; q < nf; ++q) {
@@ -448,6 +784,8 @@ int HcodSolver::verify_multipliers(const HqpProblem& problem, int j) {
                                               fixed_tau_(rf), work_.data());
     ++rf;
   }
+  cached_fixed_ = nf;
+  cached_rank_ = rf;
   // Least squares on the complement: min || B2 lambda - g2 ||, B2 the last
   // n - rf rows of Q^T B, by pivoted QR (basic solution).
   const int rows = n - rf;
@@ -507,7 +845,7 @@ int HcodSolver::verify_multipliers(const HqpProblem& problem, int j) {
   return worst;
 }
 
-void HcodSolver::mark_strong(const HqpProblem& problem, int j,
+void HcodSolver::mark_strong(int j,
                              bool from_verify) {
   const double threshold =
       settings_.multiplier_tolerance * std::max(1.0, g_norm_);
@@ -516,7 +854,7 @@ void HcodSolver::mark_strong(const HqpProblem& problem, int j,
     for (int a = 0; a < level.num_active; ++a) {
       const int global = level.offset + level.active[a];
       if (kind_[global] != kInequality || strong_[global]) continue;
-      const double r = residual(problem, global);
+      const double r = residual(global);
       const double tol =
           settings_.feasibility_tolerance * std::max(1.0, row_norm_(global));
       if (std::abs(r) > tol) continue;
@@ -534,20 +872,21 @@ void HcodSolver::mark_strong(const HqpProblem& problem, int j,
 void HcodSolver::report(const HqpProblem& problem, HqpSolution& solution) {
   const int p = static_cast<int>(levels_.size());
   solution.x = x_;
+  products(problem, p, x_, ax_);
   for (int k = 0; k < p; ++k) {
     const HqpLevel& level = problem.levels[k];
     HqpLevelSolution& out = solution.levels[k];
     const int offset = levels_[k].offset;
     for (int i = 0; i < level.num_rows(); ++i) {
       const int global = offset + i;
-      const double value = level.A.row(i).dot(x_);
+      const double value = ax_(global);
       const double clamped = std::clamp(value, level.lower(i), level.upper(i));
       out.violation(i) = value - clamped;
       const double tolerance =
           settings_.active_tolerance * std::max(1.0, row_norm_(global));
-      if (kind_[global] == kEquality) {
+      if (level.lower(i) == level.upper(i)) {
         out.active_set[i] = RowStatus::equality;
-      } else if (kind_[global] == kFree) {
+      } else if (level.lower(i) == -kInfinity && level.upper(i) == kInfinity) {
         out.active_set[i] = RowStatus::inactive;
       } else if (value <= level.lower(i) + tolerance) {
         out.active_set[i] = RowStatus::active_lower;
@@ -559,10 +898,19 @@ void HcodSolver::report(const HqpProblem& problem, HqpSolution& solution) {
     }
     out.violation_norm = out.violation.norm();
   }
-  // Multipliers of each level's problem for the higher rows.
+  // Multipliers of each level's problem for the higher rows (damped
+  // levels: already taken at their own solution).
   for (int j = 0; j < p; ++j) {
+    if (!multipliers_done_[j]) report_multipliers(problem, j, solution);
+  }
+}
+
+void HcodSolver::report_multipliers(const HqpProblem& problem, int j,
+                                    HqpSolution& solution, bool compute) {
+  {
     HqpLevelSolution& out = solution.levels[j];
-    multipliers(problem, j);
+    const HqpLevel& data = problem.levels[j];
+    if (compute) multipliers(j);
     for (int k = 0; k < j; ++k) {
       const Level& level = levels_[k];
       for (int i = 0; i < level.rows; ++i) {
@@ -571,7 +919,7 @@ void HcodSolver::report(const HqpProblem& problem, HqpSolution& solution) {
         if (kind_[global] == kEquality) {
           value = std::numeric_limits<double>::quiet_NaN();
         } else if (position_[global] >= 0) {
-          const double r = residual(problem, global);
+          const double r = residual(global);
           const double tol = settings_.feasibility_tolerance *
                              std::max(1.0, row_norm_(global));
           value = std::abs(r) > tol || strong_of_level(global, j)
@@ -581,7 +929,11 @@ void HcodSolver::report(const HqpProblem& problem, HqpSolution& solution) {
         out.multipliers(global) = value;
       }
     }
-    out.multipliers.tail(levels_[j].rows) = -out.violation;
+    for (int i = 0; i < data.num_rows(); ++i) {
+      const double value = ax_(levels_[j].offset + i);
+      out.multipliers(levels_[j].offset + i) =
+          std::clamp(value, data.lower(i), data.upper(i)) - value;
+    }
   }
 }
 
@@ -590,23 +942,92 @@ void HcodSolver::solve(const HqpProblem& problem, HqpSolution& solution) {
   prepare(problem, solution);
   const int p = static_cast<int>(levels_.size());
   const int total = static_cast<int>(kind_.size());
-  bool warm = warm_n_ == n_ && warm_layout_ == layout_;
-  for (int k = 0; k < p; ++k) levels_[k].num_active = 0;
   for (int g = 0; g < total; ++g) {
     const HqpLevel& level = problem.levels[level_of_[g]];
     const int i = local_of_[g];
     row_norm_(g) = level.A.row(i).norm();
-    const double lo = level.lower(i), up = level.upper(i);
+    lo_(g) = level.lower(i);
+    up_(g) = level.upper(i);
+  }
+  solution.status = HqpStatus::optimal;
+  solution.message.clear();
+  std::fill(multipliers_done_.begin(), multipliers_done_.end(), 0);
+  int iterations = 0;
+  bool ok = true;
+  // Damped level k (see README): reference = minimum-norm solution of
+  // levels 0..k-1, then levels 0..k with k damped; the lower levels keep
+  // its achieved values (effective bounds).
+  for (int k = 0; k < p && ok; ++k) {
+    if (problem.levels[k].damping == 0.0) continue;
+    if (k == 0) {
+      ref_.setZero();
+    } else {
+      ok = search(problem, k, true, -1, iterations, solution);
+      ref_ = x_;
+    }
+    if (ok) ok = search(problem, k + 1, false, k, iterations, solution);
+    if (!ok) break;
+    report_multipliers(problem, k, solution);
+    multipliers_done_[k] = 1;
+    keep_achieved(problem, k);
+  }
+  if (ok && search(problem, p, settings_.final_min_norm, -1, iterations,
+                   solution)) {
+    std::fill(multipliers_done_.begin(), multipliers_done_.end(), 1);
+  }
+  solution.iterations = iterations;
+  report(problem, solution);
+  if (settings_.auto_warm_start && solution.status == HqpStatus::optimal) {
+    warm_n_ = n_;
+    warm_layout_ = layout_;
+    warm_ = status_;
+  } else if (!settings_.auto_warm_start) {
+    reset();
+  }
+}
+
+void HcodSolver::keep_achieved(const HqpProblem& problem, int k) {
+  const Level& level = levels_[k];
+  for (int i = 0; i < level.rows; ++i) {
+    const int g = level.offset + i;
+    if (kind_[g] == kFree) continue;
+    const double value = problem.levels[k].A.row(i).dot(x_);
+    const double violation = value - std::clamp(value, lo_(g), up_(g));
+    const double tol =
+        settings_.feasibility_tolerance * std::max(1.0, row_norm_(g));
+    if (kind_[g] == kEquality || std::abs(violation) > tol) {
+      lo_(g) = up_(g) = value;
+    } else {
+      lo_(g) = std::min(lo_(g), value);
+      up_(g) = std::max(up_(g), value);
+    }
+  }
+}
+
+bool HcodSolver::search(const HqpProblem& problem, int num_levels,
+                        bool min_norm, int damped, int& iterations,
+                        HqpSolution& solution) {
+  p_ = num_levels;
+  min_norm_ = min_norm;
+  damped_ = damped;
+  damping_ = damped >= 0 ? problem.levels[damped].damping : 0.0;
+  const int p = p_;
+  const int total = p == 0 ? 0 : levels_[p - 1].offset + levels_[p - 1].rows;
+  const bool warm = warm_n_ == n_ && warm_layout_ == layout_;
+  for (Level& level : levels_) level.num_active = 0;
+  // Rows of the levels beyond num_levels stay inactive.
+  for (int g = 0; g < static_cast<int>(kind_.size()); ++g) {
+    const double lo = lo_(g), up = up_(g);
     status_[g] = kInactive;
     position_[g] = -1;
     if (lo == up) {
       kind_[g] = kEquality;
-      activate(g, kEq);
+      if (g < total) activate(g, kEq);
     } else if (lo == -kInfinity && up == kInfinity) {
       kind_[g] = kFree;
     } else {
       kind_[g] = kInequality;
-      if (warm) {
+      if (warm && g < total) {
         const std::uint8_t side = warm_[g];
         if ((side == kLower && lo > -kInfinity) ||
             (side == kUpper && up < kInfinity)) {
@@ -619,9 +1040,8 @@ void HcodSolver::solve(const HqpProblem& problem, HqpSolution& solution) {
   std::fill(removals_.begin(), removals_.end(), 0);
   std::fill(locked_.begin(), locked_.end(), 0);
   last_removed_ = -1;
-  solution.status = HqpStatus::optimal;
-  solution.message.clear();
-  int iterations = 0;
+  int unlocks = 0;
+  cached_fixed_ = -1;  // the problem's rows may have changed
   int dirty = 0;
   bool first = true;
   const double ftol = settings_.feasibility_tolerance;
@@ -634,26 +1054,26 @@ void HcodSolver::solve(const HqpProblem& problem, HqpSolution& solution) {
     if (!target.allFinite()) {
       solution.status = HqpStatus::numerical_failure;
       solution.message = "non-finite hierarchical least-squares solution";
-      break;
+      return false;
     }
     if (first) {
       x_ = target;
+      products(problem, p, x_, ax_);
       first = false;
     } else {
       // Step towards x*; the first satisfied inactive row it would violate
       // blocks it.
       d_ = target - x_;
+      products(problem, p, d_, ad_);
       double tau = 1.0;
       int blocking = -1;
       std::uint8_t side = kInactive;
       for (int g = 0; g < total; ++g) {
         if (kind_[g] != kInequality || status_[g] != kInactive) continue;
-        const HqpLevel& level = problem.levels[level_of_[g]];
-        const int i = local_of_[g];
         const double tol = ftol * std::max(1.0, row_norm_(g));
-        const double ax = level.A.row(i).dot(x_);
-        const double ad = level.A.row(i).dot(d_);
-        const double lo = level.lower(i), up = level.upper(i);
+        const double ax = ax_(g);
+        const double ad = ad_(g);
+        const double lo = lo_(g), up = up_(g);
         if (ax < lo - tol || ax > up + tol) continue;  // already violated
         if (ax + ad < lo - tol) {
           const double t = std::clamp((lo - ax) / ad, 0.0, 1.0);
@@ -682,12 +1102,14 @@ void HcodSolver::solve(const HqpProblem& problem, HqpSolution& solution) {
         }
         last_removed_ = -1;
         x_.noalias() += tau * d_;
+        products(problem, p, x_, ax_);
         activate(blocking, side);
-        dirty = level_of_[blocking];
+        dirty = append_row(problem, blocking);
         ++iterations;
         continue;
       }
       x_ = target;
+      products(problem, p, x_, ax_);
     }
     {
       // Most violated inactive row of the highest level with a violation.
@@ -698,21 +1120,19 @@ void HcodSolver::solve(const HqpProblem& problem, HqpSolution& solution) {
       for (int g = 0; g < total; ++g) {
         if (level_of_[g] > add_level) break;
         if (kind_[g] != kInequality || status_[g] != kInactive) continue;
-        const HqpLevel& level = problem.levels[level_of_[g]];
-        const int i = local_of_[g];
         const double tol = ftol * std::max(1.0, row_norm_(g));
-        const double ax = level.A.row(i).dot(x_);
+        const double ax = ax_(g);
         const double scale = std::max(row_norm_(g), 1e-300);
-        if (ax < level.lower(i) - tol) {
-          const double v = (level.lower(i) - ax) / scale;
+        if (ax < lo_(g) - tol) {
+          const double v = (lo_(g) - ax) / scale;
           if (v > worst) {
             worst = v;
             add = g;
             side = kLower;
             add_level = level_of_[g];
           }
-        } else if (ax > level.upper(i) + tol) {
-          const double v = (ax - level.upper(i)) / scale;
+        } else if (ax > up_(g) + tol) {
+          const double v = (ax - up_(g)) / scale;
           if (v > worst) {
             worst = v;
             add = g;
@@ -725,7 +1145,7 @@ void HcodSolver::solve(const HqpProblem& problem, HqpSolution& solution) {
         if (iterations >= settings_.max_iterations) goto limit;
         last_removed_ = -1;
         activate(add, side);
-        dirty = level_of_[add];
+        dirty = append_row(problem, add);
         ++iterations;
         continue;
       }
@@ -733,24 +1153,43 @@ void HcodSolver::solve(const HqpProblem& problem, HqpSolution& solution) {
     {
       // Wrong-signed multipliers, level by level from the top.
       int remove = -1;
-      const int last = settings_.final_min_norm ? p : p - 1;
+      const int last = min_norm_ ? p : p - 1;
       std::fill(strong_.begin(), strong_.end(), 0);
+      // The final search reports each level's multipliers as it goes: the
+      // optimal pass leaves them right (report() need not recompute).
+      const bool report_now =
+          damped_ < 0 && p == static_cast<int>(levels_.size());
       for (int j = 0; j <= last && remove < 0; ++j) {
-        remove = multipliers(problem, j);
+        remove = multipliers(j);
+        if (report_now && j < p && !multipliers_done_[j]) {
+          report_multipliers(problem, j, solution, false);
+        }
         bool from_verify = false;
         // HCOD multipliers of dependent fixed rows are not unique: confirm.
         if (remove >= 0) {
-          remove = verify_multipliers(problem, j);
+          remove = verify_multipliers(j);
           from_verify = true;
         }
-        if (remove < 0 && j < p) mark_strong(problem, j, from_verify);
+        if (remove < 0 && j < p) mark_strong(j, from_verify);
       }
-      if (remove < 0) break;  // optimal
+      if (remove < 0) {
+        // Optimal, unless a locked row hides a wrong sign: unlock (a few
+        // times per search) and check again.
+        const bool any_locked =
+            std::find(locked_.begin(), locked_.begin() + total, 1) !=
+            locked_.begin() + total;
+        if (!any_locked || unlocks >= kMaxUnlocks) return true;
+        ++unlocks;
+        std::fill(locked_.begin(), locked_.end(), 0);
+        std::fill(removals_.begin(), removals_.end(), 0);
+        continue;
+      }
       if (iterations >= settings_.max_iterations) goto limit;
       // Anti-cycling (see the blocking step): remember the removed row.
+      const int position = position_[remove];
       deactivate(remove);
       last_removed_ = remove;
-      dirty = level_of_[remove];
+      dirty = remove_row(level_of_[remove], position);
       ++iterations;
       continue;
     }
@@ -762,24 +1201,7 @@ void HcodSolver::solve(const HqpProblem& problem, HqpSolution& solution) {
       solution.message += " (" + level_label(problem, 0) + " .. " +
                           level_label(problem, p - 1) + ")";
     }
-    break;
-  }
-  solution.iterations = iterations;
-  report(problem, solution);
-  if (solution.status == HqpStatus::optimal) {
-    for (const HqpLevel& level : problem.levels) {
-      if (level.damping > 0.0) {
-        solution.message = "damping is not supported by HcodSolver: ignored";
-        break;
-      }
-    }
-  }
-  if (settings_.auto_warm_start && solution.status == HqpStatus::optimal) {
-    warm_n_ = n_;
-    warm_layout_ = layout_;
-    warm_ = status_;
-  } else if (!settings_.auto_warm_start) {
-    reset();
+    return false;
   }
 }
 

@@ -48,6 +48,15 @@ std::string validate(const HqpProblem& problem) {
     if (!std::isfinite(level.damping) || level.damping < 0.0) {
       return fail(k, "damping ", level.damping, " is not finite and >= 0");
     }
+    // The row-wise (strided) checks below only locate an error.
+    if (level.A.allFinite()) {
+      bool ok = true;
+      for (Eigen::Index i = 0; i < m && ok; ++i) {
+        const double lo = level.lower(i), up = level.upper(i);
+        ok = lo <= up && lo != HUGE_VAL && up != -HUGE_VAL;  // false on NaN
+      }
+      if (ok) continue;
+    }
     for (Eigen::Index i = 0; i < m; ++i) {
       if (!level.A.row(i).allFinite()) {
         return fail(k, "row ", i, ": A contains NaN or Inf");

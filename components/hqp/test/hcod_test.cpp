@@ -63,7 +63,9 @@ std::string compare_levels(const HqpSolution& a, const HqpSolution& b,
   return {};
 }
 
-TEST(Hcod, DampingIsIgnoredAndSaidSo) {
+// Damping as in the cascade (Cascade.DampingShortensTheStepButKeepsHigher
+// Levels): min (x0 + x1 - 3)^2 + (x1 - 0)^2 with x0 = 1 held by level 0.
+TEST(Hcod, DampingShortensTheStepButKeepsHigherLevels) {
   HqpProblem problem;
   problem.num_variables = 2;
   problem.levels.push_back(
@@ -74,10 +76,47 @@ TEST(Hcod, DampingIsIgnoredAndSaidSo) {
   HcodSolver solver;
   HqpSolution solution;
   solver.solve(problem, solution);
-  ASSERT_EQ(solution.status, HqpStatus::optimal);
+  ASSERT_EQ(solution.status, HqpStatus::optimal) << solution.message;
   EXPECT_NEAR(solution.x(0), 1.0, 1e-9);
-  EXPECT_NEAR(solution.x(1), 2.0, 1e-9);  // exact optimum, no damping
-  EXPECT_NE(solution.message.find("damping"), std::string::npos);
+  EXPECT_NEAR(solution.x(1), 1.0, 1e-9);
+  EXPECT_NEAR(solution.levels[1].violation(0), -1.0, 1e-9);
+  EXPECT_EQ(solution.message, "");
+}
+
+// The reference of a damped level is the minimum-norm solution of the
+// higher levels in both solvers; the damped optimum is unique, so x agrees.
+TEST(Hcod, RandomDampedHierarchiesAgreeWithTheCascade) {
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  for (const int max_variables : {30, 80}) {
+    std::mt19937 rng(5 + max_variables);
+    test::RandomHierarchyOptions options;
+    options.max_variables = max_variables;
+    int damped_levels = 0;
+    for (int trial = 0; trial < 300; ++trial) {
+      HqpProblem problem = test::random_hierarchy(rng, options);
+      for (HqpLevel& level : problem.levels) {
+        if (uniform(rng) < 0.4) {
+          level.damping = std::pow(10.0, -2.0 + 3.0 * uniform(rng));
+          ++damped_levels;
+        }
+      }
+      CascadeHqpSolver cascade;
+      HcodSolver hcod;
+      HqpSolution reference, solution;
+      cascade.solve(problem, reference);
+      hcod.solve(problem, solution);
+      ASSERT_EQ(reference.status, HqpStatus::optimal) << "trial " << trial;
+      ASSERT_EQ(solution.status, HqpStatus::optimal)
+          << "trial " << trial << ": " << solution.message;
+      // Observed agreement ~1e-8 (the cascade's regularised QPs).
+      EXPECT_LT((solution.x - reference.x).norm(),
+                1e-7 * (1.0 + reference.x.norm()))
+          << "n <= " << max_variables << " trial " << trial;
+      EXPECT_EQ(compare_levels(solution, reference, 1e-7), "")
+          << "n <= " << max_variables << " trial " << trial;
+    }
+    EXPECT_GT(damped_levels, 300);
+  }
 }
 
 TEST(Hcod, InvalidInputNamesLevelAndRow) {

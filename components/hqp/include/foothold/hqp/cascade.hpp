@@ -67,9 +67,32 @@ class CascadeHqpSolver final : public HqpSolver {
 
   void prepare(const HqpProblem& problem, HqpSolution& solution);
   bool warm_start_matches(const HqpProblem& problem) const;
-  /// QP of level k (or of the final min-norm level when k == num levels);
-  /// false if it could not be solved (status set in `solution`).
-  bool solve_level(const HqpProblem& problem, int k, HqpSolution& solution);
+  /// QP of level k (or of the final min-norm level when k == num levels,
+  /// or with `recentre` the min-norm step over levels 0..k-1); false if it
+  /// could not be solved (status set in `solution`).
+  bool solve_level(const HqpProblem& problem, int k, HqpSolution& solution,
+                   bool recentre = false);
+  enum class FastLevel { accepted, rejected };
+  /// Level k when it is feasible (the usual case for the walking stack's
+  /// first levels): its equality rows are eliminated exactly (pivoted QR of
+  /// (A_eq Z)^T, min-norm correction), then a QP without slacks,
+  /// min ||z||^2 under its inequality rows and the higher satisfied ones,
+  /// gives the min-norm step. `rejected` (state restored) when the level
+  /// turns out infeasible: the slack formulation then decides.
+  FastLevel solve_feasible_level(const HqpProblem& problem, int k,
+                                 HqpSolution& solution);
+  /// Columns first.. first+m-1 of fixed_columns_ (r rows) = (A_rows Z)^T
+  /// for the rows gathered as the first m columns of gather_ (one matrix
+  /// product).
+  void project_gathered(int m, int first);
+  /// Householder QR with column pivoting of fixed_columns_ (r x m) in
+  /// place (R above, reflectors below the diagonal, taus in eq_tau_; the
+  /// pivots also permute eq_rhs_ and eq_perm_), stopped when the largest
+  /// remaining column norm is <= threshold. Returns the rank.
+  int pivoted_qr(int m, double threshold);
+  /// Z <- Z H_0 .. H_{rank-1} (reflectors of pivoted_qr), then drops the
+  /// first rank columns: the null space of the factorised rows.
+  void eliminate_columns(int rank);
   void fix_rows(const HqpProblem& problem, int k);
   void report_level(const HqpProblem& problem, int k, HqpSolution& solution);
   /// out = a Z (1 x r), skipping the product while Z is the identity.
@@ -98,12 +121,22 @@ class CascadeHqpSolver final : public HqpSolver {
       step_;
   int qp_max_variables_ = -1, qp_max_inequalities_ = -1;
   Eigen::MatrixXd fixed_columns_;  // (a_i Z)^T of the rows fixed at a level
-  Eigen::VectorXd reflector_, row_work_, column_work_;
+  Eigen::VectorXd row_work_, column_work_;
+  // solve_feasible_level(): QR taus, right-hand sides, pivots, backup.
+  Eigen::VectorXd eq_tau_, eq_rhs_, x_backup_;
+  std::vector<int> eq_perm_;
+  Eigen::MatrixXd z_backup_;
+  Eigen::MatrixXd gather_;                 // n x rows: a_i^T as columns
+  Eigen::MatrixXd wy_v_, wy_t_, wy_zv_;    // blocked reflector storage
+  bool level_eliminated_ = false;  // solve_feasible_level fixed the rows
+  int projected_equalities_ = 0;   // AZ_ rows valid for fix_rows
+  bool x_is_min_norm_ = true;      // x = min-norm point of the levels so far
 
   // Warm start: per level, status of the global rows 0..offset(k+1) in that
   // level's QP.
   std::vector<std::vector<RowStatus>> warm_;
   std::vector<int> warm_layout_;  // rows per level of the warm start
+  std::vector<RowStatus> no_warm_;  // always empty
 };
 
 }  // namespace foothold::hqp

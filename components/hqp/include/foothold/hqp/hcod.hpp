@@ -67,13 +67,30 @@ class HcodSolver final : public HqpSolver {
     int dim_in = 0;              // columns of Z_{k-1}
     int rank = 0;
     Eigen::MatrixXd Y;           // n x n: Z_{k-1} Q; [U_k | Z_k]
-    Eigen::MatrixXd L;           // m x m: QR of R^T = W [T; 0]
+    // Without dependent rows (!w_mode): L = A_p U, lower triangular
+    // (rank == m). Otherwise A_p U = W [T; 0], T in L's upper triangle.
+    Eigen::MatrixXd L;           // m x m
     Eigen::VectorXd L_tau;       // m
+    Eigen::MatrixXd W;           // m x m, orthogonal (w_explicit)
+    bool w_mode = false, w_explicit = false;
     Eigen::VectorXd x_star;      // n: hierarchical solution of levels 0..k
     Eigen::VectorXd lambda;      // m: multipliers per active position
   };
 
   bool prepare(const HqpProblem& problem, HqpSolution& solution);
+  /// Active search over levels 0..num_levels-1 (then min ||x||^2 if
+  /// min_norm), level `damped` (the last one, or -1) damped towards ref_.
+  /// False when stopped (status and message set in `solution`).
+  bool search(const HqpProblem& problem, int num_levels, bool min_norm,
+              int damped, int& iterations, HqpSolution& solution);
+  /// After level k was solved with its damping: its rows keep their
+  /// achieved values for the lower levels (effective bounds lo_, up_).
+  void keep_achieved(const HqpProblem& problem, int k);
+  void damped_step(int k);
+  /// solution.levels[j].multipliers from levels_[*].lambda (computed first
+  /// unless `compute` is false).
+  void report_multipliers(const HqpProblem& problem, int j,
+                          HqpSolution& solution, bool compute = true);
   void factorize(const HqpProblem& problem, int from);
   void factorize_level(const HqpProblem& problem, int k);
   void solve_levels();
@@ -81,18 +98,39 @@ class HcodSolver final : public HqpSolver {
   /// HCOD ones have a wrong sign (they are not unique when the fixed rows
   /// are dependent): projects out the span of the fixed rows. Returns the
   /// worst wrong-signed row or -1.
-  int verify_multipliers(const HqpProblem& problem, int j);
+  int verify_multipliers(int j);
   /// g_ = gradient of level j at x; returns the own-level row whose residual
   /// has the wrong sign (worst), or -1.
-  int gradient(const HqpProblem& problem, int j, double& worst_value);
+  int gradient(int j, double& worst_value);
   /// Lexicographic multipliers of level j's problem (j == num levels: the
   /// min-norm level). Returns the global row with the worst wrong sign, -1
   /// if none; fills levels_[*].lambda for the higher levels.
-  int multipliers(const HqpProblem& problem, int j);
+  int multipliers(int j);
+  /// Factor updates after activate(global) / the removal of active
+  /// position `position` of level k, by Givens rotations and reflectors.
+  /// Return the first level to refactorise: its own when no update applies,
+  /// the next one when Z_k changed, p_ when nothing else changed.
+  int append_row(const HqpProblem& problem, int global);
+  int remove_row(int k, int position);
+  /// L (m x rank) = W [T; 0]: T in L's upper triangle, W as reflectors
+  /// below it; form_w() makes W explicit (needed by row updates).
+  void factor_w(Level& level, int m);
+  void form_w(Level& level, int m);
+  /// f = first rank entries of W^T e (e may be overwritten); mu = W [t; 0].
+  void w_transpose_times(const Level& level, int m,
+                         Eigen::Ref<Eigen::VectorXd> e,
+                         Eigen::Ref<Eigen::VectorXd> f);
+  void w_times(const Level& level, int m,
+               const Eigen::Ref<const Eigen::VectorXd>& t,
+               Eigen::Ref<Eigen::VectorXd> mu);
   void activate(int global, std::uint8_t side);
   void deactivate(int global);
   void report(const HqpProblem& problem, HqpSolution& solution);
-  double residual(const HqpProblem& problem, int global) const;
+  /// out(rows of levels < num_levels) = A v, one product per level.
+  void products(const HqpProblem& problem, int num_levels,
+                const Eigen::VectorXd& v, Eigen::VectorXd& out);
+  /// a_i x - bound of an active row (from ax_, kept equal to A x_).
+  double residual(int global) const;
 
   HcodSettings settings_;
   int n_ = 0;
@@ -104,14 +142,30 @@ class HcodSolver final : public HqpSolver {
   Eigen::VectorXd row_norm_;
   Eigen::MatrixXd identity_;
   Eigen::VectorXd x_, x_star_, d_, g_, work_, rhs_;
+  Eigen::MatrixXd wy_v_, wy_t_, wy_zv_;  // blocked reflector storage
+  // The search in progress: levels, final min-norm level, damped level.
+  int p_ = 0;
+  bool min_norm_ = true;
+  int damped_ = -1;
+  double damping_ = 0.0;
+  Eigen::VectorXd lo_, up_;  // effective bounds per global row
+  Eigen::VectorXd ax_, ad_;  // A x_ and A d_ per global row
+  Eigen::VectorXd ref_;      // damping reference of the damped level
+  Eigen::VectorXd damp_c_, damp_y_, damp_f_;
+  Eigen::MatrixXd damp_m_, damp_r_;
+  std::vector<char> multipliers_done_;  // per level, reported already
   Eigen::MatrixXd fixed_, bound_;  // n x total rows, verify_multipliers
   Eigen::VectorXd fixed_tau_, bound_tau_, lambda_;
   std::vector<int> bound_rows_, bound_perm_;
+  // verify_multipliers: fixed rows, and those of the kept QR in fixed_.
+  std::vector<int> fixed_rows_, cached_fixed_rows_;
+  int cached_fixed_ = -1, cached_rank_ = 0;
   // Rows at a bound with a nonzero multiplier for some level (then at that
   // bound on the whole optimal set of that level: fixed for lower levels),
   // and the first level that made them so (for the report).
   std::vector<std::uint8_t> strong_;
   static constexpr int kLockAfter = 2;
+  static constexpr int kMaxUnlocks = 3;  // per search, at optimality
   std::vector<std::uint8_t> locked_;
   std::vector<int> removals_;  // immediate re-activations after removal
   int last_removed_ = -1;
@@ -121,7 +175,7 @@ class HcodSolver final : public HqpSolver {
   bool strong_of_level(int global, int j) const {
     return strong_[global] && strong_level_[global] < j;
   }
-  void mark_strong(const HqpProblem& problem, int j, bool from_verify);
+  void mark_strong(int j, bool from_verify);
 
   std::vector<std::uint8_t> warm_;
   std::vector<int> warm_layout_;

@@ -1,0 +1,61 @@
+#pragma once
+// Blocked application of Householder reflectors (internal to foothold_hqp).
+
+#include <Eigen/Core>
+
+namespace foothold::hqp::detail {
+
+/// Z <- Z H_0 H_1 ... H_{k-1}, H_j = I - tau_j v_j v_j^T acting on
+/// coordinates j..r-1 of Z's r columns, v_j = [1; essential_j] with the
+/// essential parts stored below the diagonal of `reflectors` (r x k, as left
+/// by an in-place Householder QR). Uses the compact WY form
+/// H_0 .. H_{k-1} = I - V T V^T so that the work is two matrix products
+/// instead of k rank-one updates. V (r x k), T (k x k) and ZV (rows(Z) x k)
+/// are caller-provided storage; nothing is allocated.
+/// With z_is_identity, Z must be the identity and Z V = V is not computed.
+/// The first skip_columns columns of the result are not formed (callers
+/// that drop them).
+template <typename ZBlock, typename RBlock, typename TauVector>
+void apply_reflectors_on_the_right(ZBlock&& Z, const RBlock& reflectors,
+                                   const TauVector& tau,
+                                   Eigen::Ref<Eigen::MatrixXd> V,
+                                   Eigen::Ref<Eigen::MatrixXd> T,
+                                   Eigen::Ref<Eigen::MatrixXd> ZV,
+                                   bool z_is_identity = false,
+                                   Eigen::Index skip_columns = 0) {
+  const Eigen::Index r = Z.cols();
+  const Eigen::Index k = V.cols();
+  if (k == 0) return;
+  for (Eigen::Index j = 0; j < k; ++j) {
+    V.col(j).head(j).setZero();
+    V(j, j) = 1.0;
+    V.col(j).tail(r - j - 1) = reflectors.col(j).tail(r - j - 1);
+  }
+  // T(0:j, j) = -tau_j T(0:j, 0:j) V(:, 0:j)^T v_j, T(j, j) = tau_j; the
+  // triangular product in place, row by row from the top.
+  for (Eigen::Index j = 0; j < k; ++j) {
+    T(j, j) = tau(j);
+    if (j == 0) continue;
+    auto t = T.col(j).head(j);
+    t.noalias() = V.leftCols(j).bottomRows(r - j).transpose() *
+                  V.col(j).tail(r - j);
+    t *= -tau(j);
+    for (Eigen::Index i = 0; i < j; ++i) {
+      t(i) = T.row(i).segment(i, j - i).dot(t.segment(i, j - i));
+    }
+  }
+  if (z_is_identity) {
+    ZV = V;
+  } else {
+    ZV.noalias() = Z * V;
+  }
+  // ZV <- ZV T (upper triangular), in place from the last column.
+  for (Eigen::Index j = k - 1; j >= 0; --j) {
+    ZV.col(j) *= T(j, j);
+    if (j > 0) ZV.col(j).noalias() += ZV.leftCols(j) * T.col(j).head(j);
+  }
+  Z.rightCols(r - skip_columns).noalias() -=
+      ZV * V.bottomRows(r - skip_columns).transpose();
+}
+
+}  // namespace foothold::hqp::detail
