@@ -208,14 +208,7 @@ int CascadeHqpSolver::pivoted_qr(int m, double threshold) {
       std::swap(eq_rhs_(rank), eq_rhs_(pivot));
       std::swap(eq_perm_[rank], eq_perm_[pivot]);
     }
-    double beta;
-    W.col(rank).tail(r - rank).makeHouseholderInPlace(eq_tau_(rank), beta);
-    W(rank, rank) = beta;
-    if (rank + 1 < m) {
-      W.block(rank, rank + 1, r - rank, m - rank - 1)
-          .applyHouseholderOnTheLeft(W.col(rank).tail(r - rank - 1),
-                                     eq_tau_(rank), column_work_.data());
-    }
+    detail::householder_step(W, rank, eq_tau_, column_work_.data());
   }
   return rank;
 }
@@ -355,13 +348,7 @@ CascadeHqpSolver::FastLevel CascadeHqpSolver::solve_feasible_level(
         continue;
       }
       if (q != num_rows) C_in_.row(num_rows).head(rz) = C_in_.row(q).head(rz);
-      const double value = gather_.col(q).dot(x_);
-      lower_(num_rows) = lower_eff_(g) - value;
-      upper_(num_rows) = upper_eff_(g) - value;
-      global_of_qp_row_[num_rows] = g;
-      if (g < static_cast<int>(warm.size()))
-        qp_.set_warm_start(num_rows, warm[g]);
-      ++num_rows;
+      set_qp_row(num_rows++, g, gather_.col(q).dot(x_), warm);
     }
     if (num_rows > 0) {
       auto H = H_.topLeftCorner(rz, rz);
@@ -404,6 +391,14 @@ CascadeHqpSolver::FastLevel CascadeHqpSolver::solve_feasible_level(
   }
   level_eliminated_ = true;
   return FastLevel::accepted;
+}
+
+void CascadeHqpSolver::set_qp_row(int row, int g, double value,
+                                  const std::vector<RowStatus>& warm) {
+  lower_(row) = lower_eff_(g) - value;
+  upper_(row) = upper_eff_(g) - value;
+  global_of_qp_row_[row] = g;
+  if (g < static_cast<int>(warm.size())) qp_.set_warm_start(row, warm[g]);
 }
 
 bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
@@ -522,14 +517,8 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
             settings_.rank_tolerance * std::max(1.0, level.A.row(i).norm())) {
       return;
     }
-    const double value = level.A.row(i).dot(x_);
     if (slack >= 0) C_in_(num_rows, r + slack) = -1.0;
-    lower_(num_rows) = lower_eff_(g) - value;
-    upper_(num_rows) = upper_eff_(g) - value;
-    global_of_qp_row_[num_rows] = g;
-    if (g < static_cast<int>(warm.size()))
-      qp_.set_warm_start(num_rows, warm[g]);
-    ++num_rows;
+    set_qp_row(num_rows++, g, level.A.row(i).dot(x_), warm);
   };
   if (!final_level) {
     const HqpLevel& level = problem.levels[k];

@@ -813,14 +813,7 @@ int HcodSolver::verify_multipliers(int j) {
       std::swap(lambda_(rb), lambda_(best));
       std::swap(bound_perm_[rb], bound_perm_[best]);
     }
-    double beta;
-    B2.col(rb).tail(rows - rb).makeHouseholderInPlace(bound_tau_(rb), beta);
-    B2(rb, rb) = beta;
-    if (rb + 1 < nb) {
-      B2.block(rb, rb + 1, rows - rb, nb - rb - 1)
-          .applyHouseholderOnTheLeft(B2.col(rb).tail(rows - rb - 1),
-                                     bound_tau_(rb), work_.data());
-    }
+    detail::householder_step(B2, rb, bound_tau_, work_.data());
     g2.tail(rows - rb).applyHouseholderOnTheLeft(
         B2.col(rb).tail(rows - rb - 1), bound_tau_(rb), work_.data());
     ++rb;

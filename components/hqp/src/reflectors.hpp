@@ -5,6 +5,21 @@
 
 namespace foothold::hqp::detail {
 
+/// Step `k` of an in-place Householder QR of M (rows x cols, the pivot column already swapped
+/// into column k): makes the reflector of M(k:, k), leaves R(k, k) on the diagonal and its
+/// essential part below it in tau(k) form, and applies it to the columns right of k.
+/// `work` holds at least cols - k - 1 doubles.
+template <typename MBlock, typename TauVector>
+void householder_step(MBlock&& M, Eigen::Index k, TauVector& tau, double* work) {
+  const Eigen::Index rows = M.rows(), cols = M.cols();
+  double beta;
+  M.col(k).tail(rows - k).makeHouseholderInPlace(tau(k), beta);
+  M(k, k) = beta;
+  if (k + 1 < cols)
+    M.block(k, k + 1, rows - k, cols - k - 1)
+        .applyHouseholderOnTheLeft(M.col(k).tail(rows - k - 1), tau(k), work);
+}
+
 /// Z <- Z H_0 H_1 ... H_{k-1}, H_j = I - tau_j v_j v_j^T acting on
 /// coordinates j..r-1 of Z's r columns, v_j = [1; essential_j] with the
 /// essential parts stored below the diagonal of `reflectors` (r x k, as left

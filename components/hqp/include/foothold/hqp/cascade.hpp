@@ -95,6 +95,9 @@ class CascadeHqpSolver final : public HqpSolver {
   void eliminate_columns(int rank);
   void fix_rows(const HqpProblem& problem, int k);
   void report_level(const HqpProblem& problem, int k, HqpSolution& solution);
+  // Bounds, global row and warm start of QP inequality `row`, for the global row `g` whose
+  // value at the current x is `value`.
+  void set_qp_row(int row, int g, double value, const std::vector<RowStatus>& warm);
   /// out = a Z (1 x r), skipping the product while Z is the identity.
   void project_row(
       const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& a,
