@@ -78,7 +78,7 @@ void StackBuildOnly(benchmark::State& state) {
 }
 
 void WalkObstaclesRealTimeFactor(benchmark::State& state) {
-  const std::uint64_t ticks = 3000;   // 3 s: standing, then the first steps
+  const std::uint64_t ticks = 6000;   // 6 s: standing, then the first steps over obstacles
   double simulated = 0.0, wall = 0.0;
   for (auto _ : state) {
     runtime::Deployment deployment = runtime::load_deployment(kSource + "/deploy/walk_obstacles.xml");
@@ -96,6 +96,13 @@ void WalkObstaclesRealTimeFactor(benchmark::State& state) {
     wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     simulated += static_cast<double>(result.ticks) * 0.001;
     if (result.failed || result.stopped_by != "duration") state.SkipWithError(result.verdict.c_str());
+    // The controller's tick along the real walk (varying states and contact sets), from the
+    // executor's own update-time histograms: the stack and the solver, p50 and p99 each.
+    for (const auto& report : executor.reports()) {
+      if (report.name != "stack" && report.name != "solver") continue;
+      state.counters[report.name + "_p50_us"] = report.update_p50 * 1e6;
+      state.counters[report.name + "_p99_us"] = report.update_p99 * 1e6;
+    }
   }
   state.counters["real_time_factor"] = simulated / wall;
 }
