@@ -42,6 +42,9 @@
          obstacle's edge while the foot rises (seeds 1-10: 8 walks complete, 7 with 5 cm). -->
     <component name="stack" plugin="dynamic_task_stack">
       <param name="step_height" value="0.07"/>
+      <!-- CoM gain 20 (the paper: 10): landings on obstacle edges push the CoM off its
+           trajectory; seeds 1-10 complete 9 walks with 20, 8 with 10. -->
+      <param name="kp_com" value="20"/>
       <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
       <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
     </component>

@@ -124,9 +124,9 @@ TEST(Walk, FlatGroundTwentySecondsWithCentimetreCoMTracking) {
               static_cast<unsigned long long>(run.log.last.steps()));
 }
 
-TEST(Walk, WithoutAPatternGeneratorTheRobotStands) {
-  // No walking_reference at all: the stack never walks blind.
-  const WalkRun run = run_walk("walk_flat.xml", 3000, [](Deployment& d) {
+TEST(Walk, WithoutAPatternGeneratorTheRobotStandsTenSeconds) {
+  // No walking_reference at all: the stack never walks blind, the robot stands.
+  const WalkRun run = run_walk("walk_flat.xml", 10000, [](Deployment& d) {
     auto& components = d.processes.back().components;
     components.erase(std::remove_if(components.begin(), components.end(),
                                     [](const ComponentConfig& c) { return c.name == "pattern_generator"; }),
@@ -134,11 +134,14 @@ TEST(Walk, WithoutAPatternGeneratorTheRobotStands) {
   });
   ASSERT_FALSE(run.result.failed) << run.result.failure;
   EXPECT_EQ(run.result.stopped_by, "duration") << run.result.verdict;
-  EXPECT_EQ(run.log.samples, 3000);
+  EXPECT_EQ(run.log.samples, 10000);
   EXPECT_EQ(run.log.walking_samples, 0);
   EXPECT_EQ(run.log.swing_samples, 0);
   EXPECT_EQ(run.log.last.steps(), 0u);
-  EXPECT_GE(run.log.last.stale_references(), 2900u);
+  EXPECT_GE(run.log.last.stale_references(), 9900u);
+  // Still where it started: the CoM over the middle of the feet, the waist up.
+  EXPECT_LT(std::abs(run.log.last.com_measured()[1]), 0.01);
+  EXPECT_NEAR(run.log.last.com_measured()[2], 0.8085, 0.01);
 }
 
 TEST(Walk, SolverSwappedFromHcodToCascadeMidWalk) {
@@ -156,9 +159,9 @@ TEST(Walk, SolverSwappedFromHcodToCascadeMidWalk) {
 }
 
 // Obstacles 4-40 mm high (below the 5 cm step height) in the walking corridor, seeds 1-10.
-// The issue asks for 9 of 10 walks without a fall; measured here: 8 (seeds 5 and 6 fall in the
-// final turn, at 24.1 and 25.4 s). This test holds that measured floor and checks that every
-// completed walk met both heuristics' cases (one- and two-point first contacts).
+// The issue asks for 9 of 10 walks without a fall; measured here: 9 (seed 5 falls in the final
+// turn, at 23.4 s). Every completed walk must also have met both heuristics' cases (one- and
+// two-point first contacts).
 TEST(Walk, ObstacleSeedsOneToTen) {
   int completed = 0;
   for (int seed = 1; seed <= 10; ++seed) {
@@ -176,7 +179,7 @@ TEST(Walk, ObstacleSeedsOneToTen) {
     EXPECT_GE(run.log.last.two_point_landings(), 1u) << "seed " << seed;
     EXPECT_GE(run.log.last.steps(), 25u) << "seed " << seed;
   }
-  EXPECT_GE(completed, 8) << "walks completed without a fall, of 10";
+  EXPECT_GE(completed, 9) << "walks completed without a fall, of 10";
 }
 
 TEST(Walk, ObstacleWalkWithTheSolverSwappedFromHcodToCascadeMidWalk) {
