@@ -42,9 +42,10 @@ if(TARGET benchmark::benchmark)
   set_property(GLOBAL APPEND PROPERTY FOOTHOLD_BENCHMARKS foothold_pattern_generator_bench)
 endif()
 
-# Plot command: a straight-then-turn walk written as SVG images.
+# Plot command: a straight-then-turn walk written as PNG images.
 add_executable(foothold_walk_plot tools/walk_plot.cpp)
-target_link_libraries(foothold_walk_plot PRIVATE foothold::pattern_generator)
+# The PNG canvas is the walk recorder's header-only one (target defined later in the tree).
+target_link_libraries(foothold_walk_plot PRIVATE foothold::pattern_generator foothold_png_canvas)
 target_compile_options(foothold_walk_plot PRIVATE ${_pg_warnings})
 
 # The plugin needs the whole foothold tree (runtime, messages).

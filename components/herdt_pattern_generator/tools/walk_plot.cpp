@@ -1,6 +1,5 @@
 // foothold_walk_plot: runs the pattern generator core for a straight-then-turn walk and
-// writes two PNG images (no plotting library: a tiny rasteriser and an uncompressed PNG
-// writer, zlib stored blocks + CRC-32 + Adler-32).
+// writes two PNG images (foothold::png, the walk recorder's small rasteriser and PNG writer).
 //
 //   foothold_walk_plot [output_prefix]     (default "walk": walk_plane.png, walk_time.png)
 //
@@ -13,13 +12,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdint>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <string>
 #include <vector>
 
+#include "foothold/recorder/png_canvas.hpp"
 #include "foothold/walking/pattern_generator.hpp"
 
 namespace {
@@ -33,189 +31,19 @@ using foothold::walking::SupportPhase;
 using foothold::walking::VelocityCommand;
 using foothold::walking::WalkingSample;
 
-struct Rgb {
-  std::uint8_t r, g, b;
-};
-constexpr Rgb kBlack{0, 0, 0}, kGrey{170, 170, 170}, kLight{225, 225, 225}, kBlue{20, 60, 220},
-    kRed{220, 30, 30}, kGreen{20, 150, 40}, kMagenta{190, 30, 190};
+using foothold::png::Axes;
+using foothold::png::Canvas;
+using foothold::png::kBlue;
+using foothold::png::kGreen;
+using foothold::png::kGrey;
+using foothold::png::kMagenta;
+using foothold::png::kRed;
+using foothold::png::Rgb;
 
-// ---- PNG -------------------------------------------------------------------------------
-std::uint32_t crc32(const std::uint8_t* data, std::size_t size, std::uint32_t crc = 0) {
-  crc = ~crc;
-  for (std::size_t i = 0; i < size; ++i) {
-    crc ^= data[i];
-    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
-  }
-  return ~crc;
+void plot(const Axes& axes, const std::vector<double>& xs, const std::vector<double>& ys, Rgb c,
+          int thickness) {
+  axes.polyline(xs.size(), [&](std::size_t i) { return std::pair(xs[i], ys[i]); }, c, thickness);
 }
-
-void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
-  for (int shift = 24; shift >= 0; shift -= 8) out.push_back(static_cast<std::uint8_t>(v >> shift));
-}
-
-void write_chunk(std::ofstream& file, const char* type, const std::vector<std::uint8_t>& data) {
-  std::vector<std::uint8_t> chunk;
-  put_u32(chunk, static_cast<std::uint32_t>(data.size()));
-  chunk.insert(chunk.end(), type, type + 4);
-  chunk.insert(chunk.end(), data.begin(), data.end());
-  put_u32(chunk, crc32(chunk.data() + 4, chunk.size() - 4));
-  file.write(reinterpret_cast<const char*>(chunk.data()), static_cast<std::streamsize>(chunk.size()));
-}
-
-class Canvas {
- public:
-  Canvas(int width, int height) : width_(width), height_(height), pixels_(3u * width * height, 255) {}
-  int width() const { return width_; }
-  int height() const { return height_; }
-
-  void set(int x, int y, Rgb c) {
-    if (x < 0 || y < 0 || x >= width_ || y >= height_) return;
-    std::uint8_t* p = &pixels_[3u * (static_cast<std::size_t>(y) * width_ + x)];
-    p[0] = c.r;
-    p[1] = c.g;
-    p[2] = c.b;
-  }
-  void dot(double x, double y, int radius, Rgb c) {
-    for (int dy = -radius; dy <= radius; ++dy)
-      for (int dx = -radius; dx <= radius; ++dx)
-        if (dx * dx + dy * dy <= radius * radius)
-          set(static_cast<int>(std::lround(x)) + dx, static_cast<int>(std::lround(y)) + dy, c);
-  }
-  void line(double x0, double y0, double x1, double y1, Rgb c, int thickness = 1) {
-    const int steps = static_cast<int>(std::max(std::abs(x1 - x0), std::abs(y1 - y0))) + 1;
-    for (int i = 0; i <= steps; ++i) {
-      const double s = static_cast<double>(i) / steps;
-      dot(x0 + s * (x1 - x0), y0 + s * (y1 - y0), thickness / 2, c);
-    }
-  }
-  // 3 x 5 glyphs, scaled.
-  void text(int x, int y, const std::string& s, int scale, Rgb c) {
-    for (char ch : s) {
-      const char* const* glyph = find_glyph(ch);
-      if (glyph)
-        for (int row = 0; row < 5; ++row)
-          for (int col = 0; col < 3; ++col)
-            if (glyph[row][col] == '#')
-              for (int a = 0; a < scale; ++a)
-                for (int b = 0; b < scale; ++b) set(x + col * scale + a, y + row * scale + b, c);
-      x += 4 * scale;
-    }
-  }
-
-  bool write_png(const std::string& path) const {
-    std::ofstream file(path, std::ios::binary);
-    if (!file) return false;
-    static const std::uint8_t signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
-    file.write(reinterpret_cast<const char*>(signature), 8);
-    std::vector<std::uint8_t> header;
-    put_u32(header, static_cast<std::uint32_t>(width_));
-    put_u32(header, static_cast<std::uint32_t>(height_));
-    header.insert(header.end(), {8, 2, 0, 0, 0});  // 8 bits, RGB, deflate, no filter, no interlace
-    write_chunk(file, "IHDR", header);
-    // Raw scanlines (filter byte 0), wrapped in zlib with stored (uncompressed) blocks.
-    std::vector<std::uint8_t> raw;
-    for (int y = 0; y < height_; ++y) {
-      raw.push_back(0);
-      raw.insert(raw.end(), pixels_.begin() + 3 * y * width_, pixels_.begin() + 3 * (y + 1) * width_);
-    }
-    std::vector<std::uint8_t> z = {0x78, 0x01};
-    for (std::size_t at = 0; at < raw.size() || at == 0;) {
-      const std::size_t n = std::min<std::size_t>(65535, raw.size() - at);
-      const bool last = at + n == raw.size();
-      z.push_back(last ? 1 : 0);
-      z.push_back(static_cast<std::uint8_t>(n & 0xFF));
-      z.push_back(static_cast<std::uint8_t>(n >> 8));
-      z.push_back(static_cast<std::uint8_t>(~n & 0xFF));
-      z.push_back(static_cast<std::uint8_t>((~n >> 8) & 0xFF));
-      z.insert(z.end(), raw.begin() + static_cast<std::ptrdiff_t>(at),
-               raw.begin() + static_cast<std::ptrdiff_t>(at + n));
-      at += n;
-      if (last) break;
-    }
-    std::uint32_t a = 1, b = 0;  // Adler-32
-    for (std::uint8_t v : raw) {
-      a = (a + v) % 65521;
-      b = (b + a) % 65521;
-    }
-    put_u32(z, (b << 16) | a);
-    write_chunk(file, "IDAT", z);
-    write_chunk(file, "IEND", {});
-    return static_cast<bool>(file);
-  }
-
- private:
-  static const char* const* find_glyph(char ch) {
-    static const char* const glyphs[][6] = {
-        {"0", "###", "#.#", "#.#", "#.#", "###"}, {"1", ".#.", "##.", ".#.", ".#.", "###"},
-        {"2", "###", "..#", "###", "#..", "###"}, {"3", "###", "..#", "###", "..#", "###"},
-        {"4", "#.#", "#.#", "###", "..#", "..#"}, {"5", "###", "#..", "###", "..#", "###"},
-        {"6", "###", "#..", "###", "#.#", "###"}, {"7", "###", "..#", "..#", "..#", "..#"},
-        {"8", "###", "#.#", "###", "#.#", "###"}, {"9", "###", "#.#", "###", "..#", "###"},
-        {"-", "...", "...", "###", "...", "..."}, {".", "...", "...", "...", "...", ".#."},
-        {"C", "###", "#..", "#..", "#..", "###"}, {"O", "###", "#.#", "#.#", "#.#", "###"},
-        {"M", "#.#", "###", "###", "#.#", "#.#"}, {"Z", "###", "..#", ".#.", "#..", "###"},
-        {"P", "###", "#.#", "###", "#..", "#.."}, {"F", "###", "#..", "###", "#..", "#.."},
-        {"E", "###", "#..", "###", "#..", "###"}, {"T", "###", ".#.", ".#.", ".#.", ".#."},
-        {"X", "#.#", "#.#", ".#.", "#.#", "#.#"}, {"Y", "#.#", "#.#", ".#.", ".#.", ".#."},
-        {"S", "###", "#..", "###", "..#", "###"}, {"L", "#..", "#..", "#..", "#..", "###"},
-        {"R", "###", "#.#", "##.", "#.#", "#.#"}};
-    for (const auto& g : glyphs)
-      if (g[0][0] == ch) return g + 1;
-    return nullptr;
-  }
-
-  int width_, height_;
-  std::vector<std::uint8_t> pixels_;
-};
-
-// ---- axes ------------------------------------------------------------------------------
-double nice_step(double span) {
-  const double raw = span / 6.0, magnitude = std::pow(10.0, std::floor(std::log10(raw)));
-  for (double m : {1.0, 2.0, 5.0, 10.0})
-    if (m * magnitude >= raw) return m * magnitude;
-  return 10 * magnitude;
-}
-
-std::string format_tick(double v, double step) {
-  char buffer[32];
-  const int decimals = step >= 1 ? 0 : static_cast<int>(std::ceil(-std::log10(step) - 1e-9));
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, std::abs(v) < 1e-12 ? 0.0 : v);
-  return buffer;
-}
-
-// A plot area in a canvas mapping data (x, y) to pixels.
-struct Axes {
-  Canvas& canvas;
-  int left, top, width, height;
-  double x_min, x_max, y_min, y_max;
-
-  double px(double x) const { return left + (x - x_min) / (x_max - x_min) * width; }
-  double py(double y) const { return top + height - (y - y_min) / (y_max - y_min) * height; }
-  void line(double x0, double y0, double x1, double y1, Rgb c, int thickness = 1) const {
-    canvas.line(px(x0), py(y0), px(x1), py(y1), c, thickness);
-  }
-  void polyline(const std::vector<double>& xs, const std::vector<double>& ys, Rgb c,
-                int thickness = 2) const {
-    for (std::size_t i = 1; i < xs.size(); ++i) line(xs[i - 1], ys[i - 1], xs[i], ys[i], c, thickness);
-  }
-  void frame(const std::string& x_label, const std::string& y_label) const {
-    const double xs = nice_step(x_max - x_min), ys = nice_step(y_max - y_min);
-    for (double x = std::ceil(x_min / xs) * xs; x <= x_max + 1e-9; x += xs) {
-      canvas.line(px(x), top, px(x), top + height, kLight);
-      canvas.text(static_cast<int>(px(x)) - 8, top + height + 6, format_tick(x, xs), 2, kBlack);
-    }
-    for (double y = std::ceil(y_min / ys) * ys; y <= y_max + 1e-9; y += ys) {
-      canvas.line(left, py(y), left + width, py(y), kLight);
-      canvas.text(left - 52, static_cast<int>(py(y)) - 5, format_tick(y, ys), 2, kBlack);
-    }
-    canvas.line(left, top, left + width, top, kBlack);
-    canvas.line(left, top + height, left + width, top + height, kBlack);
-    canvas.line(left, top, left, top + height, kBlack);
-    canvas.line(left + width, top, left + width, top + height, kBlack);
-    canvas.text(left + width / 2 - 10, top + height + 24, x_label, 3, kBlack);
-    canvas.text(left - 56, top - 22, y_label, 3, kBlack);
-  }
-};
 
 void draw_box(const Axes& axes, const FootPose& pose, const Box2d& box, Rgb c, int thickness) {
   const double cs = std::cos(pose.yaw), sn = std::sin(pose.yaw);
@@ -273,7 +101,7 @@ void range_of(const std::vector<double>& v, double& lo, double& hi) {
   }
 }
 
-bool plot_plane(const HerdtPatternGenerator& pg, const Trace& trace, const std::string& path) {
+void plot_plane(const HerdtPatternGenerator& pg, const Trace& trace, const std::string& path) {
   double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
   range_of(trace.left_x, x0, x1);
   range_of(trace.right_x, x0, x1);
@@ -292,16 +120,16 @@ bool plot_plane(const HerdtPatternGenerator& pg, const Trace& trace, const std::
     draw_box(axes, pose, foot == Foot::left ? sole_left : sole_right, c, 2);
     draw_box(axes, pose, pg.zmp_box(foot), kGrey, 1);
   }
-  axes.polyline(trace.zmp_x, trace.zmp_y, kRed, 2);
-  axes.polyline(trace.com_x, trace.com_y, kBlue, 3);
+  plot(axes, trace.zmp_x, trace.zmp_y, kRed, 2);
+  plot(axes, trace.com_x, trace.com_y, kBlue, 3);
   canvas.text(100, 50, "COM", 3, kBlue);
   canvas.text(160, 50, "ZMP", 3, kRed);
   canvas.text(220, 50, "L", 3, kGreen);
   canvas.text(240, 50, "R", 3, kMagenta);
-  return canvas.write_png(path);
+  canvas.write_png(path);
 }
 
-bool plot_time(const Trace& trace, const std::string& path) {
+void plot_time(const Trace& trace, const std::string& path) {
   Canvas canvas(1400, 900);
   const double t1 = trace.t.back();
   for (int axis = 0; axis < 2; ++axis) {
@@ -314,16 +142,16 @@ bool plot_time(const Trace& trace, const std::string& path) {
     const double pad = 0.05 * (hi - lo);
     Axes axes{canvas, 90, 40 + axis * 440, 1270, 360, 0.0, t1, lo - pad, hi + pad};
     axes.frame("T S", axis == 0 ? "X M" : "Y M");
-    axes.polyline(trace.t, left, kGreen, 2);
-    axes.polyline(trace.t, right, kMagenta, 2);
-    axes.polyline(trace.t, zmp, kRed, 2);
-    axes.polyline(trace.t, com, kBlue, 3);
+    plot(axes, trace.t, left, kGreen, 2);
+    plot(axes, trace.t, right, kMagenta, 2);
+    plot(axes, trace.t, zmp, kRed, 2);
+    plot(axes, trace.t, com, kBlue, 3);
   }
   canvas.text(110, 50, "COM", 3, kBlue);
   canvas.text(170, 50, "ZMP", 3, kRed);
   canvas.text(230, 50, "L", 3, kGreen);
   canvas.text(250, 50, "R", 3, kMagenta);
-  return canvas.write_png(path);
+  canvas.write_png(path);
 }
 
 }  // namespace
@@ -333,12 +161,8 @@ int main(int argc, char** argv) {
   try {
     HerdtPatternGenerator pg{PatternGeneratorParameters{}};
     const Trace trace = run_walk(pg);
-    const bool ok = plot_plane(pg, trace, prefix + "_plane.png") &&
-                    plot_time(trace, prefix + "_time.png");
-    if (!ok) {
-      std::cerr << "foothold_walk_plot: cannot write " << prefix << "_*.png\n";
-      return 1;
-    }
+    plot_plane(pg, trace, prefix + "_plane.png");   // throws naming the file it cannot write
+    plot_time(trace, prefix + "_time.png");
     std::cout << "wrote " << prefix << "_plane.png and " << prefix << "_time.png ("
               << trace.footprints.size() - 2 << " steps, " << pg.failed_solves()
               << " failed solves)\n";
