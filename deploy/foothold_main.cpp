@@ -161,6 +161,23 @@ int print_result(const RunResult& result, const Executor& executor) {
   return 0;
 }
 
+/// Fast DDS 2.9 can deadlock while it deletes a participant that publishes statistics. Caught
+/// here with gdb (about once in 25 runs of system.dds_tools): the deleting thread waits for the
+/// receiver lock in MessageReceiver::removeEndpoint, while a reception thread that holds it
+/// waits, inside DataWriterImpl::write, for the lock of the statistics writer it publishes a
+/// network-latency sample on. When the teardown starts, the run is reported and every
+/// component has written its files, so a teardown that has not finished within 2 s ends the
+/// process with the run's exit code instead of hanging it and its launcher.
+void end_if_dds_teardown_hangs(int exit_code) {
+  std::thread([exit_code] {
+    std::this_thread::sleep_for(std::chrono::seconds(2));
+    std::fprintf(stderr, "notice: the DDS teardown did not finish within 2 s (a known Fast DDS "
+                         "2.9 deadlock with statistics on); ending the process\n");
+    std::fflush(nullptr);
+    _exit(exit_code);
+  }).detach();
+}
+
 int command_run(const Args& args, bool check_only) {
   if (args.positional.size() != 1) throw std::invalid_argument("run needs one deployment file");
   Deployment deployment = load_deployment(args.positional[0]);
@@ -180,7 +197,10 @@ int command_run(const Args& args, bool check_only) {
   g_executor = &executor;
   const RunResult result = executor.run();
   g_executor = nullptr;
-  return print_result(result, executor);
+  const int exit_code = print_result(result, executor);
+  executor.shutdown();
+  end_if_dds_teardown_hangs(exit_code);
+  return exit_code;
 }
 
 int command_launch(const Args& args, const char* self) {

@@ -126,21 +126,29 @@ Executor::Executor(Deployment deployment, ExecutorOptions options)
 }
 
 Executor::~Executor() {
-  stop();
-  service_running_ = false;
-  if (service_thread_.joinable()) service_thread_.join();
-  // Deactivate and clean up what is still alive, then let DDS go before the plugins.
-  for (auto& instance : instances_) {
-    std::string message;
-    if (instance->state == LifecycleState::active)
-      guarded("deactivate", instance->config->name, message,
-              [&] { instance->handle->deactivate(); });
-    if (instance->state != LifecycleState::unconfigured)
-      guarded("cleanup", instance->config->name, message, [&] { instance->handle->cleanup(); });
-  }
+  shutdown();
+  // DDS goes before the plugins: its readers may still hold the plugins' listeners.
   dds_.reset();
   instances_.clear();
   retired_.clear();
+}
+
+void Executor::shutdown() {
+  stop();
+  service_running_ = false;
+  if (service_thread_.joinable()) service_thread_.join();
+  for (auto& instance : instances_) {
+    std::string message;
+    if (instance->state == LifecycleState::active) {
+      guarded("deactivate", instance->config->name, message,
+              [&] { instance->handle->deactivate(); });
+      instance->state = LifecycleState::inactive;
+    }
+    if (instance->state != LifecycleState::unconfigured) {
+      guarded("cleanup", instance->config->name, message, [&] { instance->handle->cleanup(); });
+      instance->state = LifecycleState::unconfigured;
+    }
+  }
 }
 
 void Executor::notice(const std::string& text) const {

@@ -101,6 +101,10 @@ class Executor {
   RunResult run();
   /// Thread-safe: ends the run after the current tick.
   void stop();
+  /// Deactivates and cleans up every component (recorders write their files here). Idempotent;
+  /// the destructor calls it before it lets DDS go. Call it first when the DDS teardown that
+  /// follows must be bounded in time (see `foothold run`).
+  void shutdown();
 
   /// Prepares a swap of `component` to `plugin` off the loop, to take effect at tick
   /// `at_tick` (0: the next tick boundary). Blocks until applied or refused; returns the
