@@ -5,26 +5,32 @@ set(generated_dir ${CMAKE_BINARY_DIR}/generated/foothold_msgs)
 file(MAKE_DIRECTORY ${generated_dir})
 
 set(generated_sources)
+set(generated_outputs)
 set(idl_paths)
+set(generate_commands)
 foreach(idl IN LISTS FOOTHOLD_IDL_FILES)
   list(APPEND idl_paths ${CMAKE_CURRENT_SOURCE_DIR}/${idl}.idl)
-endforeach()
-foreach(idl IN LISTS FOOTHOLD_IDL_FILES)
-  set(outputs
+  list(APPEND generated_outputs
     ${generated_dir}/${idl}.h ${generated_dir}/${idl}.cxx
     ${generated_dir}/${idl}PubSubTypes.h ${generated_dir}/${idl}PubSubTypes.cxx
     ${generated_dir}/${idl}TypeObject.h ${generated_dir}/${idl}TypeObject.cxx)
-  add_custom_command(
-    OUTPUT ${outputs}
-    COMMAND ${FASTDDSGEN} -typeobject -replace -I ${CMAKE_CURRENT_SOURCE_DIR}
-            -d ${generated_dir} ${CMAKE_CURRENT_SOURCE_DIR}/${idl}.idl
-    DEPENDS ${idl_paths}
-    COMMENT "fastddsgen ${idl}.idl"
-    VERBATIM)
   list(APPEND generated_sources
     ${generated_dir}/${idl}.cxx ${generated_dir}/${idl}PubSubTypes.cxx
     ${generated_dir}/${idl}TypeObject.cxx)
+  list(APPEND generate_commands
+    COMMAND ${FASTDDSGEN} -typeobject -replace -I ${CMAKE_CURRENT_SOURCE_DIR}
+            -d ${generated_dir} ${CMAKE_CURRENT_SOURCE_DIR}/${idl}.idl)
 endforeach()
+# One command for all the files: fastddsgen may rewrite an included IDL's files too, so the
+# type-registration calls are stripped only once every file is generated.
+add_custom_command(
+  OUTPUT ${generated_outputs}
+  ${generate_commands}
+  COMMAND ${CMAKE_COMMAND} "-DGENERATED=${generated_sources}"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/register_types_once.cmake
+  DEPENDS ${idl_paths} ${CMAKE_CURRENT_SOURCE_DIR}/register_types_once.cmake
+  COMMENT "fastddsgen ${FOOTHOLD_IDL_FILES}"
+  VERBATIM)
 
 add_library(foothold_msgs SHARED ${generated_sources})
 add_library(foothold::msgs ALIAS foothold_msgs)
