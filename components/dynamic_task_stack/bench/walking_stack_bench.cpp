@@ -4,7 +4,9 @@
 // whole walk_obstacles deployment in lockstep, one process, without DDS.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
+#include <vector>
 #include <map>
 
 #include "foothold/hqp/cascade.hpp"
@@ -89,6 +91,17 @@ void WalkObstaclesRealTimeFactor(benchmark::State& state) {
     options.use_dds = false;
     options.verbose = false;
     options.max_ticks = ticks;
+    // The controller's tick as one figure: from the start of the stack's update to the end of
+    // the solver's, message hand-over included, every tick of the walk.
+    std::vector<double> controller_ticks;
+    controller_ticks.reserve(ticks);
+    std::chrono::steady_clock::time_point stack_start;
+    options.update_observer = [&](const std::string& component, bool before) {
+      if (component == "stack" && before) stack_start = std::chrono::steady_clock::now();
+      if (component == "solver" && !before)
+        controller_ticks.push_back(
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - stack_start).count());
+    };
     runtime::Executor executor(deployment, options);
     executor.setup();
     const auto start = std::chrono::steady_clock::now();
@@ -103,6 +116,14 @@ void WalkObstaclesRealTimeFactor(benchmark::State& state) {
       state.counters[report.name + "_p50_us"] = report.update_p50 * 1e6;
       state.counters[report.name + "_p99_us"] = report.update_p99 * 1e6;
     }
+    if (controller_ticks.size() != result.ticks) state.SkipWithError("stack or solver skipped ticks");
+    std::sort(controller_ticks.begin(), controller_ticks.end());
+    const auto quantile = [&](double q) {
+      return controller_ticks[static_cast<std::size_t>(q * static_cast<double>(controller_ticks.size() - 1))];
+    };
+    state.counters["controller_tick_p50_us"] = quantile(0.5) * 1e6;
+    state.counters["controller_tick_p99_us"] = quantile(0.99) * 1e6;
+    state.counters["controller_tick_max_us"] = controller_ticks.back() * 1e6;
   }
   state.counters["real_time_factor"] = simulated / wall;
 }

@@ -15,6 +15,7 @@ struct ContactDetector::Fcl {
   fcl::CollisionObjectd* ground = nullptr;        // terrain[0] when the scene has a ground
   double ground_height = 0.0;
   std::unique_ptr<fcl::CollisionObjectd> probe;   // the sphere moved to each sole point
+  std::vector<fcl::AABBd> bounds;                  // world AABB of each obstacle (static)
 };
 
 namespace {
@@ -23,6 +24,13 @@ namespace {
 /// (5e-5 m errors on a 2 km slab), and a half-space is not a GJK shape.
 constexpr double kGroundThickness = 1.0;
 constexpr double kGroundWidth = 4.0;
+
+/// Euclidean distance from a point to an axis-aligned box (0 inside).
+double distance_to_box(const Eigen::Vector3d& point, const fcl::AABBd& box) {
+  const Eigen::Vector3d outside =
+      (box.min_ - point).cwiseMax(point - box.max_).cwiseMax(Eigen::Vector3d::Zero());
+  return outside.norm();
+}
 }  // namespace
 
 ContactDetector::ContactDetector(const sim::Scene& scene, std::vector<Foot> feet,
@@ -54,6 +62,10 @@ ContactDetector::ContactDetector(const sim::Scene& scene, std::vector<Foot> feet
     pose.linear() = box.orientation.toRotationMatrix();
     pose.translation() = box.position;
     fcl_->terrain.push_back(std::make_unique<fcl::CollisionObjectd>(shape, pose));
+  }
+  for (const auto& solid : fcl_->terrain) {
+    solid->computeAABB();
+    fcl_->bounds.push_back(solid->getAABB());
   }
   fcl_->probe = std::make_unique<fcl::CollisionObjectd>(
       std::make_shared<fcl::Sphered>(settings_.point_radius), fcl::Transform3d::Identity());
@@ -91,7 +103,17 @@ void ContactDetector::update(const std::vector<Eigen::Isometry3d>& foot_poses) {
       }
       double best = 1e9;
       Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
-      for (const auto& solid : fcl_->terrain) {
+      for (std::size_t s = 0; s < fcl_->terrain.size(); ++s) {
+        const auto& solid = fcl_->terrain[s];
+        // Exact pruning: a solid lies inside its AABB, so from a point outside the AABB the
+        // distance to the AABB bounds the distance to the solid from below; a solid that
+        // cannot beat the nearest one so far is not queried. (From inside the AABB the solid
+        // may be penetrated, to any depth: always queried.) The ground, queried first, leaves
+        // few obstacles to query.
+        if (solid.get() != fcl_->ground) {
+          const double bound = distance_to_box(world, fcl_->bounds[s]);
+          if (bound > 0.0 && bound - settings_.point_radius >= best) continue;
+        }
         fcl::DistanceResultd result;
         fcl::distance(fcl_->probe.get(), solid.get(), request, result);
         const double d = result.min_distance;   // sphere surface to the solid

@@ -115,3 +115,64 @@ TEST(ContactDetector, BadSettingsAreRejected) {
   ContactDetector detector(flat_ground(), {right_foot()});
   EXPECT_THROW(detector.update({}), std::invalid_argument);
 }
+
+namespace {
+// Signed distance from a point to an oriented box, in closed form (the test's own oracle).
+double signed_distance_to_box(const Eigen::Vector3d& point, const sim::TerrainBox& box) {
+  const Eigen::Vector3d q = box.orientation.conjugate() * (point - box.position);
+  const Eigen::Vector3d excess = q.cwiseAbs() - box.size / 2;
+  if ((excess.array() <= 0).all()) return excess.maxCoeff();   // inside: minus the depth
+  return excess.cwiseMax(Eigen::Vector3d::Zero()).norm();
+}
+}  // namespace
+
+// The detector skips obstacles whose bounding box is farther than the nearest solid found so
+// far; its distances must stay those of every solid: checked on 40 cluttered scenes (rotated,
+// overlapping boxes) against the closed-form distance to the ground and to each box.
+TEST(ContactDetector, DistancesAreTheNearestOfAllSolidsInClutteredScenes) {
+  std::srand(7);
+  auto uniform = [](double lo, double hi) { return lo + (hi - lo) * std::rand() / RAND_MAX; };
+  double worst_outside = 0.0, worst_inside = 0.0;
+  int inside = 0, outside = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    sim::Scene scene = flat_ground();
+    for (int b = 0; b < 15; ++b) {
+      sim::TerrainBox box;
+      box.size = Eigen::Vector3d(uniform(0.02, 0.3), uniform(0.02, 0.3), uniform(0.004, 0.06));
+      box.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(uniform(-3, 3), Eigen::Vector3d::UnitZ()) *
+                                           Eigen::AngleAxisd(uniform(-0.3, 0.3), Eigen::Vector3d::UnitX()));
+      box.position = Eigen::Vector3d(uniform(-0.4, 0.4), uniform(-0.4, 0.4), box.size.z() / 2);
+      scene.boxes.push_back(box);
+    }
+    ContactDetector detector(scene, {right_foot(), right_foot()});
+    for (int pose = 0; pose < 10; ++pose) {
+      const std::vector<Eigen::Isometry3d> feet = {
+          ankle_at(uniform(-0.4, 0.4), uniform(-0.4, 0.4), 0.105 + uniform(-0.01, 0.08),
+                   uniform(-0.3, 0.3), uniform(-0.3, 0.3)),
+          ankle_at(uniform(-0.4, 0.4), uniform(-0.4, 0.4), 0.105 + uniform(0.0, 0.03))};
+      detector.update(feet);
+      std::size_t index = 0;
+      for (std::size_t f = 0; f < feet.size(); ++f)
+        for (const auto& local : detector.feet()[f].sole_points) {
+          const Eigen::Vector3d world = feet[f] * local;
+          double expected = world.z() - scene.ground_height;
+          for (const auto& box : scene.boxes)
+            expected = std::min(expected, signed_distance_to_box(world, box));
+          const double error = std::abs(detector.distances()[index++] - expected);
+          if (expected < 0) {
+            worst_inside = std::max(worst_inside, error);
+            ++inside;
+          } else {
+            worst_outside = std::max(worst_outside, error);
+            ++outside;
+          }
+        }
+    }
+  }
+  EXPECT_GT(inside, 50);
+  EXPECT_GT(outside, 500);
+  EXPECT_LT(worst_outside, 1e-9);
+  EXPECT_LT(worst_inside, 1e-6);
+  std::printf("points outside %d (worst error %.2e m), inside %d (worst %.2e m)\n", outside,
+              worst_outside, inside, worst_inside);
+}
