@@ -115,6 +115,7 @@ void WalkObstaclesRealTimeFactor(benchmark::State& state) {
       if (report.name != "stack" && report.name != "solver") continue;
       state.counters[report.name + "_p50_us"] = report.update_p50 * 1e6;
       state.counters[report.name + "_p99_us"] = report.update_p99 * 1e6;
+      state.counters[report.name + "_max_us"] = report.update_max * 1e6;
     }
     if (controller_ticks.size() != result.ticks) state.SkipWithError("stack or solver skipped ticks");
     std::sort(controller_ticks.begin(), controller_ticks.end());
