@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "foothold/hqp/cascade.hpp"
+#include "foothold/hqp/hcod.hpp"
 #include "foothold/hqp/solution.hpp"
 #include "foothold/model/robot_model.hpp"
 #include "foothold/stack/walking_stack.hpp"
@@ -254,4 +255,31 @@ TEST(WalkingStack, PointsTheDetectorNoLongerReportsLeaveTheSolver) {
   // Without a detector sample the assumed contacts stay.
   stack.update(0.5, s.q, s.v, nullptr, nullptr);
   EXPECT_EQ(stack.foot(0).points.size(), 2u);
+}
+
+// Swapping the solver must not change the command: the final minimum-norm level makes the
+// solution unique, so both solvers must give the same torques, standing on 8 points and in
+// single support.
+TEST(WalkingStack, HcodAndCascadeGiveTheSameTorques) {
+  Standing s;
+  WalkingStack stack(s.model, WalkingStackParameters{});
+  stack.update(0.0, s.q, s.v, nullptr, nullptr);
+  for (bool single_support : {false, true}) {
+    WalkingTarget target = right_swing(stack, 0.7);
+    stack.update(0.001, s.q, s.v, single_support ? &target : nullptr, nullptr);
+    hqp::CascadeHqpSolver cascade;
+    hqp::HcodSolver hcod;
+    hqp::HqpSolution a, b;
+    cascade.solve(stack.problem(), a);
+    hcod.solve(stack.problem(), b);
+    ASSERT_EQ(a.status, hqp::HqpStatus::optimal) << a.message;
+    ASSERT_EQ(b.status, hqp::HqpStatus::optimal) << b.message;
+    const Eigen::VectorXd tau_a = stack.torque_offset() + stack.torque_matrix() * a.x;
+    const Eigen::VectorXd tau_b = stack.torque_offset() + stack.torque_matrix() * b.x;
+    std::printf("single support %d: |x_a - x_b| %.3e (|x| %.3e), |tau_a - tau_b| %.3e N m (|tau| %.3e)\n",
+                single_support, (a.x - b.x).norm(), a.x.norm(), (tau_a - tau_b).norm(), tau_a.norm());
+    for (std::size_t k = 0; k < a.levels.size(); ++k)
+      std::printf("  level %zu violation %.3e / %.3e\n", k, a.levels[k].violation_norm, b.levels[k].violation_norm);
+    EXPECT_LT((tau_a - tau_b).norm(), 1e-6 * (1 + tau_a.norm()));
+  }
 }
