@@ -180,6 +180,7 @@ void WalkingStack::release_points(double time, const std::array<std::vector<Eige
       std::fill(foot.point_missing_since.begin(), foot.point_missing_since.end(), kNaN);
       continue;
     }
+    bool released = false;
     for (std::size_t i = 0; i < foot.points.size();) {
       bool seen_now = false;
       for (const auto& r : reported[static_cast<std::size_t>(f)]) seen_now = seen_now || (r - foot.points[i]).norm() < 1e-3;
@@ -194,9 +195,24 @@ void WalkingStack::release_points(double time, const std::array<std::vector<Eige
         foot.point_since.erase(foot.point_since.begin() + static_cast<std::ptrdiff_t>(i));
         foot.point_missing_since.erase(foot.point_missing_since.begin() + static_cast<std::ptrdiff_t>(i));
         ++counters_.released_points;
+        released = true;
         continue;
       }
       ++i;
+    }
+    if (released) {
+      // The points still touching take over (a foot that rolled off an edge stands on what is
+      // left under it), including those dropped earlier as not the widest: they enter with a
+      // fresh force ramp, and keep_widest_points picks four of them again.
+      for (const auto& r : reported[static_cast<std::size_t>(f)]) {
+        bool known = false;
+        for (const auto& p : foot.points) known = known || (p - r).norm() < 1e-3;
+        if (known) continue;
+        foot.points.push_back(r);
+        foot.point_since.push_back(time);
+        foot.point_missing_since.push_back(kNaN);
+      }
+      foot.seen = foot.points;
     }
     if (foot.mode == FootMode::support && !foot.points.empty()) {
       std::vector<Eigen::Vector2d> plane;

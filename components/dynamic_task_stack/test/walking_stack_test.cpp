@@ -283,3 +283,36 @@ TEST(WalkingStack, HcodAndCascadeGiveTheSameTorques) {
     EXPECT_LT((tau_a - tau_b).norm(), 1e-6 * (1 + tau_a.norm()));
   }
 }
+
+// A support foot that rolls off an edge (release_time > 0): the corner the detector stops
+// reporting leaves the solver, and the points still touching take over, including one that
+// was dropped before as not among the widest four: the foot stays a support on 4 points.
+TEST(WalkingStack, ARolledOffCornerIsReplacedByThePointsStillTouching) {
+  Standing s;
+  WalkingStackParameters parameters;
+  parameters.release_time = 0.02;
+  WalkingStack stack(s.model, parameters);
+  stack.update(0.0, s.q, s.v, nullptr, nullptr);
+  const Eigen::Vector3d toe_outer = stack.sole_corner(0, 0);
+  const Eigen::Vector3d mid_front = 0.5 * (stack.sole_corner(0, 0) + stack.sole_corner(0, 1));
+  std::vector<ObservedContact> all = touching(stack, {{0, stack.sole_corner(0, 0)}, {0, stack.sole_corner(0, 1)},
+                                                      {0, stack.sole_corner(0, 2)}, {0, stack.sole_corner(0, 3)},
+                                                      {0, mid_front}});
+  stack.update(0.001, s.q, s.v, nullptr, &all);
+  ASSERT_EQ(stack.foot(0).points.size(), 4u);   // the four corners: the widest
+  // The outer toe stops touching; the others are still reported.
+  std::vector<ObservedContact> rolled;
+  for (const auto& c : all)
+    if (!(c.foot == 0 && (c.local - toe_outer).norm() < 1e-9)) rolled.push_back(c);
+  for (double t = 0.002; t <= 0.030; t += 0.001) stack.update(t, s.q, s.v, nullptr, &rolled);
+  EXPECT_EQ(stack.counters().released_points, 1u);
+  EXPECT_EQ(stack.foot(0).mode, FootMode::support);
+  ASSERT_EQ(stack.foot(0).points.size(), 4u);
+  bool has_mid = false, has_toe = false;
+  for (const auto& p : stack.foot(0).points) {
+    has_mid = has_mid || (p - mid_front).norm() < 1e-9;
+    has_toe = has_toe || (p - toe_outer).norm() < 1e-9;
+  }
+  EXPECT_TRUE(has_mid);
+  EXPECT_FALSE(has_toe);
+}
