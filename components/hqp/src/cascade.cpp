@@ -90,6 +90,19 @@ void CascadeHqpSolver::prepare(const HqpProblem& problem,
   const int total_rows = level_offset_[num_levels];
   row_kind_.assign(total_rows, RowKind::free);
   row_fixed_.assign(total_rows, 0);
+  // Row norms ||a_i||, accumulated column by column (contiguous reads).
+  row_norm_.resize(total_rows);
+  row_value_.resize(total_rows);
+  for (int k = 0; k < num_levels; ++k) {
+    const HqpLevel& level = problem.levels[k];
+    const int m = level.num_rows();
+    auto norms = row_norm_.segment(level_offset_[k], m);
+    norms.setZero();
+    for (int c = 0; c < level.A.cols(); ++c) {
+      norms.array() += level.A.col(c).array().square();
+    }
+    norms = norms.cwiseSqrt();
+  }
   lower_eff_.resize(total_rows);
   upper_eff_.resize(total_rows);
   int total_inequalities = 0;
@@ -114,7 +127,9 @@ void CascadeHqpSolver::prepare(const HqpProblem& problem,
   global_of_qp_row_.assign(total_inequalities, -1);
 
   x_.setZero(n);
-  Z_.setIdentity(n, n);
+  Z_.resize(n, n);
+  Z_.setZero();  // (vectorised, unlike setIdentity)
+  Z_.diagonal().setOnes();
   z_is_identity_ = true;
   level_eliminated_ = false;
   projected_equalities_ = 0;
@@ -143,6 +158,8 @@ void CascadeHqpSolver::prepare(const HqpProblem& problem,
   lower_.resize(std::max(total_inequalities, 1));
   upper_.resize(std::max(total_inequalities, 1));
   eq_tau_.resize(std::max(max_level_rows, 1));
+  qr_norm2_.resize(std::max(max_level_rows, 1));
+  qr_exact2_.resize(std::max(max_level_rows, 1));
   eq_rhs_.resize(std::max(max_level_rows, 1));
   eq_perm_.assign(std::max(max_level_rows, 1), 0);
   x_backup_.resize(n);
@@ -192,23 +209,41 @@ int CascadeHqpSolver::pivoted_qr(int m, double threshold) {
   const int r = rank_;
   auto W = fixed_columns_.topLeftCorner(r, m);
   int rank = 0;
+  // Remaining squared column norms, downdated after each step (LAPACK
+  // xLAQP2) and recomputed exactly when cancellation could make them
+  // inaccurate (below sqrt(eps) of the last exact value): columns near the
+  // rank threshold are always judged on exact norms.
+  auto partial2 = qr_norm2_.head(m);
+  auto exact2 = qr_exact2_.head(m);
+  for (int c = 0; c < m; ++c) partial2(c) = exact2(c) = W.col(c).squaredNorm();
+  const double recompute = std::sqrt(std::numeric_limits<double>::epsilon());
   for (; rank < std::min(r, m); ++rank) {
+    // Largest remaining column, compared squared (no root per column).
     int pivot = rank;
-    double pivot_norm = -1.0;
+    double pivot_norm2 = -1.0;
     for (int c = rank; c < m; ++c) {
-      const double norm = W.col(c).tail(r - rank).norm();
-      if (norm > pivot_norm) {
-        pivot_norm = norm;
+      if (partial2(c) > pivot_norm2) {
+        pivot_norm2 = partial2(c);
         pivot = c;
       }
     }
-    if (pivot_norm <= threshold) break;
+    if (!(std::sqrt(pivot_norm2) > threshold)) break;
     if (pivot != rank) {
       W.col(rank).swap(W.col(pivot));
       std::swap(eq_rhs_(rank), eq_rhs_(pivot));
       std::swap(eq_perm_[rank], eq_perm_[pivot]);
+      std::swap(partial2(rank), partial2(pivot));
+      std::swap(exact2(rank), exact2(pivot));
     }
     detail::householder_step(W, rank, eq_tau_, column_work_.data());
+    for (int c = rank + 1; c < m; ++c) {
+      const double left = partial2(c) - W(rank, c) * W(rank, c);
+      if (left <= recompute * exact2(c)) {
+        partial2(c) = exact2(c) = W.col(c).tail(r - rank - 1).squaredNorm();
+      } else {
+        partial2(c) = left;
+      }
+    }
   }
   return rank;
 }
@@ -216,6 +251,11 @@ int CascadeHqpSolver::pivoted_qr(int m, double threshold) {
 void CascadeHqpSolver::eliminate_columns(int rank) {
   const int r = rank_;
   if (rank == 0) return;
+  if (rank == r) {  // no freedom left: the null space is empty
+    rank_ = 0;
+    z_is_identity_ = false;
+    return;
+  }
   detail::apply_reflectors_on_the_right(
       Z_.leftCols(r), fixed_columns_.topLeftCorner(r, rank),
       eq_tau_.head(rank), wy_v_.topLeftCorner(r, rank),
@@ -240,6 +280,13 @@ CascadeHqpSolver::FastLevel CascadeHqpSolver::solve_feasible_level(
   if (!has_own_rows) return FastLevel::rejected;  // nothing to decide
   // Equality rows: W = (A_eq Z)^T (r x m), e = b - A_eq x.
   int m = 0;
+  for (int i = 0; i < level.num_rows(); ++i) {
+    m += row_kind_[first_own_row + i] == RowKind::equality;
+  }
+  // More equality rows than freedom (a posture task): consistent only in
+  // degenerate cases, leave it to the least-squares path.
+  if (m > r) return FastLevel::rejected;
+  m = 0;
   double scale = 1.0;
   for (int i = 0; i < level.num_rows(); ++i) {
     if (row_kind_[first_own_row + i] != RowKind::equality) continue;
@@ -249,9 +296,6 @@ CascadeHqpSolver::FastLevel CascadeHqpSolver::solve_feasible_level(
     scale = std::max(scale, gather_.col(m).norm());
     ++m;
   }
-  // More equality rows than freedom (a posture task): consistent only in
-  // degenerate cases, leave it to the least-squares path.
-  if (m > r) return FastLevel::rejected;
   // Pivoted Householder QR W P = Q [R; 0], stopped at the rank threshold.
   project_gathered(m, 0);
   auto W = fixed_columns_.topLeftCorner(r, m);
@@ -266,7 +310,7 @@ CascadeHqpSolver::FastLevel CascadeHqpSolver::solve_feasible_level(
     const int i = eq_perm_[j];
     const double value = W.col(j).head(rank).dot(c);
     if (std::abs(value - eq_rhs_(j)) >
-        tol * std::max(1.0, level.A.row(i).norm())) {
+        tol * std::max(1.0, row_norm_(first_own_row + i))) {
       return FastLevel::rejected;
     }
   }
@@ -311,7 +355,7 @@ CascadeHqpSolver::FastLevel CascadeHqpSolver::solve_feasible_level(
     const double value = owner.A.row(i).dot(x_);
     const double clamped = std::clamp(value, lower_eff_(g), upper_eff_(g));
     return std::abs(value - clamped) >
-           tol * std::max(1.0, owner.A.row(i).norm());
+           tol * std::max(1.0, row_norm_(g));
   };
   Eigen::VectorXd& multipliers = solution.levels[k].multipliers;
   std::vector<RowStatus>& next_warm = warm_[k];
@@ -352,7 +396,8 @@ CascadeHqpSolver::FastLevel CascadeHqpSolver::solve_feasible_level(
     }
     if (num_rows > 0) {
       auto H = H_.topLeftCorner(rz, rz);
-      H.setIdentity();
+      H.setZero();
+      H.diagonal().setOnes();
       g_.head(rz).setZero();
       const QpStatus status =
           qp_.solve(H, g_.head(rz), no_rows_, no_entries_,
@@ -441,23 +486,40 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
   // slacks w (QP variables r .. r + num_slacks).
   int num_equalities = 0;
   int num_slacks = 0;
+  bool only_equalities = false;  // then A_eq is the level's A itself
   if (!final_level) {
     const HqpLevel& level = problem.levels[k];
     for (int i = 0; i < level.num_rows(); ++i) {
       const RowKind kind = row_kind_[level_offset_[k] + i];
-      if (kind == RowKind::equality) {
+      num_equalities += kind == RowKind::equality;
+      num_slacks += kind == RowKind::inequality;
+    }
+    only_equalities =
+        num_equalities > 0 && num_equalities == level.num_rows();
+    if (only_equalities) {
+      residual_.head(num_equalities).noalias() = level.A * x_;
+      residual_.head(num_equalities) -= level.lower;
+    } else {
+      num_equalities = 0;
+      for (int i = 0; i < level.num_rows(); ++i) {
+        if (row_kind_[level_offset_[k] + i] != RowKind::equality) continue;
         gather_.col(num_equalities) = level.A.row(i).transpose();
         residual_(num_equalities) =
             gather_.col(num_equalities).dot(x_) - level.lower(i);
         ++num_equalities;
-      } else if (kind == RowKind::inequality) {
-        ++num_slacks;
       }
     }
   }
   if (num_equalities > 0 && r > 0) {  // A_eq Z by one matrix product
     auto AZ = AZ_.topLeftCorner(num_equalities, r);
-    if (z_is_identity_) {
+    if (only_equalities) {
+      const HqpLevel& level = problem.levels[k];
+      if (z_is_identity_) {
+        AZ = level.A;
+      } else {
+        AZ.noalias() = level.A * Z;
+      }
+    } else if (z_is_identity_) {
       AZ = gather_.leftCols(num_equalities).transpose();
     } else {
       AZ.noalias() = gather_.leftCols(num_equalities).transpose() * Z;
@@ -484,7 +546,7 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
   double regularization = 0.0;
   if (final_level) {
     // min 1/2 ||x + Z z||^2, Z orthonormal.
-    H.topLeftCorner(r, r).setIdentity();
+    H.topLeftCorner(r, r).diagonal().setOnes();  // H is zero already
     g_base_.head(r).noalias() = Z.transpose() * x_;
   } else {
     const auto AZ = AZ_.topLeftCorner(num_equalities, r);
@@ -496,7 +558,7 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
         1e-12 * (r > 0 ? H.topLeftCorner(r, r).diagonal().maxCoeff() : 0.0));
     H.topLeftCorner(r, r).diagonal().array() +=
         regularization + problem.levels[k].damping;
-    H.bottomRightCorner(num_slacks, num_slacks).setIdentity();
+    H.bottomRightCorner(num_slacks, num_slacks).diagonal().setOnes();
     g_base_.head(r).noalias() = AZ.transpose() * residual_.head(num_equalities);
   }
   g_.head(r) = g_base_.head(r);
@@ -514,7 +576,7 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
     project_row(level.A.row(i), C_in_.row(num_rows).head(r));
     if (slack < 0 &&
         C_in_.row(num_rows).head(r).norm() <=
-            settings_.rank_tolerance * std::max(1.0, level.A.row(i).norm())) {
+            settings_.rank_tolerance * std::max(1.0, row_norm_(g))) {
       return;
     }
     if (slack >= 0) C_in_(num_rows, r + slack) = -1.0;
@@ -629,16 +691,25 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
   return true;
 }
 
+void CascadeHqpSolver::level_values(const HqpProblem& problem, int k) {
+  const HqpLevel& level = problem.levels[k];
+  if (level.num_rows() > 0) {
+    row_value_.segment(level_offset_[k], level.num_rows()).noalias() =
+        level.A * x_;
+  }
+}
+
 void CascadeHqpSolver::fix_rows(const HqpProblem& problem, int k) {
   const HqpLevel& level = problem.levels[k];
   const int r = rank_;
+  level_values(problem, k);
   int num_reused = 0, num_gathered = 0;
   double scale = 1.0;
   for (int i = 0; i < level.num_rows(); ++i) {
     const int g = level_offset_[k] + i;
     if (row_kind_[g] == RowKind::free) continue;
-    const double value = level.A.row(i).dot(x_);
-    const double row_norm = level.A.row(i).norm();
+    const double value = row_value_(g);
+    const double row_norm = row_norm_(g);
     bool fix = row_kind_[g] == RowKind::equality;
     if (!fix) {
       const double violation =
@@ -694,13 +765,14 @@ void CascadeHqpSolver::report_level(const HqpProblem& problem, int k,
                                     HqpSolution& solution) {
   const HqpLevel& level = problem.levels[k];
   HqpLevelSolution& out = solution.levels[k];
+  level_values(problem, k);
   for (int i = 0; i < level.num_rows(); ++i) {
     const int g = level_offset_[k] + i;
-    const double value = level.A.row(i).dot(x_);
+    const double value = row_value_(g);
     const double clamped = std::clamp(value, level.lower(i), level.upper(i));
     out.violation(i) = value - clamped;
     const double tolerance =
-        settings_.active_tolerance * std::max(1.0, level.A.row(i).norm());
+        settings_.active_tolerance * std::max(1.0, row_norm_(g));
     if (row_kind_[g] == RowKind::equality) {
       out.active_set[i] = RowStatus::equality;
     } else if (value <= level.lower(i) + tolerance) {

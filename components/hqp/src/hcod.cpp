@@ -25,6 +25,27 @@ std::string level_label(const HqpProblem& problem, int k) {
   return out.str();
 }
 
+// (x, y) <- (cs x + sn y, cs y - sn x) elementwise: a Givens rotation of
+// two distinct contiguous columns (vectorised).
+void rotate(double* __restrict x, double* __restrict y, int length,
+            double cs, double sn) {
+  for (int i = 0; i < length; ++i) {
+    const double left = x[i], right = y[i];
+    x[i] = cs * left + sn * right;
+    y[i] = cs * right - sn * left;
+  }
+}
+
+// Rows row+1 .. rows-1 of the first `cols` columns of M move up by one
+// (row `row` dropped), column by column (contiguous copies).
+template <typename Matrix>
+void drop_row(Matrix&& M, int row, int rows, int cols) {
+  for (int c = 0; c < cols; ++c) {
+    double* column = &M(0, c);
+    std::copy(column + row + 1, column + rows, column + row);
+  }
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------
@@ -96,8 +117,9 @@ bool HcodSolver::prepare(const HqpProblem& problem, HqpSolution& solution) {
     wy_t_.resize(std::max(max_m, 1), std::max(max_m, 1));
     wy_zv_.resize(std::max(n, max_m), std::max(max_m, 1));
     damp_f_.resize(max_m);
-    damp_r_.resize(max_m + 1, max_m);
-    rhs_.resize(2 * max_m + n + 1);
+    act_work_.resize(max_m);
+    damp_r_.resize(max_m + 1, max_m + 1);
+    rhs_.resize(4 * max_m + n + 1);
     strong_.assign(total, 0);
     locked_.assign(total, 0);
     removals_.assign(total, 0);
@@ -211,11 +233,7 @@ int HcodSolver::append_row(const HqpProblem& problem, int global) {
       T(j, col) = cs * top + sn * bottom;
       l(col) = cs * bottom - sn * top;
     }
-    for (int row = 0; row < m; ++row) {
-      const double left = W(row, j), right = W(row, m - 1);
-      W(row, j) = cs * left + sn * right;
-      W(row, m - 1) = cs * right - sn * left;
-    }
+    rotate(&W(0, j), &W(0, m - 1), m, cs, sn);
   }
   level.perm[m - 1] = m - 1;
   return p_;  // the lower levels' factors are unchanged
@@ -236,28 +254,24 @@ int HcodSolver::remove_row(int k, int position) {
     if (m - 1 < rank) return k;
     if (!level.w_explicit) form_w(level, m);
     auto W = level.W.topLeftCorner(m, m);
-    auto R = damp_r_.topLeftCorner(rank + 1, rank);
-    R.setZero();
-    R.topRows(rank).triangularView<Eigen::Upper>() =
-        level.L.topLeftCorner(rank, rank).triangularView<Eigen::Upper>();
+    // Rt = R^T ((rank) x (rank + 1)): R's rows are Rt's (contiguous)
+    // columns. Rows i-1 and i of R are zero left of column i-1 when they
+    // are rotated (upper Hessenberg), so only columns i-1.. are touched.
+    auto Rt = damp_r_.topLeftCorner(rank, rank + 1);
+    Rt.setZero();
+    Rt.leftCols(rank).triangularView<Eigen::Lower>() =
+        level.L.topLeftCorner(rank, rank).transpose();
     for (int i = m - 1; i >= 1; --i) {
       const double a = W(q, i - 1), b = W(q, i);
       if (b == 0.0) continue;
       const double h = std::hypot(a, b);
       const double cs = a / h, sn = b / h;
-      for (int row = 0; row < m; ++row) {
-        const double left = W(row, i - 1), right = W(row, i);
-        W(row, i - 1) = cs * left + sn * right;
-        W(row, i) = cs * right - sn * left;
-      }
+      rotate(&W(0, i - 1), &W(0, i), m, cs, sn);
       if (i <= rank) {
-        for (int col = 0; col < rank; ++col) {
-          const double top = R(i - 1, col), bottom = R(i, col);
-          R(i - 1, col) = cs * top + sn * bottom;
-          R(i, col) = cs * bottom - sn * top;
-        }
+        rotate(&Rt(i - 1, i - 1), &Rt(i - 1, i), rank - i + 1, cs, sn);
       }
     }
+    const auto R = Rt.transpose();
     // T' = rows 1..rank of R; a diagonal entry this small against the
     // rows' norms means the rank drops: rebuild instead.
     double scale = 0.0, smallest = kInfinity;
@@ -273,24 +287,18 @@ int HcodSolver::remove_row(int k, int position) {
       level.L.row(j).segment(j, rank - j) = R.row(j + 1).segment(j, rank - j);
     }
     for (int col = 0; col + 1 < m; ++col) W.col(col) = W.col(col + 1);
-    for (int row = q; row + 1 < m; ++row) {
-      W.row(row).head(m - 1) = W.row(row + 1).head(m - 1);
-    }
+    drop_row(W, q, m, m - 1);
   }
   // Drop row q of L / perm (pivoted order) and the row of A_act / b_act.
   if (!level.w_mode) {
-    for (int t = q; t + 1 < m; ++t) {
-      level.L.row(t).head(m) = level.L.row(t + 1).head(m);
-    }
+    drop_row(level.L, q, m, m);
   }
   for (int t = q; t + 1 < m; ++t) level.perm[t] = level.perm[t + 1];
   for (int t = 0; t + 1 < m; ++t) {
     if (level.perm[t] > position) --level.perm[t];
   }
-  for (int t = position; t + 1 < m; ++t) {
-    level.A_act.row(t) = level.A_act.row(t + 1);
-    level.b_act(t) = level.b_act(t + 1);
-  }
+  drop_row(level.A_act, position, m, n_);
+  for (int t = position; t + 1 < m; ++t) level.b_act(t) = level.b_act(t + 1);
   if (level.w_mode) return p_;  // U_k and Z_k unchanged
   // Rows q.. now have one entry above the diagonal: Givens rotations of
   // columns (t, t + 1), applied to U as well, restore the lower triangle;
@@ -302,19 +310,9 @@ int HcodSolver::remove_row(int k, int position) {
     if (b == 0.0) continue;
     const double h = std::hypot(a, b);
     const double cs = a / h, sn = b / h;
-    for (int row = t; row < m - 1; ++row) {
-      const double left = L(row, t), right = L(row, t + 1);
-      L(row, t) = cs * left + sn * right;
-      L(row, t + 1) = cs * right - sn * left;
-    }
+    rotate(&L(t, t), &L(t, t + 1), m - 1 - t, cs, sn);
     L(t, t + 1) = 0.0;
-    auto y0 = level.Y.col(t);
-    auto y1 = level.Y.col(t + 1);
-    for (int row = 0; row < n_; ++row) {
-      const double left = y0(row), right = y1(row);
-      y0(row) = cs * left + sn * right;
-      y1(row) = cs * right - sn * left;
-    }
+    rotate(level.Y.col(t).data(), level.Y.col(t + 1).data(), n_, cs, sn);
   }
   level.rank = m - 1;
   return k + 1;  // Z_k gained a column
@@ -378,12 +376,18 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
   level.rank = 0;
   auto Z = zsource->block(0, zcol, n, r);
   level.Y.leftCols(r) = Z;
+  bool contiguous = true;  // active rows = a range of A's rows, in order
   for (int t = 0; t < m; ++t) {
     const int i = level.active[t];
     const int global = level.offset + i;
-    level.A_act.row(t) = data.A.row(i);
+    contiguous = contiguous && i == level.active[0] + t;
     level.b_act(t) = status_[global] == kUpper ? up_(global) : lo_(global);
     level.perm[t] = t;
+  }
+  if (contiguous && m > 0) {
+    level.A_act.topRows(m) = data.A.middleRows(level.active[0], m);
+  } else {
+    for (int t = 0; t < m; ++t) level.A_act.row(t) = data.A.row(level.active[t]);
   }
   level.w_mode = false;
   if (m == 0 || r == 0) {
@@ -401,15 +405,26 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
   const double tol = settings_.rank_tolerance;
   int rank = 0;
   const int steps = std::min(r, m);
+  // Pivot = largest remaining norm relative to ||a_i||, compared squared;
+  // inverse_scale2 = ||a_i||^-2. The remaining squared norms are
+  // downdated after each step (LAPACK xLAQP2) and recomputed exactly when
+  // cancellation could make them inaccurate (below sqrt(eps) of the last
+  // exact value), so near-dependent rows are always judged exactly.
+  auto inverse_scale2 = rhs_.segment(n + 1, m);
+  auto partial2 = rhs_.segment(n + 1 + m, m);
+  auto exact2 = rhs_.segment(n + 1 + 2 * m, m);
+  for (int c = 0; c < m; ++c) {
+    const double scale =
+        std::max(row_norm_(level.offset + level.active[c]), 1e-150);
+    inverse_scale2(c) = 1.0 / (scale * scale);
+    partial2(c) = exact2(c) = B.col(c).squaredNorm();
+  }
+  const double recompute = std::sqrt(std::numeric_limits<double>::epsilon());
   for (int j = 0; j < steps; ++j) {
     int best = -1;
-    double best_value = tol;
+    double best_value = tol * tol;
     for (int c = j; c < m; ++c) {
-      const double norm = B.col(c).tail(r - j).norm();
-      const double scale =
-          std::max(row_norm_(level.offset + level.active[level.perm[c]]),
-                   std::numeric_limits<double>::min());
-      const double relative = norm / scale;
+      const double relative = partial2(c) * inverse_scale2(c);
       if (relative > best_value) {
         best_value = relative;
         best = c;
@@ -419,6 +434,9 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
     if (best != j) {
       B.col(j).swap(B.col(best));
       std::swap(level.perm[j], level.perm[best]);
+      std::swap(inverse_scale2(j), inverse_scale2(best));
+      std::swap(partial2(j), partial2(best));
+      std::swap(exact2(j), exact2(best));
     }
     double beta;
     B.col(j).tail(r - j).makeHouseholderInPlace(level.qr_tau(j), beta);
@@ -427,6 +445,14 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
       B.block(j, j + 1, r - j, m - j - 1)
           .applyHouseholderOnTheLeft(B.col(j).tail(r - j - 1),
                                      level.qr_tau(j), work_.data());
+      for (int c = j + 1; c < m; ++c) {
+        const double left = partial2(c) - B(j, c) * B(j, c);
+        if (left <= recompute * exact2(c)) {
+          partial2(c) = exact2(c) = B.col(c).tail(r - j - 1).squaredNorm();
+        } else {
+          partial2(c) = left;
+        }
+      }
     }
     ++rank;
   }
@@ -528,9 +554,11 @@ void HcodSolver::solve_levels() {
     }
     if (rank == 0) continue;
     auto e = rhs_.head(m);
+    auto values = act_work_.head(m);  // A_act x in active order
+    values.noalias() = level.A_act.topRows(m) * before;
     for (int i = 0; i < m; ++i) {
       const int t = level.perm[i];
-      e(i) = level.b_act(t) - level.A_act.row(t).dot(before);
+      e(i) = level.b_act(t) - values(t);
     }
     auto L = level.L.topLeftCorner(m, rank);
     auto y = work_.head(rank);
@@ -581,9 +609,11 @@ void HcodSolver::damped_step(int k) {
       level.Y.middleCols(rank, r - rank) * c.tail(r - rank);
   if (rank == 0) return;
   auto e = rhs_.head(m);
+  auto values = act_work_.head(m);  // A_act x in active order
+  values.noalias() = level.A_act.topRows(m) * before;
   for (int i = 0; i < m; ++i) {
     const int t = level.perm[i];
-    e(i) = level.b_act(t) - level.A_act.row(t).dot(before);
+    e(i) = level.b_act(t) - values(t);
   }
   auto L = level.L.topLeftCorner(m, rank);
   auto M = damp_m_.topLeftCorner(rank, rank);
@@ -620,13 +650,19 @@ int HcodSolver::gradient(int j,
   worst_value = 0.0;
   if (j < p) {
     const Level& level = levels_[j];
-    g_.setZero();
     double scale = 0.0;
-    for (int t = 0; t < level.num_active; ++t) {
+    const int m = level.num_active;
+    auto residuals = rhs_.head(m);
+    for (int t = 0; t < m; ++t) {
       const int global = level.offset + level.active[t];
       const double r = residual(global);
-      g_.noalias() += r * level.A_act.row(t).transpose();
+      residuals(t) = r;
       scale += std::abs(r) * row_norm_(global);
+    }
+    if (m > 0) {
+      g_.noalias() = level.A_act.topRows(m).transpose() * residuals;
+    } else {
+      g_.setZero();
     }
     if (j == damped_) g_.noalias() += damping_ * (x_ - ref_);
     // An own row's multiplier is -r_i: compared in gradient units with the
@@ -658,8 +694,24 @@ int HcodSolver::multipliers(int j) {
   double worst_value;
   int worst = gradient(j, worst_value);
   const double threshold =
-      settings_.multiplier_tolerance * std::max(1.0, g_.norm());
-  for (int k = std::min(j, p) - 1; k >= 0; --k) {
+      settings_.multiplier_tolerance * std::max(1.0, g_norm_);
+  // Only the multipliers of active inequality rows are read (sign checks,
+  // strong rows, report); the levels below the lowest one holding such a
+  // row need no back substitution.
+  int lowest = std::min(j, p);
+  for (int k = 0; k < std::min(j, p) && lowest == std::min(j, p); ++k) {
+    const Level& level = levels_[k];
+    for (int a = 0; a < level.num_active; ++a) {
+      if (kind_[level.offset + level.active[a]] == kInequality) {
+        lowest = k;
+        break;
+      }
+    }
+  }
+  for (int k = lowest - 1; k >= 0; --k) {
+    levels_[k].lambda.head(levels_[k].num_active).setZero();
+  }
+  for (int k = std::min(j, p) - 1; k >= lowest; --k) {
     Level& level = levels_[k];
     const int m = level.num_active;
     level.lambda.head(m).setZero();
@@ -865,7 +917,8 @@ void HcodSolver::mark_strong(int j,
 void HcodSolver::report(const HqpProblem& problem, HqpSolution& solution) {
   const int p = static_cast<int>(levels_.size());
   solution.x = x_;
-  products(problem, p, x_, ax_);
+  // A successful final search (over all levels) leaves ax_ = A x_.
+  if (solution.status != HqpStatus::optimal) products(problem, p, x_, ax_);
   for (int k = 0; k < p; ++k) {
     const HqpLevel& level = problem.levels[k];
     HqpLevelSolution& out = solution.levels[k];
@@ -934,13 +987,17 @@ void HcodSolver::solve(const HqpProblem& problem, HqpSolution& solution) {
   if (reject_invalid(problem, solution)) return;
   prepare(problem, solution);
   const int p = static_cast<int>(levels_.size());
-  const int total = static_cast<int>(kind_.size());
-  for (int g = 0; g < total; ++g) {
-    const HqpLevel& level = problem.levels[level_of_[g]];
-    const int i = local_of_[g];
-    row_norm_(g) = level.A.row(i).norm();
-    lo_(g) = level.lower(i);
-    up_(g) = level.upper(i);
+  for (int k = 0; k < p; ++k) {
+    // Row norms accumulated column by column (contiguous reads).
+    const HqpLevel& level = problem.levels[k];
+    auto norms = row_norm_.segment(levels_[k].offset, levels_[k].rows);
+    norms.setZero();
+    for (int c = 0; c < level.A.cols(); ++c) {
+      norms.array() += level.A.col(c).array().square();
+    }
+    norms = norms.cwiseSqrt();
+    lo_.segment(levels_[k].offset, levels_[k].rows) = level.lower;
+    up_.segment(levels_[k].offset, levels_[k].rows) = level.upper;
   }
   solution.status = HqpStatus::optimal;
   solution.message.clear();
@@ -1159,7 +1216,13 @@ bool HcodSolver::search(const HqpProblem& problem, int num_levels,
         }
         bool from_verify = false;
         // HCOD multipliers of dependent fixed rows are not unique: confirm.
-        if (remove >= 0) {
+        // Without dependent active rows above j (each level's rank equals
+        // its active rows) they are unique and the check would agree.
+        bool dependent = false;
+        for (int k = 0; k < std::min(j, p) && !dependent; ++k) {
+          dependent = levels_[k].rank != levels_[k].num_active;
+        }
+        if (remove >= 0 && dependent) {
           remove = verify_multipliers(j);
           from_verify = true;
         }

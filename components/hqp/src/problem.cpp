@@ -20,6 +20,13 @@ std::string level_label(const HqpProblem& problem, std::size_t k) {
   return out.str();
 }
 
+// All entries finite: a NaN or an infinity makes x * 0 a NaN, so the sum
+// of a * 0 over the matrix (one vectorised pass, no early exit branch per
+// entry) is finite exactly when every entry is.
+bool all_finite(const Eigen::MatrixXd& A) {
+  return A.size() == 0 || std::isfinite((A.array() * 0.0).sum());
+}
+
 }  // namespace
 
 std::string validate(const HqpProblem& problem) {
@@ -49,7 +56,7 @@ std::string validate(const HqpProblem& problem) {
       return fail(k, "damping ", level.damping, " is not finite and >= 0");
     }
     // The row-wise (strided) checks below only locate an error.
-    if (level.A.allFinite()) {
+    if (all_finite(level.A)) {
       bool ok = true;
       for (Eigen::Index i = 0; i < m && ok; ++i) {
         const double lo = level.lower(i), up = level.upper(i);

@@ -95,6 +95,8 @@ class CascadeHqpSolver final : public HqpSolver {
   void eliminate_columns(int rank);
   void fix_rows(const HqpProblem& problem, int k);
   void report_level(const HqpProblem& problem, int k, HqpSolution& solution);
+  /// row_value_ of level k's rows = A_k x (one matrix-vector product).
+  void level_values(const HqpProblem& problem, int k);
   // Bounds, global row and warm start of QP inequality `row`, for the global row `g` whose
   // value at the current x is `value`.
   void set_qp_row(int row, int g, double value, const std::vector<RowStatus>& warm);
@@ -111,6 +113,8 @@ class CascadeHqpSolver final : public HqpSolver {
   std::vector<RowKind> row_kind_;
   std::vector<char> row_fixed_;            // eliminated by the null space
   Eigen::VectorXd lower_eff_, upper_eff_;  // bounds widened to achievable
+  Eigen::VectorXd row_norm_;   // ||a_g|| per global row
+  Eigen::VectorXd row_value_;  // a_g x, filled by level_values()
   std::vector<int> global_of_qp_row_;      // QP inequality row -> global
 
   Eigen::VectorXd x_;
@@ -127,6 +131,7 @@ class CascadeHqpSolver final : public HqpSolver {
   Eigen::VectorXd row_work_, column_work_;
   // solve_feasible_level(): QR taus, right-hand sides, pivots, backup.
   Eigen::VectorXd eq_tau_, eq_rhs_, x_backup_;
+  Eigen::VectorXd qr_norm2_, qr_exact2_;  // pivoted_qr(): column norms^2
   std::vector<int> eq_perm_;
   Eigen::MatrixXd z_backup_;
   Eigen::MatrixXd gather_;                 // n x rows: a_i^T as columns

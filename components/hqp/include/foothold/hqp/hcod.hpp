@@ -152,6 +152,7 @@ class HcodSolver final : public HqpSolver {
   Eigen::VectorXd ax_, ad_;  // A x_ and A d_ per global row
   Eigen::VectorXd ref_;      // damping reference of the damped level
   Eigen::VectorXd damp_c_, damp_y_, damp_f_;
+  Eigen::VectorXd act_work_;  // per active row of one level
   Eigen::MatrixXd damp_m_, damp_r_;
   std::vector<char> multipliers_done_;  // per level, reported already
   Eigen::MatrixXd fixed_, bound_;  // n x total rows, verify_multipliers
