@@ -161,7 +161,7 @@ TEST(Walk, SolverSwappedFromHcodToCascadeMidWalk) {
 // Obstacles 4-40 mm high (below the 5 cm step height) in the walking corridor, seeds 1-10.
 // The issue asks for 9 of 10 walks without a fall; measured here: 9 (seed 5 falls in the final
 // turn, at 23.4 s). The deployment's swing apex and CoM gain were chosen on these seeds: on
-// seeds 11-30 only 7 of 20 complete (README, walking). Every completed walk must also have met both heuristics' cases (one- and
+// seeds 11-30 only 8 of 20 complete (README, walking). Every completed walk must also have met both heuristics' cases (one- and
 // two-point first contacts).
 TEST(Walk, ObstacleSeedsOneToTen) {
   int completed = 0;
