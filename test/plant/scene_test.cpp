@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 
 #include "foothold/sim/scene.hpp"
 #include "foothold/sim/terrain.hpp"
@@ -138,4 +139,48 @@ TEST(Scene, MissingFileIsNamed) {
   } catch (const SceneError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/scene.xml"), std::string::npos);
   }
+}
+
+// Terrain::query skips boxes whose bounding sphere is farther than the nearest primitive so
+// far; its answer must stay the nearest of all: 20 cluttered scenes (rotated, overlapping
+// boxes), 500 points each, against the ground and every box evaluated one by one.
+TEST(Scene, TerrainQueryIsTheNearestOfAllPrimitives) {
+  std::srand(11);
+  auto uniform = [](double lo, double hi) { return lo + (hi - lo) * std::rand() / RAND_MAX; };
+  int inside = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    foothold::sim::Scene scene;
+    scene.has_ground = true;
+    scene.ground_height = 0.01;
+    for (int b = 0; b < 15; ++b) {
+      foothold::sim::TerrainBox box;
+      box.size = Eigen::Vector3d(uniform(0.02, 0.3), uniform(0.02, 0.3), uniform(0.004, 0.06));
+      box.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(uniform(-3, 3), Eigen::Vector3d::UnitZ()) *
+                                           Eigen::AngleAxisd(uniform(-0.3, 0.3), Eigen::Vector3d::UnitY()));
+      box.position = Eigen::Vector3d(uniform(-0.4, 0.4), uniform(-0.4, 0.4), box.size.z() / 2);
+      box.friction = 0.5 + 0.01 * b;
+      scene.boxes.push_back(box);
+    }
+    const foothold::sim::Terrain terrain(scene);
+    for (int k = 0; k < 500; ++k) {
+      const Eigen::Vector3d p(uniform(-0.5, 0.5), uniform(-0.5, 0.5), uniform(-0.01, 0.1));
+      double distance = p.z() - scene.ground_height;
+      Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+      int primitive = 0;
+      for (std::size_t b = 0; b < scene.boxes.size(); ++b) {
+        const auto& box = scene.boxes[b];
+        const Eigen::Matrix3d R = box.orientation.normalized().toRotationMatrix();
+        Eigen::Vector3d n_box;
+        const double d = foothold::sim::box_signed_distance(R.transpose() * (p - box.position), box.size / 2,
+                                                            &n_box, R.transpose().col(2));
+        if (d < distance) distance = d, normal = R * n_box, primitive = static_cast<int>(b) + 1;
+      }
+      const foothold::sim::TerrainQuery q = terrain.query(p);
+      ASSERT_EQ(q.primitive, primitive) << "trial " << trial << " point " << k;
+      EXPECT_EQ(q.distance, distance);
+      EXPECT_EQ(q.normal, normal);
+      inside += distance < 0;
+    }
+  }
+  EXPECT_GT(inside, 500);
 }

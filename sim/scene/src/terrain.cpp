@@ -39,7 +39,8 @@ Terrain::Terrain(const Scene& scene)
       ground_friction_(scene.ground_friction) {
   boxes_.reserve(scene.boxes.size());
   for (const auto& b : scene.boxes)
-    boxes_.push_back({b.orientation.normalized().toRotationMatrix(), b.position, b.size / 2, b.friction});
+    boxes_.push_back({b.orientation.normalized().toRotationMatrix(), b.position, b.size / 2, b.friction,
+                      (b.size / 2).norm()});
 }
 
 TerrainQuery Terrain::query(const Eigen::Vector3d& point) const {
@@ -52,6 +53,10 @@ TerrainQuery Terrain::query(const Eigen::Vector3d& point) const {
   }
   for (std::size_t i = 0; i < boxes_.size(); ++i) {
     const Box& box = boxes_[i];
+    // Exact pruning: outside its bounding sphere a box is farther than the sphere, so a box
+    // that cannot beat the nearest primitive so far is not evaluated.
+    const double bound = (point - box.centre).norm() - box.radius;
+    if (bound > 0.0 && bound >= best.distance) continue;
     Eigen::Vector3d normal_box;
     const double d = box_signed_distance(box.rotation.transpose() * (point - box.centre), box.half,
                                          &normal_box, box.rotation.transpose().col(2));

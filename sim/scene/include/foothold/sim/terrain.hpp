@@ -31,6 +31,7 @@ class Terrain {
     Eigen::Vector3d centre;
     Eigen::Vector3d half;
     double friction;
+    double radius;                       // |half|: the box lies in this sphere about centre
   };
   bool has_ground_;
   double ground_height_;
