@@ -209,14 +209,10 @@ int CascadeHqpSolver::pivoted_qr(int m, double threshold) {
   const int r = rank_;
   auto W = fixed_columns_.topLeftCorner(r, m);
   int rank = 0;
-  // Remaining squared column norms, downdated after each step (LAPACK
-  // xLAQP2) and recomputed exactly when cancellation could make them
-  // inaccurate (below sqrt(eps) of the last exact value): columns near the
-  // rank threshold are always judged on exact norms.
+  // Remaining squared column norms (detail::downdate_column_norms).
   auto partial2 = qr_norm2_.head(m);
   auto exact2 = qr_exact2_.head(m);
   for (int c = 0; c < m; ++c) partial2(c) = exact2(c) = W.col(c).squaredNorm();
-  const double recompute = std::sqrt(std::numeric_limits<double>::epsilon());
   for (; rank < std::min(r, m); ++rank) {
     // Largest remaining column, compared squared (no root per column).
     int pivot = rank;
@@ -236,14 +232,7 @@ int CascadeHqpSolver::pivoted_qr(int m, double threshold) {
       std::swap(exact2(rank), exact2(pivot));
     }
     detail::householder_step(W, rank, eq_tau_, column_work_.data());
-    for (int c = rank + 1; c < m; ++c) {
-      const double left = partial2(c) - W(rank, c) * W(rank, c);
-      if (left <= recompute * exact2(c)) {
-        partial2(c) = exact2(c) = W.col(c).tail(r - rank - 1).squaredNorm();
-      } else {
-        partial2(c) = left;
-      }
-    }
+    detail::downdate_column_norms(W, rank, r, m, partial2, exact2);
   }
   return rank;
 }

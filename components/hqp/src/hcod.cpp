@@ -406,10 +406,8 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
   int rank = 0;
   const int steps = std::min(r, m);
   // Pivot = largest remaining norm relative to ||a_i||, compared squared;
-  // inverse_scale2 = ||a_i||^-2. The remaining squared norms are
-  // downdated after each step (LAPACK xLAQP2) and recomputed exactly when
-  // cancellation could make them inaccurate (below sqrt(eps) of the last
-  // exact value), so near-dependent rows are always judged exactly.
+  // inverse_scale2 = ||a_i||^-2; the remaining squared norms are kept by
+  // detail::downdate_column_norms.
   auto inverse_scale2 = rhs_.segment(n + 1, m);
   auto partial2 = rhs_.segment(n + 1 + m, m);
   auto exact2 = rhs_.segment(n + 1 + 2 * m, m);
@@ -419,7 +417,6 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
     inverse_scale2(c) = 1.0 / (scale * scale);
     partial2(c) = exact2(c) = B.col(c).squaredNorm();
   }
-  const double recompute = std::sqrt(std::numeric_limits<double>::epsilon());
   for (int j = 0; j < steps; ++j) {
     int best = -1;
     double best_value = tol * tol;
@@ -445,14 +442,7 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
       B.block(j, j + 1, r - j, m - j - 1)
           .applyHouseholderOnTheLeft(B.col(j).tail(r - j - 1),
                                      level.qr_tau(j), work_.data());
-      for (int c = j + 1; c < m; ++c) {
-        const double left = partial2(c) - B(j, c) * B(j, c);
-        if (left <= recompute * exact2(c)) {
-          partial2(c) = exact2(c) = B.col(c).tail(r - j - 1).squaredNorm();
-        } else {
-          partial2(c) = left;
-        }
-      }
+      detail::downdate_column_norms(B, j, r, m, partial2, exact2);
     }
     ++rank;
   }
@@ -553,13 +543,7 @@ void HcodSolver::solve_levels() {
       continue;
     }
     if (rank == 0) continue;
-    auto e = rhs_.head(m);
-    auto values = act_work_.head(m);  // A_act x in active order
-    values.noalias() = level.A_act.topRows(m) * before;
-    for (int i = 0; i < m; ++i) {
-      const int t = level.perm[i];
-      e(i) = level.b_act(t) - values(t);
-    }
+    auto e = active_residual(level, before);
     auto L = level.L.topLeftCorner(m, rank);
     auto y = work_.head(rank);
     if (!level.w_mode) {  // A_p U = L lower triangular
@@ -591,6 +575,19 @@ void HcodSolver::solve_levels() {
   }
 }
 
+Eigen::VectorBlock<Eigen::VectorXd> HcodSolver::active_residual(const Level& level,
+                                                               const Eigen::VectorXd& x) {
+  const int m = level.num_active;
+  auto e = rhs_.head(m);
+  auto values = act_work_.head(m);  // A_act x in active order
+  values.noalias() = level.A_act.topRows(m) * x;
+  for (int i = 0; i < m; ++i) {
+    const int t = level.perm[i];
+    e(i) = level.b_act(t) - values(t);
+  }
+  return e;
+}
+
 // Damped last level k: min 1/2 ||A_act x - b||^2 + damping/2 ||x - ref||^2
 // over x = before + Y z, Y = [U | Z_k]: the Z_k part is Z_k^T (ref - before),
 // the U part solves (T^T T + damping I) y = T^T f + damping U^T (ref - before)
@@ -608,13 +605,7 @@ void HcodSolver::damped_step(int k) {
   level.x_star.noalias() +=
       level.Y.middleCols(rank, r - rank) * c.tail(r - rank);
   if (rank == 0) return;
-  auto e = rhs_.head(m);
-  auto values = act_work_.head(m);  // A_act x in active order
-  values.noalias() = level.A_act.topRows(m) * before;
-  for (int i = 0; i < m; ++i) {
-    const int t = level.perm[i];
-    e(i) = level.b_act(t) - values(t);
-  }
+  auto e = active_residual(level, before);
   auto L = level.L.topLeftCorner(m, rank);
   auto M = damp_m_.topLeftCorner(rank, rank);
   auto y = damp_y_.head(rank);

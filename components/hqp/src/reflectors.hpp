@@ -1,6 +1,9 @@
 #pragma once
 // Blocked application of Householder reflectors (internal to foothold_hqp).
 
+#include <cmath>
+#include <limits>
+
 #include <Eigen/Core>
 
 namespace foothold::hqp::detail {
@@ -71,6 +74,25 @@ void apply_reflectors_on_the_right(ZBlock&& Z, const RBlock& reflectors,
   }
   Z.rightCols(r - skip_columns).noalias() -=
       ZV * V.bottomRows(r - skip_columns).transpose();
+}
+
+/// After Householder step k of a column-pivoted QR of the first `rows` rows of M, the
+/// squared norms of the remaining columns k+1 .. cols-1 below row k: downdated by M(k, c)^2
+/// (LAPACK xLAQP2), and recomputed exactly once cancellation could make the downdate lose
+/// half the digits (below sqrt(eps) of the last exact value), so rank decisions near the
+/// tolerance always see exact norms.
+template <typename MBlock, typename NormVector>
+void downdate_column_norms(const MBlock& M, Eigen::Index k, Eigen::Index rows, Eigen::Index cols,
+                           NormVector& partial2, NormVector& exact2) {
+  const double recompute = std::sqrt(std::numeric_limits<double>::epsilon());
+  for (Eigen::Index c = k + 1; c < cols; ++c) {
+    const double left = partial2(c) - M(k, c) * M(k, c);
+    if (left <= recompute * exact2(c)) {
+      partial2(c) = exact2(c) = M.col(c).tail(rows - k - 1).squaredNorm();
+    } else {
+      partial2(c) = left;
+    }
+  }
 }
 
 }  // namespace foothold::hqp::detail

@@ -87,6 +87,8 @@ class HcodSolver final : public HqpSolver {
   /// achieved values for the lower levels (effective bounds lo_, up_).
   void keep_achieved(const HqpProblem& problem, int k);
   void damped_step(int k);
+  /// e = b_act - A_act x over level k's active rows, in pivoted order; rhs_.head(m).
+  Eigen::VectorBlock<Eigen::VectorXd> active_residual(const Level& level, const Eigen::VectorXd& x);
   /// solution.levels[j].multipliers from levels_[*].lambda (computed first
   /// unless `compute` is false).
   void report_multipliers(const HqpProblem& problem, int j,
