@@ -108,6 +108,16 @@ std::function<void(Deployment&)> use_scene(const std::string& scene) {
   };
 }
 
+
+// During a run: waits for `tick`, then swaps the solver to hqp_cascade; the reply lands in
+// `reply`.
+std::function<void(Executor&)> swap_solver_to_cascade_at(std::uint64_t tick, msg::ExecutorReply& reply) {
+  return [tick, &reply](Executor& executor) {
+    while (executor.current_tick() < tick) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    reply = executor.swap("solver", "hqp_cascade");
+  };
+}
+
 }  // namespace
 
 TEST(Walk, FlatGroundTwentySecondsWithCentimetreCoMTracking) {
@@ -146,10 +156,7 @@ TEST(Walk, WithoutAPatternGeneratorTheRobotStandsTenSeconds) {
 
 TEST(Walk, SolverSwappedFromHcodToCascadeMidWalk) {
   msg::ExecutorReply reply;
-  const WalkRun run = run_walk("walk_flat.xml", 10000, {}, [&reply](Executor& executor) {
-    while (executor.current_tick() < 5000) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    reply = executor.swap("solver", "hqp_cascade");
-  });
+  const WalkRun run = run_walk("walk_flat.xml", 10000, {}, swap_solver_to_cascade_at(5000, reply));
   ASSERT_FALSE(run.result.failed) << run.result.failure;
   ASSERT_TRUE(reply.accepted()) << reply.message();
   EXPECT_EQ(run.solver_plugin, "hqp_cascade");
@@ -185,10 +192,8 @@ TEST(Walk, ObstacleSeedsOneToTen) {
 
 TEST(Walk, ObstacleWalkWithTheSolverSwappedFromHcodToCascadeMidWalk) {
   msg::ExecutorReply reply;
-  const WalkRun run = run_walk("walk_obstacles.xml", 26000, use_scene(scene_with_seed(1)), [&reply](Executor& executor) {
-    while (executor.current_tick() < 13000) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    reply = executor.swap("solver", "hqp_cascade");
-  });
+  const WalkRun run = run_walk("walk_obstacles.xml", 26000, use_scene(scene_with_seed(1)),
+                               swap_solver_to_cascade_at(13000, reply));
   ASSERT_FALSE(run.result.failed) << run.result.failure;
   ASSERT_TRUE(reply.accepted()) << reply.message();
   EXPECT_EQ(run.solver_plugin, "hqp_cascade");
