@@ -3,7 +3,7 @@
 # makes every struct's default constructor call register<idl>Types(), which looks up and
 # re-adds every TypeObject of the file in Fast DDS's global TypeObjectFactory (string-keyed
 # maps, memcmp of identifiers). Messages are built each tick (sequence resizes construct
-# elements), so in a 1 kHz walk this cost a quarter of the whole process's time. The
+# elements), so in a 1 kHz walk this cost about a quarter of the process's time. The
 # TypeObjects are needed only by the dynamic-type printer (`foothold echo`), which registers
 # them once (foothold::runtime::register_type_objects), so the calls are removed here.
 foreach(file IN LISTS GENERATED)
