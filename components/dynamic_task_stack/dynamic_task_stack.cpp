@@ -109,6 +109,8 @@ class DynamicTaskStack final : public Component {
                 "the foot lifted next is unloaded over this last part of the double support, s", {1e-4, 1.0});
     d.parameter("sole_tolerance", p_.sole_tolerance, p.sole_tolerance,
                 "detected points farther than this from the sole are rejected, m", {1e-5, 0.1});
+    d.parameter("min_support_area", p_.min_support_area, p.min_support_area,
+                "contact points spanning less than this area are a line, not a support, m^2", {1e-6, 0.1});
     d.parameter("rotor_inertia", rotor_inertia_, {0.0},
                 "reflected rotor inertia per joint, kg m^2 (one value: all joints), as in the plant", {0.0, 100.0});
     d.parameter("joint_damping", p_.joint_damping, {0.0},

@@ -30,6 +30,8 @@ class FclContactDetector final : public Component {
                 {2.0, 5.0}, 2);
     d.parameter("touch_distance", settings_.touch_distance, 0.002, "a point touches at or below, m",
                 {0.0, 0.1});
+    d.parameter("edge_contacts", settings_.edge_contacts, false,
+                "also report the edges of the obstacles' top faces under the soles (for a plant with edge_contacts)");
     d.parameter("release_distance", settings_.release_distance, 0.005,
                 "a touching point is released above, m", {0.0, 0.1});
   }
@@ -72,7 +74,7 @@ class FclContactDetector final : public Component {
   }
 
   void activate() override {
-    contacts_out_.preallocate([](msg::ContactSet& c) { c.points().reserve(32); });
+    contacts_out_.preallocate([](msg::ContactSet& c) { c.points().reserve(msg::CONTACT_SET_CAPACITY); });
   }
 
   UpdateStatus update(const Tick&) noexcept override {
@@ -102,7 +104,7 @@ class FclContactDetector final : public Component {
     msg::ContactSet& out = contacts_out_.sample();
     out.points().clear();
     for (const auto& c : detector_->contacts()) {
-      if (out.points().size() >= 32) break;
+      if (out.points().size() >= msg::CONTACT_SET_CAPACITY) break;
       out.points().emplace_back();
       msg::ContactPoint& point = out.points().back();
       point.body(detector_->feet()[static_cast<std::size_t>(c.foot)].body);

@@ -56,6 +56,8 @@ class SimbodyPlant final : public Component {
                 "stick spring per contact point, N/m", {1.0, 1e8});
     d.parameter("tangential_damping", options_.tangential_damping, 150.0,
                 "tangential damping per contact point, N s/m", {0.0, 1e6});
+    d.parameter("edge_contacts", options_.edge_contacts, false,
+                "the edges of the obstacles' top faces push on the soles too (off: sole points only)");
     d.parameter("friction_scale", options_.friction_scale, 1.0, "multiplies the scene's friction coefficients", {0.0, 10.0});
     d.parameter("fall_height", options_.fall_height, 0.4, "base height below which the robot fell, m", {-1e3, 1e3});
     d.parameter("integrator", integrator_, "semi_explicit_euler",
@@ -108,7 +110,7 @@ class SimbodyPlant final : public Component {
       s.contact_wrenches().reserve(8);
       s.contact_wrenches().resize(feet);   // the generated default constructor allocates
     });
-    contacts_.preallocate([](msg::ContactSet& c) { c.points().reserve(32); });
+    contacts_.preallocate([](msg::ContactSet& c) { c.points().reserve(msg::CONTACT_SET_CAPACITY); });
   }
 
   UpdateStatus update(const Tick& tick) noexcept override {
@@ -200,7 +202,7 @@ class SimbodyPlant final : public Component {
     out.points().clear();
     const auto& points = core_->contact_points();
     const auto& samples = core_->contact_samples();
-    for (std::size_t i = 0; i < points.size() && out.points().size() < 32; ++i) {
+    for (std::size_t i = 0; i < points.size() && out.points().size() < msg::CONTACT_SET_CAPACITY; ++i) {
       if (samples[i].distance >= report_margin_) continue;
       // Copy a blank: the generated default constructor registers the type (allocates), the
       // copy constructor does not.
@@ -211,6 +213,17 @@ class SimbodyPlant final : public Component {
       c.position_world() = {samples[i].position.x(), samples[i].position.y(), samples[i].position.z()};
       c.normal_world() = {samples[i].normal.x(), samples[i].normal.y(), samples[i].normal.z()};
       c.distance(samples[i].distance);
+    }
+    // Terrain edges under the soles, where they are (their depth as a negative distance).
+    for (const auto& edge : core_->edge_contacts()) {
+      if (!edge.active || out.points().size() >= msg::CONTACT_SET_CAPACITY) continue;
+      out.points().push_back(blank_point_);
+      msg::ContactPoint& c = out.points().back();
+      c.body() = core_->feet()[static_cast<std::size_t>(edge.foot)].c_str();
+      c.position_local() = {edge.local.x(), edge.local.y(), edge.local.z()};
+      c.position_world() = {edge.position.x(), edge.position.y(), edge.position.z()};
+      c.normal_world() = {edge.normal.x(), edge.normal.y(), edge.normal.z()};
+      c.distance(-edge.depth);
     }
     contacts_.publish();
   }

@@ -1,8 +1,10 @@
 // Plant physics without the framework (PlantCore): energy, tipping over an edge, allocation.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <new>
@@ -136,6 +138,58 @@ TEST(PlantPhysics, FootDroppedOnALowObstacleRestsOnItsTop) {
   }
   EXPECT_EQ(heel_points, 2);
   EXPECT_GT(tilt(core), 0.02);   // resting toe-down on the ground, heel up on the obstacle
+}
+
+TEST(PlantPhysics, WithEdgeContactsAnObstacleEdgeHoldsTheSoleInsteadOfCuttingIntoIt) {
+  // The same 1 cm obstacle under the heel, its front edge at x = 0 under the sole (which spans
+  // x from -0.08 to 0.11); the foot's mass centre (x = 0.015) is in front of the edge. A rigid
+  // sole cannot have its heel on the top and its toe on the ground: the edge would be 4 mm
+  // inside it. Sole points alone let that happen (the default model); with edge contacts the
+  // foot rests on the edge and the toe, heel up.
+  sim::Scene scene = test::flat_scene();
+  sim::TerrainBox obstacle;
+  obstacle.position = {-0.05, 0.0, 0.005};
+  obstacle.size = {0.1, 0.3, 0.01};
+  scene.boxes.push_back(obstacle);
+  // How far the obstacle's front edge (x = 0, z = 0.01) is inside the sole, at y = 0.
+  auto edge_depth_in_sole = [](const plant::PlantCore& core) {
+    const Eigen::Vector4d q = core.base_quaternion_wxyz();
+    const Eigen::Matrix3d R = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).toRotationMatrix();
+    return (R.transpose() * (Eigen::Vector3d(0, 0, 0.01) - core.base_position())).z() + 0.105;
+  };
+  for (const bool edges : {false, true}) {
+    plant::PlantOptions options;
+    options.feet = {"FOOT"};
+    options.drop_height = 0.03;
+    options.fall_height = -10;
+    options.edge_contacts = edges;
+    plant::PlantCore core(foot_urdf(), scene, options);
+    for (int k = 1; k <= 1000; ++k) core.step_to(k * 1e-3);
+    const double depth = edge_depth_in_sole(core);
+    double edge_force = 0.0, deepest = 0.0;
+    for (const auto& e : core.edge_contacts()) {
+      if (!e.active) continue;
+      edge_force += e.force.z();
+      deepest = std::max(deepest, e.depth);
+    }
+    std::printf("edge_contacts %d: edge %.2f mm inside the sole, it carries %.1f N\n", edges, 1e3 * depth,
+                edge_force);
+    if (!edges) {
+      EXPECT_GT(depth, 0.003);                // the artefact the option removes
+      EXPECT_TRUE(core.edge_contacts().empty());
+      continue;
+    }
+    const double weight = 1.25 * 9.81;
+    EXPECT_NEAR(depth, deepest, 1e-4);        // the samples are the edge where it is
+    EXPECT_LT(depth, 0.001);                  // held at the penalty depth of its share
+    EXPECT_GT(edge_force, 0.3 * weight);      // the edge carries its share of the weight
+    EXPECT_NEAR(core.foot_wrenches()[0].force.z(), weight, 0.02 * weight);
+    for (std::size_t i = 0; i < core.contact_points().size(); ++i) {
+      if (core.contact_points()[i].local.x() >= -0.07) continue;
+      EXPECT_GT(core.contact_samples()[i].distance, 0.002) << "heel point " << i << " still on the top";
+    }
+    EXPECT_GT(tilt(core), 0.02);              // toe down on the ground, over the edge
+  }
 }
 
 TEST(PlantPhysics, FootOnARampSticksBelowTheFrictionAngleAndSlidesAbove) {

@@ -95,6 +95,57 @@ TEST(Scene, PointAgainstABox) {
   EXPECT_NEAR(q.normal.z(), 0.8, 1e-12);
 }
 
+TEST(Scene, TopEdgesAreTheTopFaceOfEveryBoxThatLooksUp) {
+  foothold::sim::Scene scene;
+  foothold::sim::TerrainBox flat, on_its_side, steep;
+  flat.position = {1, 0, 0.02};
+  flat.size = {0.2, 0.1, 0.04};
+  flat.orientation = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ());
+  on_its_side.position = {2, 0, 0.05};                // rolled a quarter turn: y is up
+  on_its_side.size = {0.2, 0.1, 0.3};
+  on_its_side.orientation = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX());
+  steep.position = {3, 0, 0.2};                       // on a corner: every face 55 degrees off
+  steep.size = {0.2, 0.2, 0.2};
+  steep.orientation = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(1, 1, 1), Eigen::Vector3d::UnitZ());
+  scene.boxes = {flat, on_its_side, steep};
+  const foothold::sim::Terrain terrain(scene);
+  const auto& edges = terrain.top_edges();
+  ASSERT_EQ(edges.size(), 8u);
+  double length[2] = {0, 0};
+  for (const auto& e : edges) {
+    ASSERT_TRUE(e.primitive == 1 || e.primitive == 2);
+    const auto& box = scene.boxes[static_cast<std::size_t>(e.primitive - 1)];
+    const double top = e.primitive == 1 ? 0.04 : 0.05 + 0.05;
+    EXPECT_NEAR(e.a.z(), top, 1e-12);
+    EXPECT_NEAR(e.b.z(), top, 1e-12);
+    // Both ends are corners of the box: |coordinates in box axes| = half sizes.
+    for (const Eigen::Vector3d& end : {e.a, e.b})
+      EXPECT_NEAR(((box.orientation.inverse() * (end - box.position)).cwiseAbs() - box.size / 2).norm(), 0.0, 1e-12);
+    length[e.primitive - 1] += (e.b - e.a).norm();
+  }
+  EXPECT_NEAR(length[0], 2 * (0.2 + 0.1), 1e-12);   // the perimeter of each top face
+  EXPECT_NEAR(length[1], 2 * (0.2 + 0.3), 1e-12);
+}
+
+TEST(Scene, ASegmentIsClippedToWhereItIsOverAFaceBetweenTwoHeights) {
+  using foothold::sim::clip_segment_over_face;
+  double t0 = 0, t1 = 1;
+  // Across the face (|x| <= 0.1, |y| <= 0.05) along x, 2 mm above it: the part over the face.
+  ASSERT_TRUE(clip_segment_over_face({-0.2, 0.01, 0.002}, {0.4, 0, 0}, 0.1, 0.05, 0.0, 0.02, &t0, &t1));
+  EXPECT_NEAR(t0, 0.25, 1e-12);
+  EXPECT_NEAR(t1, 0.75, 1e-12);
+  // Rising from 1 cm below to 1 cm above: only the part above z = 0.
+  t0 = 0, t1 = 1;
+  ASSERT_TRUE(clip_segment_over_face({-0.05, 0, -0.01}, {0.1, 0, 0.02}, 0.1, 0.05, 0.0, 0.02, &t0, &t1));
+  EXPECT_NEAR(t0, 0.5, 1e-12);
+  EXPECT_NEAR(t1, 1.0, 1e-12);
+  // Beside the face, or entirely below it: nothing.
+  t0 = 0, t1 = 1;
+  EXPECT_FALSE(clip_segment_over_face({-0.2, 0.06, 0.002}, {0.4, 0, 0}, 0.1, 0.05, 0.0, 0.02, &t0, &t1));
+  t0 = 0, t1 = 1;
+  EXPECT_FALSE(clip_segment_over_face({-0.2, 0, -0.001}, {0.4, 0, 0}, 0.1, 0.05, 0.0, 0.02, &t0, &t1));
+}
+
 TEST(Scene, MalformedScenesNameFileAndLine) {
   struct Case { const char* xml; const char* expected; };
   const Case cases[] = {

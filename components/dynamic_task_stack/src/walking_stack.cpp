@@ -58,6 +58,7 @@ void WalkingStackParameters::validate() const {
   positive(force_ramp_time, "force_ramp_time");
   positive(unload_time, "unload_time");
   positive(sole_tolerance, "sole_tolerance");
+  positive(min_support_area, "min_support_area");
   positive(rank_threshold, "rank_threshold");
   require(std::isfinite(sole_height), "parameter 'sole_height' must be finite");
   for (const auto& c : sole_corners)
@@ -217,7 +218,7 @@ void WalkingStack::release_points(double time, const std::array<std::vector<Eige
     if (foot.mode == FootMode::support && !foot.points.empty()) {
       std::vector<Eigen::Vector2d> plane;
       for (const auto& p : foot.points) plane.push_back(p.head<2>());
-      const ExtremeSelection now = select_extremes(soles_[static_cast<std::size_t>(f)], plane);
+      const ExtremeSelection now = select_extremes(soles_[static_cast<std::size_t>(f)], plane, 1e-3, p_.min_support_area);
       if (now.contact_case != ContactCase::support) {
         foot.mode = FootMode::landing;
         foot.selection = now;
@@ -275,13 +276,13 @@ void WalkingStack::accept_contacts(double time, const std::vector<ObservedContac
     std::vector<Eigen::Vector2d> plane;
     for (const auto& p : foot.points) plane.push_back(p.head<2>());
     if (foot.first_case == ContactCase::none) {
-      foot.selection = select_extremes(soles_[static_cast<std::size_t>(f)], plane);
+      foot.selection = select_extremes(soles_[static_cast<std::size_t>(f)], plane, 1e-3, p_.min_support_area);
       foot.first_case = foot.selection.contact_case;
       if (foot.first_case == ContactCase::one_point) ++counters_.one_point_landings;
       if (foot.first_case == ContactCase::two_points_1_3 || foot.first_case == ContactCase::two_points_2_2)
         ++counters_.two_point_landings;
     }
-    const ExtremeSelection now = select_extremes(soles_[static_cast<std::size_t>(f)], plane);
+    const ExtremeSelection now = select_extremes(soles_[static_cast<std::size_t>(f)], plane, 1e-3, p_.min_support_area);
     if (now.contact_case == ContactCase::support) {
       foot.mode = FootMode::support;
       foot.selection = ExtremeSelection{};

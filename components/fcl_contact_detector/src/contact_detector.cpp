@@ -69,9 +69,18 @@ ContactDetector::ContactDetector(const sim::Scene& scene, std::vector<Foot> feet
   }
   fcl_->probe = std::make_unique<fcl::CollisionObjectd>(
       std::make_shared<fcl::Sphered>(settings_.point_radius), fcl::Transform3d::Identity());
+  if (!(settings_.edge_depth >= 0.0 && settings_.edge_depth < 0.1))
+    throw std::invalid_argument("contact detector: edge_depth must be in [0, 0.1) m");
+  for (const auto& foot : feet_) {
+    Eigen::Vector3d low = foot.sole_points[0], high = foot.sole_points[0];
+    for (const auto& p : foot.sole_points) low = low.cwiseMin(p), high = high.cwiseMax(p);
+    soles_.push_back({0.5 * (low + high), 0.5 * (high.x() - low.x()), 0.5 * (high.y() - low.y())});
+  }
+  if (settings_.edge_contacts) edges_ = sim::Terrain(scene).top_edges();
+  touching_edges_.assign(feet_.size() * edges_.size() * 2, 0);
   touching_.assign(points, 0);
   distances_.assign(points, 1e9);
-  contacts_.reserve(points);
+  contacts_.reserve(points + touching_edges_.size());
 }
 
 ContactDetector::~ContactDetector() = default;
@@ -142,6 +151,41 @@ void ContactDetector::update(const std::vector<Eigen::Isometry3d>& foot_poses) {
         contact.distance = distance;
         contacts_.push_back(contact);
       }
+    }
+    add_edge_contacts(static_cast<int>(f), foot_poses[f]);
+  }
+}
+
+void ContactDetector::add_edge_contacts(int f, const Eigen::Isometry3d& foot_pose) {
+  const SoleFace& sole = soles_[static_cast<std::size_t>(f)];
+  const Eigen::Matrix3d& R = foot_pose.linear();
+  const Eigen::Vector3d origin = foot_pose * sole.centre;
+  const double reach = std::hypot(sole.half_x, sole.half_y) + settings_.release_distance + settings_.edge_depth;
+  for (std::size_t e = 0; e < edges_.size(); ++e) {
+    const sim::TerrainEdge& edge = edges_[e];
+    char* touching = &touching_edges_[(static_cast<std::size_t>(f) * edges_.size() + e) * 2];
+    double t0 = 0.0, t1 = 1.0;
+    const Eigen::Vector3d a = R.transpose() * (edge.a - origin), d = R.transpose() * (edge.b - edge.a);
+    const bool near = (0.5 * (edge.a + edge.b) - origin).norm() <= reach + 0.5 * (edge.b - edge.a).norm() &&
+                      sim::clip_segment_over_face(a, d, sole.half_x, sole.half_y, -settings_.release_distance,
+                                                  settings_.edge_depth, &t0, &t1);
+    for (int k = 0; k < 2; ++k) {
+      if (!near) {
+        touching[k] = 0;
+        continue;
+      }
+      const Eigen::Vector3d q = a + (k == 0 ? t0 : t1) * d;
+      const double distance = -q.z();   // the edge's height below the sole
+      touching[k] = touching[k] ? distance <= settings_.release_distance : distance <= settings_.touch_distance;
+      if (!touching[k]) continue;
+      DetectedContact contact;
+      contact.foot = f;
+      contact.point = -1;
+      contact.position_local = sole.centre + Eigen::Vector3d(q.x(), q.y(), 0.0);
+      contact.position_world = foot_pose * contact.position_local;
+      contact.normal_world = R.col(2);
+      contact.distance = distance;
+      contacts_.push_back(contact);
     }
   }
 }

@@ -92,6 +92,48 @@ TEST(ContactDetector, HalfOverABoxEdgeOnlyThePointsAboveTheBoxTouch) {
   EXPECT_NEAR(d[0], 0.031, 1e-6);   // the toes: above the ground, not the box
 }
 
+TEST(ContactDetector, WithEdgeContactsAnEdgeUnderATiltedSoleIsReportedWhereItCrossesIt) {
+  // A 3 cm box whose front edge runs along y at x = 0; the sole (x in [-0.08, 0.11]) pitched
+  // toes down so that the edge is 1 mm under it while every sole corner is more than 5 mm from
+  // the terrain: only the edge touches, at the two sides of the sole.
+  sim::Scene scene = flat_ground();
+  sim::TerrainBox box;
+  box.size = Eigen::Vector3d(0.2, 0.4, 0.03);
+  box.position = Eigen::Vector3d(-0.1, 0.0, 0.015);
+  scene.boxes.push_back(box);
+  const double pitch = 0.15;                   // toes down: toe 15 mm, heel 13 mm clear
+  Eigen::Isometry3d pose = ankle_at(0, 0, 0, pitch);
+  // The sole's point x = 0 placed 1 mm above the edge (0, y, 0.03).
+  const Eigen::Vector3d on_sole(0.0, 0.0, -0.105);
+  pose.translation() = Eigen::Vector3d(0, 0, 0.031) - pose.linear() * on_sole;
+  DetectorSettings settings;
+  ContactDetector points_only(scene, {right_foot()}, settings);
+  points_only.update({pose});
+  for (double d : points_only.distances()) EXPECT_GT(d, 0.005);
+  EXPECT_TRUE(points_only.contacts().empty());
+
+  settings.edge_contacts = true;
+  ContactDetector detector(scene, {right_foot()}, settings);
+  detector.update({pose});
+  ASSERT_EQ(detector.contacts().size(), 2u);
+  for (const auto& c : detector.contacts()) {
+    EXPECT_EQ(c.point, -1);
+    EXPECT_NEAR(c.distance, 0.001 * std::cos(pitch), 1e-9);     // normal to the sole
+    EXPECT_NEAR(c.position_local.z(), -0.105, 1e-12);           // on the sole face
+    EXPECT_NEAR(std::abs(c.position_local.y() - 0.0125), 0.0575, 1e-9);   // at its two sides
+    EXPECT_NEAR((pose * c.position_local).x(), c.position_world.x(), 1e-12);
+    EXPECT_NEAR(c.position_world.z(), 0.031, 1e-3);
+    EXPECT_NEAR(c.normal_world.dot(pose.linear().col(2)), 1.0, 1e-12);
+  }
+  // Lifted 4 mm more it stays (release at 5 mm); 3 mm beyond that it is gone.
+  pose.translation().z() += 0.004 / std::cos(pitch);
+  detector.update({pose});
+  EXPECT_EQ(detector.contacts().size(), 2u);
+  pose.translation().z() += 0.003 / std::cos(pitch);
+  detector.update({pose});
+  EXPECT_TRUE(detector.contacts().empty());
+}
+
 TEST(ContactDetector, HysteresisKeepsAContactUntilTheReleaseDistance) {
   DetectorSettings settings;
   settings.touch_distance = 0.002;

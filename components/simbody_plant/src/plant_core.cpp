@@ -94,42 +94,118 @@ class PlantCore::ContactForce final : public SimTK::Force::Custom::Implementatio
         continue;
       }
 
-      const Eigen::Vector3d& n = terrain.normal;
-      const Eigen::Vector3d velocity = to_eigen(body.findStationVelocityInGround(state, station));
-      const double normal_speed = velocity.dot(n);
-      const double fn =
-          std::max(0.0, -o.contact_stiffness * sample.distance - o.contact_damping * normal_speed);
       // A new contact (or one that moved to another primitive) anchors where it touches.
-      const bool anchored = p.anchor_primitive_[i] == terrain.primitive;
-      const Eigen::Vector3d anchor = anchored ? p.anchors_[i] : sample.position;
-      Eigen::Vector3d stretch = sample.position - anchor;
-      stretch -= n * stretch.dot(n);
-      const Eigen::Vector3d tangential_velocity = velocity - n * normal_speed;
-      Eigen::Vector3d ft = -o.tangential_stiffness * stretch - o.tangential_damping * tangential_velocity;
-      const double limit = o.friction_scale * terrain.friction * fn;
-      const double magnitude = ft.norm();
-      Eigen::Vector3d next_anchor = anchor;
-      if (magnitude > limit) {
-        // Slip: Coulomb force along the trial force; drag the anchor so that the spring alone
-        // would give it (the next stick starts from there, without a jump).
-        ft *= magnitude > 0 ? limit / magnitude : 0.0;
-        next_anchor = sample.position + ft / o.tangential_stiffness;
-        sample.sliding = true;
-      }
-      // The anchor advances with the force evaluations. Semi-explicit Euler evaluates once per
-      // step, at the state it steps from, so this is the stick-slip state update; a repeated
-      // evaluation at the same state is harmless (an anchor that slipped is left at the
-      // Coulomb limit, and stays there).
-      p.anchors_[i] = next_anchor;
+      if (p.anchor_primitive_[i] != terrain.primitive) p.anchors_[i] = sample.position;
       p.anchor_primitive_[i] = terrain.primitive;
-      sample.force = fn * n + ft;
+      const Eigen::Vector3d velocity = to_eigen(body.findStationVelocityInGround(state, station));
+      sample.force = penalty_force(-sample.distance, terrain.normal, sample.position, velocity,
+                                   terrain.friction, &p.anchors_[i], &sample.sliding);
       body.applyForceToBodyPoint(state, station, to_simbody(sample.force), body_forces);
     }
+    if (o.edge_contacts)
+      for (std::size_t f = 0; f < p.soles_.size(); ++f) add_edge_contacts(state, f, body_forces);
   }
 
   SimTK::Real calcPotentialEnergy(const SimTK::State&) const override { return 0; }
 
  private:
+  // The contact law at one touching point: `depth` > 0 into the terrain along the unit normal
+  // `n` (out of the terrain), at `position` moving at `velocity` (world). Normal: spring-damper,
+  // never pulling. Tangential: a stick spring to `*anchor`, saturated at mu fn; on slip the
+  // anchor is dragged so that the spring alone would give the Coulomb force (the next stick
+  // starts from there, without a jump). The anchor advances with the force evaluations:
+  // semi-explicit Euler evaluates once per step, at the state it steps from, so this is the
+  // stick-slip state update; a repeated evaluation at the same state is harmless (an anchor
+  // that slipped is left at the Coulomb limit, and stays there).
+  Eigen::Vector3d penalty_force(double depth, const Eigen::Vector3d& n, const Eigen::Vector3d& position,
+                                const Eigen::Vector3d& velocity, double friction, Eigen::Vector3d* anchor,
+                                bool* sliding) const {
+    const PlantOptions& o = plant_.options_;
+    const double normal_speed = velocity.dot(n);
+    const double fn = std::max(0.0, o.contact_stiffness * depth - o.contact_damping * normal_speed);
+    Eigen::Vector3d stretch = position - *anchor;
+    stretch -= n * stretch.dot(n);
+    const Eigen::Vector3d tangential_velocity = velocity - n * normal_speed;
+    Eigen::Vector3d ft = -o.tangential_stiffness * stretch - o.tangential_damping * tangential_velocity;
+    const double limit = o.friction_scale * friction * fn;
+    const double magnitude = ft.norm();
+    *sliding = magnitude > limit;
+    if (*sliding) {
+      ft *= magnitude > 0 ? limit / magnitude : 0.0;
+      *anchor = position + ft / o.tangential_stiffness;
+    }
+    return fn * n + ft;
+  }
+
+  // Terrain edges against the bottom face of sole `f`. Points on the sole see an obstacle only
+  // where they are: a sole tilted over an obstacle's edge rests on that edge between its
+  // points, and with points alone the edge would cut into the sole until a point came in
+  // through the box's side and was pushed out sideways (the foot slides off). Each edge is
+  // clipped to the face's rectangle and to the depths (0, thickness] into the foot; the two
+  // ends of what remains push along the face's normal with the point law (depth varies
+  // linearly along the edge, so two ends carry the line's force and moment). The friction
+  // anchor of an end is tied to the face point it was made at; when the end moves along the
+  // face (the foot rolls over the edge), it moves with it and keeps its stretch.
+  void add_edge_contacts(const SimTK::State& state, std::size_t f,
+                         SimTK::Vector_<SimTK::SpatialVec>& body_forces) const {
+    PlantCore& p = plant_;
+    const SoleFace& sole = p.soles_[f];
+    const auto& edges = p.terrain_.top_edges();
+    const SimTK::MobilizedBody& body = p.robot_->mobilizedBodies()[static_cast<std::size_t>(sole.body)];
+    const SimTK::Transform& X_GB = body.getBodyTransform(state);
+    Eigen::Matrix3d R_GB;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) R_GB(r, c) = X_GB.R()[r][c];
+    const Eigen::Matrix3d R_GS = R_GB * sole.rotation;
+    const Eigen::Vector3d origin = to_eigen(X_GB.p()) + R_GB * sole.centre;
+    const Eigen::Vector3d n = R_GS.col(2);
+    const double reach = Eigen::Vector3d(sole.half_x, sole.half_y, sole.thickness).norm();
+    for (std::size_t e = 0; e < edges.size(); ++e) {
+      const std::size_t slot = (f * edges.size() + e) * 2;
+      const sim::TerrainEdge& edge = edges[e];
+      double t0 = 0.0, t1 = 1.0;
+      bool touching = p.options_.contact &&
+                      (0.5 * (edge.a + edge.b) - origin).norm() <= reach + 0.5 * (edge.b - edge.a).norm();
+      Eigen::Vector3d a, d;
+      if (touching) {
+        a = R_GS.transpose() * (edge.a - origin);
+        d = R_GS.transpose() * (edge.b - edge.a);
+        touching = sim::clip_segment_over_face(a, d, sole.half_x, sole.half_y, 0.0, sole.thickness, &t0, &t1);
+      }
+      for (std::size_t k = 0; k < 2; ++k) {
+        EdgeContactSample& sample = p.edge_samples_[slot + k];
+        const Eigen::Vector3d q = touching ? Eigen::Vector3d(a + (k == 0 ? t0 : t1) * d) : Eigen::Vector3d::Zero();
+        // An end starts only where the edge comes in through the face (shallow): an edge
+        // met with the side of the foot (a toe kicking an obstacle) is not under the sole.
+        if (!touching || q.z() <= 0.0 || (!sample.active && q.z() > kEdgeEntryDepth)) {
+          sample = EdgeContactSample{};
+          continue;
+        }
+        const Eigen::Vector3d on_face(q.x(), q.y(), 0.0);
+        const Eigen::Vector3d position = origin + R_GS * on_face;
+        Eigen::Vector3d& anchor = p.edge_anchors_[slot + k];
+        Eigen::Vector3d& material = p.edge_material_[slot + k];
+        if (!sample.active) anchor = position;
+        else anchor = position - (origin + R_GS * material - anchor);   // keep the stretch
+        material = on_face;
+        const SimTK::Vec3 station = to_simbody(sole.centre + sole.rotation * on_face);
+        const Eigen::Vector3d velocity = to_eigen(body.findStationVelocityInGround(state, station));
+        sample.active = true;
+        sample.foot = static_cast<int>(f);
+        sample.local = sole.centre_in_link + sole.rotation_in_link * on_face;
+        sample.normal = n;
+        sample.position = position;
+        sample.depth = q.z();
+        sample.force = penalty_force(q.z(), n, position, velocity, edge.friction, &anchor, &sample.sliding);
+        body.applyForceToBodyPoint(state, station, to_simbody(sample.force), body_forces);
+      }
+    }
+  }
+
+  // Deepest first touch of an edge end, m: 6 times what a foot landing at 1 m/s sinks per
+  // 0.5 ms step, and below the sole's thickness.
+  static constexpr double kEdgeEntryDepth = 3e-3;
+
   PlantCore& plant_;
 };
 
@@ -245,6 +321,9 @@ void PlantCore::build_contact_points(const std::string& urdf_path) {
     const model::Frame& frame = model_->frames()[static_cast<std::size_t>(model_->frameIndex(name))];
     foot_frames_.emplace_back(frame.body, frame.placement.translation);
     const double hx = size.x() / 2, hy = size.y() / 2, hz = size.z() / 2;
+    const Eigen::Vector3d face_centre = c + R * Eigen::Vector3d(0, 0, -hz);
+    soles_.push_back({frame.body, frame.placement.rotation * R, frame.placement.act(face_centre), R, face_centre,
+                      hx, hy, 2 * hz});
     // Bottom face: a grid of sole_grid_x by sole_grid_y points, corners included.
     for (int i = 0; i < options_.sole_grid_x; ++i) {
       const double x = hx - 2 * hx * i / (options_.sole_grid_x - 1);
@@ -282,6 +361,10 @@ void PlantCore::build_contact_points(const std::string& urdf_path) {
   samples_.assign(points_.size(), ContactSample{});
   anchors_.assign(points_.size(), Eigen::Vector3d::Zero());
   anchor_primitive_.assign(points_.size(), -1);
+  const std::size_t edge_ends = options_.edge_contacts ? soles_.size() * terrain_.top_edges().size() * 2 : 0;
+  edge_samples_.assign(edge_ends, EdgeContactSample{});
+  edge_material_.assign(edge_ends, Eigen::Vector3d::Zero());
+  edge_anchors_.assign(edge_ends, Eigen::Vector3d::Zero());
   wrenches_.assign(options_.feet.size(), FootWrench{});
 }
 
@@ -413,6 +496,14 @@ void PlantCore::evaluate_contacts_for_output() {
       wrenches_[f].force += s.force;
       wrenches_[f].moment += (s.position - origin).cross(s.force);
       wrenches_[f].in_contact = wrenches_[f].in_contact || s.distance < 0.0;
+    }
+    const std::size_t edges = options_.edge_contacts ? terrain_.top_edges().size() : 0;
+    for (std::size_t k = f * edges * 2; k < (f + 1) * edges * 2; ++k) {
+      const EdgeContactSample& s = edge_samples_[k];
+      if (!s.active) continue;
+      wrenches_[f].force += s.force;
+      wrenches_[f].moment += (s.position - origin).cross(s.force);
+      wrenches_[f].in_contact = true;
     }
   }
 }

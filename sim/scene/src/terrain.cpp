@@ -1,6 +1,8 @@
 #include "foothold/sim/terrain.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 #include <limits>
 
 namespace foothold::sim {
@@ -33,6 +35,24 @@ double box_signed_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& half
   return distance;
 }
 
+namespace {
+// Liang-Barsky: narrows [t0, t1] to where lo <= a + t d <= hi.
+bool clip_to_slab(double a, double d, double lo, double hi, double* t0, double* t1) {
+  if (std::abs(d) < 1e-15) return a >= lo && a <= hi;
+  double enter = (lo - a) / d, leave = (hi - a) / d;
+  if (enter > leave) std::swap(enter, leave);
+  *t0 = std::max(*t0, enter);
+  *t1 = std::min(*t1, leave);
+  return *t0 <= *t1;
+}
+}  // namespace
+
+bool clip_segment_over_face(const Eigen::Vector3d& a, const Eigen::Vector3d& d, double half_x, double half_y,
+                            double z_min, double z_max, double* t0, double* t1) {
+  return clip_to_slab(a.x(), d.x(), -half_x, half_x, t0, t1) && clip_to_slab(a.y(), d.y(), -half_y, half_y, t0, t1) &&
+         clip_to_slab(a.z(), d.z(), z_min, z_max, t0, t1);
+}
+
 Terrain::Terrain(const Scene& scene)
     : has_ground_(scene.has_ground),
       ground_height_(scene.ground_height),
@@ -41,6 +61,25 @@ Terrain::Terrain(const Scene& scene)
   for (const auto& b : scene.boxes)
     boxes_.push_back({b.orientation.normalized().toRotationMatrix(), b.position, b.size / 2, b.friction,
                       (b.size / 2).norm()});
+  for (std::size_t i = 0; i < boxes_.size(); ++i) {
+    const Box& box = boxes_[i];
+    // The top face: the face whose outward normal has the largest world z.
+    int axis = 0;
+    double sign = 1.0;
+    for (int k = 0; k < 3; ++k)
+      for (const double s : {1.0, -1.0})
+        if (s * box.rotation(2, k) > sign * box.rotation(2, axis)) {
+          axis = k;
+          sign = s;
+        }
+    if (sign * box.rotation(2, axis) < std::sqrt(0.5)) continue;
+    const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+    const Eigen::Vector3d centre = box.centre + sign * box.half[axis] * box.rotation.col(axis);
+    const Eigen::Vector3d eu = box.half[u] * box.rotation.col(u), ev = box.half[v] * box.rotation.col(v);
+    const Eigen::Vector3d corners[4] = {centre + eu + ev, centre - eu + ev, centre - eu - ev, centre + eu - ev};
+    for (int k = 0; k < 4; ++k)
+      top_edges_.push_back({corners[k], corners[(k + 1) % 4], box.friction, static_cast<int>(i) + 1});
+  }
 }
 
 TerrainQuery Terrain::query(const Eigen::Vector3d& point) const {

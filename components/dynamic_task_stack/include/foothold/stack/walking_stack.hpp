@@ -65,6 +65,9 @@ struct WalkingStackParameters {
   double force_ramp_time = 0.03;    ///< s
   double unload_time = 0.08;        ///< s
   double sole_tolerance = 0.01;     ///< m: a detected point farther from the sole is rejected
+  /// m^2: contact points spanning less than this (a sliver along an obstacle's edge) are a
+  /// line, not a support: the foot keeps rotating down (select_extremes).
+  double min_support_area = 1e-3;
   /// s: a point the detector has not reported for this long leaves the solver; 0 (default):
   /// never, contacts leave only when the generator lifts the foot, as in the paper (measured
   /// on the obstacle seeds 1-10: 0.02 s completes 1 of 10 walks, never 7 of 10).

@@ -6,7 +6,15 @@
 // fcl::distance with signed distances and nearest points on. A point TOUCHES when its distance
 // drops to `touch_distance` or below, and stays touching until the distance exceeds
 // `release_distance` (hysteresis: a foot resting on the ground with a little compliance does
-// not chatter). Units: m; frames: world (z up) and each foot's frame.
+// not chatter).
+//
+// Terrain edges (settings.edge_contacts, for a plant that has them too). A sole tilted over an obstacle rests on the obstacle's edge, between the
+// points; the points alone would see it only once the edge had cut into the sole. So each edge
+// of a box's top face (sim::Terrain::top_edges, which the plant pushes on too) is clipped to the
+// rectangle spanned by the sole points and to the heights from `release_distance` below the
+// sole to `edge_depth` into it; each end of what is left is a contact point on the sole at the
+// edge, its distance the edge's height below the sole, with the same touch/release hysteresis.
+// Units: m; frames: world (z up) and each foot's frame.
 #pragma once
 
 #include <memory>
@@ -17,6 +25,7 @@
 #include <Eigen/Geometry>
 
 #include "foothold/sim/scene.hpp"
+#include "foothold/sim/terrain.hpp"
 
 namespace foothold::contacts {
 
@@ -30,11 +39,13 @@ struct DetectorSettings {
   double touch_distance = 0.002;    ///< m: at or below, a point touches
   double release_distance = 0.005;  ///< m: above, a touching point is released (>= touch)
   double point_radius = 1e-4;       ///< m: radius of the FCL sphere of a point (subtracted)
+  bool edge_contacts = false;       ///< also report terrain edges under the soles
+  double edge_depth = 0.01;         ///< m: a terrain edge counts up to this far into the sole
 };
 
 struct DetectedContact {
   int foot = 0;                     ///< index in the feet given to the detector
-  int point = 0;                    ///< index in that foot's sole_points
+  int point = 0;                    ///< index in that foot's sole_points; -1: on a terrain edge
   Eigen::Vector3d position_local = Eigen::Vector3d::Zero();   ///< foot frame
   Eigen::Vector3d position_world = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal_world = Eigen::Vector3d::UnitZ();    ///< terrain normal, unit
@@ -63,10 +74,19 @@ class ContactDetector {
   int touching(int foot) const;
 
  private:
+  void add_edge_contacts(int foot, const Eigen::Isometry3d& foot_pose);
   struct Fcl;
   std::unique_ptr<Fcl> fcl_;
   std::vector<Foot> feet_;
   DetectorSettings settings_;
+  // The sole face of each foot: the rectangle of its points, in the foot frame.
+  struct SoleFace {
+    Eigen::Vector3d centre;
+    double half_x, half_y;
+  };
+  std::vector<SoleFace> soles_;
+  std::vector<sim::TerrainEdge> edges_;
+  std::vector<char> touching_edges_;   // per foot, edge, end
   std::vector<char> touching_;      // per point (foot-major)
   std::vector<double> distances_;
   std::vector<DetectedContact> contacts_;

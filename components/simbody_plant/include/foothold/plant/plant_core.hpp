@@ -89,6 +89,11 @@ struct PlantOptions {
   double accuracy = 1e-9;            ///< runge_kutta_merson relative accuracy
   bool gravity = true;
   bool contact = true;               ///< false: no terrain forces at all (free-floating tests)
+  /// Also push on the soles with the edges of the boxes' top faces (EdgeContactSample): a sole
+  /// tilted over an obstacle then rests on its edge. Off: sole points only, and an edge under a
+  /// tilted sole cuts into it until a point enters the box (and is pushed out of its nearest
+  /// face, often a side).
+  bool edge_contacts = false;
 };
 
 /// One robot point that can touch the terrain.
@@ -107,6 +112,20 @@ struct ContactSample {
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();    ///< terrain normal, world
   Eigen::Vector3d force = Eigen::Vector3d::Zero();      ///< on the robot, world, N
   double distance = 1e9;             ///< signed, m (< 0: penetration)
+  bool sliding = false;
+};
+
+/// A terrain edge (sim::TerrainEdge) cutting into a sole's bottom face: one end of the part of
+/// the edge that is in the sole, with the same penalty and stick-slip laws as a point, along
+/// the sole's normal.
+struct EdgeContactSample {
+  bool active = false;
+  int foot = -1;                     ///< index in PlantOptions::feet
+  Eigen::Vector3d local = Eigen::Vector3d::Zero();      ///< on the sole face, foot link frame, m
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();   ///< on the sole face, world, m
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();    ///< the sole's normal (into the foot), world
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();      ///< on the robot, world, N
+  double depth = 0.0;                ///< how far the edge is inside the sole, m
   bool sliding = false;
 };
 
@@ -157,6 +176,8 @@ class PlantCore {
   // ---- contact at time() (refreshed by step_to) ------------------------------------------
   const std::vector<ContactPoint>& contact_points() const { return points_; }
   const std::vector<ContactSample>& contact_samples() const { return samples_; }
+  /// Edge contacts: foot f, terrain edge e, end k at [(f * edge count + e) * 2 + k].
+  const std::vector<EdgeContactSample>& edge_contacts() const { return edge_samples_; }
   const std::vector<FootWrench>& foot_wrenches() const { return wrenches_; }
   const std::vector<std::string>& feet() const { return options_.feet; }
   /// World origin of foot link `foot` (the wrench reference point).
@@ -187,6 +208,20 @@ class PlantCore {
   std::vector<ContactSample> samples_;
   std::vector<Eigen::Vector3d> anchors_;      // per point, world
   std::vector<int> anchor_primitive_;         // terrain primitive of the anchor, -1: none
+  // The bottom face of each sole box in its body's frame: x y in the face, z out of the
+  // foot's sole into the foot; edges count as touching up to `thickness` into it.
+  struct SoleFace {
+    int body = 0;
+    Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();   // face -> body
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();         // in the body frame
+    Eigen::Matrix3d rotation_in_link = Eigen::Matrix3d::Identity();   // face -> foot link
+    Eigen::Vector3d centre_in_link = Eigen::Vector3d::Zero();
+    double half_x = 0, half_y = 0, thickness = 0;
+  };
+  std::vector<SoleFace> soles_;               // per foot
+  std::vector<EdgeContactSample> edge_samples_;
+  std::vector<Eigen::Vector3d> edge_material_;   // per edge end: where on the face (face frame) its anchor holds
+  std::vector<Eigen::Vector3d> edge_anchors_;    // per edge end, world
   std::vector<FootWrench> wrenches_;
   std::vector<std::pair<int, Eigen::Vector3d>> foot_frames_;   // body, link origin in the body
   std::vector<int> joint_u_, joint_q_;        // Simbody indices of the joints

@@ -16,6 +16,14 @@ struct TerrainQuery {
   int primitive = -1;                    ///< -1: none, 0: ground plane, 1 + i: box i
 };
 
+/// An edge of a box's top face: where a sole tilted over an obstacle rests (a sole face
+/// against an edge, which contact points on the sole alone cannot see).
+struct TerrainEdge {
+  Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();   ///< ends, world, m
+  double friction = 0.8;
+  int primitive = -1;                    ///< 1 + box index, as TerrainQuery::primitive
+};
+
 class Terrain {
  public:
   explicit Terrain(const Scene& scene);
@@ -24,6 +32,9 @@ class Terrain {
   /// Height of the highest terrain surface below (x, y), for placing things (m); the ground
   /// height, or -inf when there is nothing under the point.
   double height_below(double x, double y, double from_z) const;
+  /// The four edges of the top face of every box whose top looks up (its normal within 45
+  /// degrees of world z); boxes tipped further have none.
+  const std::vector<TerrainEdge>& top_edges() const { return top_edges_; }
 
  private:
   struct Box {
@@ -37,6 +48,7 @@ class Terrain {
   double ground_height_;
   double ground_friction_;
   std::vector<Box> boxes_;
+  std::vector<TerrainEdge> top_edges_;
 };
 
 /// Signed distance of a point to a box given in box coordinates (half extents `half`), with
@@ -47,5 +59,12 @@ class Terrain {
 double box_signed_distance(const Eigen::Vector3d& point_in_box, const Eigen::Vector3d& half,
                            Eigen::Vector3d* normal_in_box,
                            const Eigen::Vector3d& up = Eigen::Vector3d::UnitZ());
+
+/// The part of the segment a + t d, t in [0, 1], that lies over a face and between two
+/// heights, in the face's frame (the face: |x| <= half_x, |y| <= half_y at z = 0): narrows
+/// [*t0, *t1] to where also z_min <= z <= z_max; false when nothing is left. It is how a
+/// terrain edge is found under a sole (plant forces, contact detection).
+bool clip_segment_over_face(const Eigen::Vector3d& a, const Eigen::Vector3d& d, double half_x, double half_y,
+                            double z_min, double z_max, double* t0, double* t1);
 
 }  // namespace foothold::sim
