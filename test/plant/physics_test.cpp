@@ -117,7 +117,9 @@ TEST(PlantPhysics, FootHalfOverABoxEdgeTipsOver) {
 
 TEST(PlantPhysics, FootDroppedOnALowObstacleRestsOnItsTop) {
   // A 1 cm obstacle under the heel (the shipped random obstacles are 4-40 mm high): dropped
-  // from 3 cm, the heel must end on the top face, not pushed through the thin box.
+  // from 3 cm, the heel must end on the top face, not pushed through the thin box. (Sole
+  // points only, the default: the box's front edge then cuts 4 mm into the sole; the next
+  // test shows it, and what edge_contacts changes.)
   sim::Scene scene = test::flat_scene();
   sim::TerrainBox obstacle;
   obstacle.position = {-0.05, 0.0, 0.005};
