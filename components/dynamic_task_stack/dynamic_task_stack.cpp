@@ -237,6 +237,7 @@ class DynamicTaskStack final : public Component {
   // False when no detector sample arrived this tick (then the assumed contacts stay).
   bool read_contacts() {
     contacts_.clear();
+    contacts_.reserve(msg::CONTACT_SET_CAPACITY);   // once: no allocation when a big set comes
     const msg::ContactSet* set = contacts_in_.get();
     if (!set || !contacts_in_.fresh()) return false;
     for (const auto& point : set->points()) {

@@ -183,8 +183,8 @@ TEST(PlantPhysics, WithEdgeContactsAnObstacleEdgeHoldsTheSoleInsteadOfCuttingInt
     }
     const double weight = 1.25 * 9.81;
     EXPECT_NEAR(depth, deepest, 1e-4);        // the samples are the edge where it is
-    EXPECT_LT(depth, 0.001);                  // held at the penalty depth of its share
-    EXPECT_GT(edge_force, 0.3 * weight);      // the edge carries its share of the weight
+    EXPECT_LT(depth, 2e-4);                   // held at the penalty depth of its share
+    EXPECT_GT(edge_force, 0.6 * weight);      // the edge carries most of the weight (the toe the rest)
     EXPECT_NEAR(core.foot_wrenches()[0].force.z(), weight, 0.02 * weight);
     for (std::size_t i = 0; i < core.contact_points().size(); ++i) {
       if (core.contact_points()[i].local.x() >= -0.07) continue;
@@ -192,6 +192,21 @@ TEST(PlantPhysics, WithEdgeContactsAnObstacleEdgeHoldsTheSoleInsteadOfCuttingInt
     }
     EXPECT_GT(tilt(core), 0.02);              // toe down on the ground, over the edge
   }
+}
+
+TEST(PlantPhysics, EdgeContactsNeedASoleThickerThanTheirEntryDepth) {
+  plant::PlantOptions options;
+  options.feet = {"FOOT"};
+  options.edge_contacts = true;
+  options.sole_box = {0.015, 0.0, -0.104, 0.19, 0.115, 0.002};   // 2 mm thick
+  try {
+    plant::PlantCore core(foot_urdf(), test::flat_scene(), options);
+    FAIL() << "accepted a 2 mm sole with edge contacts";
+  } catch (const plant::PlantError& e) {
+    EXPECT_NE(std::string(e.what()).find("too thin for edge_contacts"), std::string::npos) << e.what();
+  }
+  options.edge_contacts = false;   // points only: fine
+  EXPECT_NO_THROW(plant::PlantCore(foot_urdf(), test::flat_scene(), options));
 }
 
 TEST(PlantPhysics, FootOnARampSticksBelowTheFrictionAngleAndSlidesAbove) {

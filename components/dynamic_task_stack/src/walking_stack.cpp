@@ -59,6 +59,13 @@ void WalkingStackParameters::validate() const {
   positive(unload_time, "unload_time");
   positive(sole_tolerance, "sole_tolerance");
   positive(min_support_area, "min_support_area");
+  {
+    std::vector<Eigen::Vector2d> corners(sole_corners.begin(), sole_corners.end());
+    const double sole_area = convex_area(corners);
+    require(min_support_area < sole_area, "parameter 'min_support_area' " + std::to_string(min_support_area) +
+                                              " m^2 is not below the sole's area " + std::to_string(sole_area) +
+                                              " m^2: no foot could ever stand");
+  }
   positive(rank_threshold, "rank_threshold");
   require(std::isfinite(sole_height), "parameter 'sole_height' must be finite");
   for (const auto& c : sole_corners)

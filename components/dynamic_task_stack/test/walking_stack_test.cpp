@@ -230,6 +230,16 @@ TEST(WalkingStack, BadParametersNameTheField) {
   p = WalkingStackParameters{};
   p.joint_damping = {1.0, 2.0};
   EXPECT_THROW(WalkingStack(s.model, p), std::invalid_argument);
+  p = WalkingStackParameters{};
+  p.min_support_area = 0.03;   // more than HRP-2's sole (0.19 x 0.115 m = 0.022 m^2)
+  try {
+    WalkingStack stack(s.model, p);
+    FAIL() << "accepted a support area no foot can reach";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("min_support_area"), std::string::npos) << e.what();
+  }
+  p.min_support_area = 0.02;   // below it: accepted
+  EXPECT_NO_THROW(WalkingStack(s.model, p));
 }
 
 TEST(WalkingStack, PointsTheDetectorNoLongerReportsLeaveTheSolver) {

@@ -176,7 +176,12 @@ void ContactDetector::add_edge_contacts(int f, const Eigen::Isometry3d& foot_pos
       }
       const Eigen::Vector3d q = a + (k == 0 ? t0 : t1) * d;
       const double distance = -q.z();   // the edge's height below the sole
-      touching[k] = touching[k] ? distance <= settings_.release_distance : distance <= settings_.touch_distance;
+      // As in the plant: a new end only near the face (not an edge met with the foot's side),
+      // and a top-face corner once (by the edge it ends).
+      const bool corner_of_previous_edge = k == 0 && t0 == 0.0;
+      touching[k] = !corner_of_previous_edge &&
+                    (touching[k] ? distance <= settings_.release_distance
+                                 : distance <= settings_.touch_distance && distance >= -sim::kEdgeEntryDepth);
       if (!touching[k]) continue;
       DetectedContact contact;
       contact.foot = f;

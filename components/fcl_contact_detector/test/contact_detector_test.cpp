@@ -125,12 +125,44 @@ TEST(ContactDetector, WithEdgeContactsAnEdgeUnderATiltedSoleIsReportedWhereItCro
     EXPECT_NEAR(c.position_world.z(), 0.031, 1e-3);
     EXPECT_NEAR(c.normal_world.dot(pose.linear().col(2)), 1.0, 1e-12);
   }
-  // Lifted 4 mm more it stays (release at 5 mm); 3 mm beyond that it is gone.
-  pose.translation().z() += 0.004 / std::cos(pitch);
+  // Lifted 3 mm more it stays (release at 5 mm); 3 mm beyond that it is gone.
+  pose.translation().z() += 0.003 / std::cos(pitch);
   detector.update({pose});
   EXPECT_EQ(detector.contacts().size(), 2u);
   pose.translation().z() += 0.003 / std::cos(pitch);
   detector.update({pose});
+  EXPECT_TRUE(detector.contacts().empty());
+}
+
+TEST(ContactDetector, WithEdgeContactsABoxUnderTheSoleIsSeenAtItsCornersOnceAndOnlyFromBelow) {
+  // A 6 x 5 cm box, 4 cm high, entirely under the middle of the level sole: its top face's
+  // four edges are inside the sole's rectangle, and no sole corner is over it.
+  sim::Scene scene = flat_ground();
+  sim::TerrainBox box;
+  box.size = Eigen::Vector3d(0.06, 0.05, 0.04);
+  box.position = Eigen::Vector3d(-0.02, -0.005, 0.02);
+  scene.boxes.push_back(box);
+  DetectorSettings settings;
+  settings.edge_contacts = true;
+  {
+    // 1 mm above the box: each corner once (not as the end of both its edges).
+    ContactDetector detector(scene, {right_foot()}, settings);
+    detector.update({ankle_at(0, 0, 0.105 + 0.041)});
+    ASSERT_EQ(detector.contacts().size(), 4u);
+    for (const auto& c : detector.contacts()) {
+      EXPECT_EQ(c.point, -1);
+      EXPECT_NEAR(c.distance, 0.001, 1e-12);
+      EXPECT_NEAR(std::abs(c.position_world.x() - box.position.x()), 0.03, 1e-12);
+      EXPECT_NEAR(std::abs(c.position_world.y() - box.position.y()), 0.025, 1e-12);
+    }
+    // Pressed 5 mm into it, a touching edge stays touching.
+    detector.update({ankle_at(0, 0, 0.105 + 0.035)});
+    EXPECT_EQ(detector.contacts().size(), 4u);
+  }
+  // Met 5 mm inside the sole at once (deeper than sim::kEdgeEntryDepth): the edge came in
+  // through the side of the foot, not under its sole, and is not a contact.
+  ContactDetector detector(scene, {right_foot()}, settings);
+  detector.update({ankle_at(0, 0, 0.105 + 0.035)});
   EXPECT_TRUE(detector.contacts().empty());
 }
 

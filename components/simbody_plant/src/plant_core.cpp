@@ -142,8 +142,10 @@ class PlantCore::ContactForce final : public SimTK::Force::Custom::Implementatio
   // points, and with points alone the edge would cut into the sole until a point came in
   // through the box's side and was pushed out sideways (the foot slides off). Each edge is
   // clipped to the face's rectangle and to the depths (0, thickness] into the foot; the two
-  // ends of what remains push along the face's normal with the point law (depth varies
-  // linearly along the edge, so two ends carry the line's force and moment). The friction
+  // ends of what remains push along the face's normal with the point law, each with its own
+  // depth (a coarse stand-in for the load spread along the line: its resultant sits nearer
+  // the deeper end than a uniform line spring's would, and does not grow with the length,
+  // as the sole points' do not grow with the area they stand for). The friction
   // anchor of an end is tied to the face point it was made at; when the end moves along the
   // face (the foot rolls over the edge), it moves with it and keeps its stretch.
   void add_edge_contacts(const SimTK::State& state, std::size_t f,
@@ -175,9 +177,11 @@ class PlantCore::ContactForce final : public SimTK::Force::Custom::Implementatio
       for (std::size_t k = 0; k < 2; ++k) {
         EdgeContactSample& sample = p.edge_samples_[slot + k];
         const Eigen::Vector3d q = touching ? Eigen::Vector3d(a + (k == 0 ? t0 : t1) * d) : Eigen::Vector3d::Zero();
-        // An end starts only where the edge comes in through the face (shallow): an edge
-        // met with the side of the foot (a toe kicking an obstacle) is not under the sole.
-        if (!touching || q.z() <= 0.0 || (!sample.active && q.z() > kEdgeEntryDepth)) {
+        // An end starts only where the edge comes in through the face (shallow). A top-face
+        // corner inside the sole ends two edges: only the edge it ends (t1 = 1) keeps it.
+        const bool corner_of_previous_edge = k == 0 && t0 == 0.0;
+        if (!touching || q.z() <= 0.0 || corner_of_previous_edge ||
+            (!sample.active && q.z() > sim::kEdgeEntryDepth)) {
           sample = EdgeContactSample{};
           continue;
         }
@@ -201,10 +205,6 @@ class PlantCore::ContactForce final : public SimTK::Force::Custom::Implementatio
       }
     }
   }
-
-  // Deepest first touch of an edge end, m: 6 times what a foot landing at 1 m/s sinks per
-  // 0.5 ms step, and below the sole's thickness.
-  static constexpr double kEdgeEntryDepth = 3e-3;
 
   PlantCore& plant_;
 };
@@ -321,6 +321,10 @@ void PlantCore::build_contact_points(const std::string& urdf_path) {
     const model::Frame& frame = model_->frames()[static_cast<std::size_t>(model_->frameIndex(name))];
     foot_frames_.emplace_back(frame.body, frame.placement.translation);
     const double hx = size.x() / 2, hy = size.y() / 2, hz = size.z() / 2;
+    if (options_.edge_contacts && 2 * hz <= sim::kEdgeEntryDepth)
+      throw PlantError("foot '" + name + "': a sole box " + std::to_string(2 * hz) +
+                       " m thick is too thin for edge_contacts; expected more than " +
+                       std::to_string(sim::kEdgeEntryDepth) + " m");
     const Eigen::Vector3d face_centre = c + R * Eigen::Vector3d(0, 0, -hz);
     soles_.push_back({frame.body, frame.placement.rotation * R, frame.placement.act(face_centre), R, face_centre,
                       hx, hy, 2 * hz});

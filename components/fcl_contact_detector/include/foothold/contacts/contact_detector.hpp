@@ -14,6 +14,8 @@
 // rectangle spanned by the sole points and to the heights from `release_distance` below the
 // sole to `edge_depth` into it; each end of what is left is a contact point on the sole at the
 // edge, its distance the edge's height below the sole, with the same touch/release hysteresis.
+// As in the plant, an end starts touching only within sim::kEdgeEntryDepth inside the sole,
+// and a corner of a top face is reported once.
 // Units: m; frames: world (z up) and each foot's frame.
 #pragma once
 

@@ -60,6 +60,12 @@ double box_signed_distance(const Eigen::Vector3d& point_in_box, const Eigen::Vec
                            Eigen::Vector3d* normal_in_box,
                            const Eigen::Vector3d& up = Eigen::Vector3d::UnitZ());
 
+/// Deepest first touch of a terrain edge under a sole, m: an edge end starts to count only
+/// this close to the sole face (6 times what a foot landing at 1 m/s sinks in a 0.5 ms plant
+/// step), so an edge met with the side of a foot (a toe kicking an obstacle) is not under its
+/// sole. Plant and detector use the same value.
+constexpr double kEdgeEntryDepth = 3e-3;
+
 /// The part of the segment a + t d, t in [0, 1], that lies over a face and between two
 /// heights, in the face's frame (the face: |x| <= half_x, |y| <= half_y at z = 0): narrows
 /// [*t0, *t1] to where also z_min <= z <= z_max; false when nothing is left. It is how a
