@@ -135,6 +135,7 @@ class DynamicTaskStack final : public Component {
     v_.setZero(model_->nv());
     stale_ = static_cast<unsigned long long>(stale_ticks_);   // nothing received yet
     stale_count_ = 0;
+    contacts_.reserve(msg::CONTACT_SET_CAPACITY);   // no allocation in update() for any set
   }
 
   UpdateStatus update(const Tick& tick) noexcept override {
@@ -237,7 +238,6 @@ class DynamicTaskStack final : public Component {
   // False when no detector sample arrived this tick (then the assumed contacts stay).
   bool read_contacts() {
     contacts_.clear();
-    contacts_.reserve(msg::CONTACT_SET_CAPACITY);   // once: no allocation when a big set comes
     const msg::ContactSet* set = contacts_in_.get();
     if (!set || !contacts_in_.fresh()) return false;
     for (const auto& point : set->points()) {

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <new>
 
 #include "foothold/model/robot_model.hpp"
@@ -115,11 +116,10 @@ TEST(PlantPhysics, FootHalfOverABoxEdgeTipsOver) {
   EXPECT_NEAR(resting.base_position().x(), -0.3, 1e-4);
 }
 
-TEST(PlantPhysics, FootDroppedOnALowObstacleRestsOnItsTop) {
-  // A 1 cm obstacle under the heel (the shipped random obstacles are 4-40 mm high): dropped
-  // from 3 cm, the heel must end on the top face, not pushed through the thin box. (Sole
-  // points only, the default: the box's front edge then cuts 4 mm into the sole; the next
-  // test shows it, and what edge_contacts changes.)
+namespace {
+/// The foot dropped from 3 cm with its heel over a 1 cm obstacle (the shipped random
+/// obstacles are 4-40 mm high) whose front edge, at x = 0, is under the sole; after 1 s.
+std::unique_ptr<plant::PlantCore> foot_dropped_on_a_heel_obstacle(bool edge_contacts) {
   sim::Scene scene = test::flat_scene();
   sim::TerrainBox obstacle;
   obstacle.position = {-0.05, 0.0, 0.005};
@@ -129,8 +129,19 @@ TEST(PlantPhysics, FootDroppedOnALowObstacleRestsOnItsTop) {
   options.feet = {"FOOT"};
   options.drop_height = 0.03;
   options.fall_height = -10;
-  plant::PlantCore core(foot_urdf(), scene, options);
-  for (int k = 1; k <= 1000; ++k) core.step_to(k * 1e-3);
+  options.edge_contacts = edge_contacts;
+  auto core = std::make_unique<plant::PlantCore>(foot_urdf(), scene, options);
+  for (int k = 1; k <= 1000; ++k) core->step_to(k * 1e-3);
+  return core;
+}
+}  // namespace
+
+TEST(PlantPhysics, FootDroppedOnALowObstacleRestsOnItsTop) {
+  // The heel must end on the top face, not pushed through the thin box. (Sole points only,
+  // the default: the box's front edge then cuts 4 mm into the sole; the next test shows it,
+  // and what edge_contacts changes.)
+  const auto dropped = foot_dropped_on_a_heel_obstacle(false);
+  const plant::PlantCore& core = *dropped;
   int heel_points = 0;
   for (std::size_t i = 0; i < core.contact_points().size(); ++i) {
     if (core.contact_points()[i].local.x() > -0.07) continue;
@@ -143,16 +154,10 @@ TEST(PlantPhysics, FootDroppedOnALowObstacleRestsOnItsTop) {
 }
 
 TEST(PlantPhysics, WithEdgeContactsAnObstacleEdgeHoldsTheSoleInsteadOfCuttingIntoIt) {
-  // The same 1 cm obstacle under the heel, its front edge at x = 0 under the sole (which spans
-  // x from -0.08 to 0.11); the foot's mass centre (x = 0.015) is in front of the edge. A rigid
-  // sole cannot have its heel on the top and its toe on the ground: the edge would be 4 mm
-  // inside it. Sole points alone let that happen (the default model); with edge contacts the
-  // foot rests on the edge and the toe, heel up.
-  sim::Scene scene = test::flat_scene();
-  sim::TerrainBox obstacle;
-  obstacle.position = {-0.05, 0.0, 0.005};
-  obstacle.size = {0.1, 0.3, 0.01};
-  scene.boxes.push_back(obstacle);
+  // The same drop. The sole spans x from -0.08 to 0.11; the foot's mass centre (x = 0.015) is
+  // in front of the obstacle's edge (x = 0). A rigid sole cannot have its heel on the top and
+  // its toe on the ground: the edge would be 4 mm inside it. Sole points alone let that happen
+  // (the default model); with edge contacts the foot rests on the edge and the toe, heel up.
   // How far the obstacle's front edge (x = 0, z = 0.01) is inside the sole, at y = 0.
   auto edge_depth_in_sole = [](const plant::PlantCore& core) {
     const Eigen::Vector4d q = core.base_quaternion_wxyz();
@@ -160,13 +165,8 @@ TEST(PlantPhysics, WithEdgeContactsAnObstacleEdgeHoldsTheSoleInsteadOfCuttingInt
     return (R.transpose() * (Eigen::Vector3d(0, 0, 0.01) - core.base_position())).z() + 0.105;
   };
   for (const bool edges : {false, true}) {
-    plant::PlantOptions options;
-    options.feet = {"FOOT"};
-    options.drop_height = 0.03;
-    options.fall_height = -10;
-    options.edge_contacts = edges;
-    plant::PlantCore core(foot_urdf(), scene, options);
-    for (int k = 1; k <= 1000; ++k) core.step_to(k * 1e-3);
+    const auto dropped = foot_dropped_on_a_heel_obstacle(edges);
+    const plant::PlantCore& core = *dropped;
     const double depth = edge_depth_in_sole(core);
     double edge_force = 0.0, deepest = 0.0;
     for (const auto& e : core.edge_contacts()) {

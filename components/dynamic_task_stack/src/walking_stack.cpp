@@ -175,6 +175,12 @@ void WalkingStack::keep_widest_points(int f) {
   foot.point_missing_since = std::move(missing);
 }
 
+ExtremeSelection WalkingStack::classify_points(int f) const {
+  std::vector<Eigen::Vector2d> plane;
+  for (const auto& p : feet_[static_cast<std::size_t>(f)].points) plane.push_back(p.head<2>());
+  return select_extremes(soles_[static_cast<std::size_t>(f)], plane, 1e-3, p_.min_support_area);
+}
+
 void WalkingStack::release_points(double time, const std::array<std::vector<Eigen::Vector3d>, 2>& reported) {
   // A point the detector has not reported for `release_time` left the terrain (the foot rolled
   // off an edge, or lifts): it leaves the solver, so that the solver never leans on a point the
@@ -223,9 +229,7 @@ void WalkingStack::release_points(double time, const std::array<std::vector<Eige
       foot.seen = foot.points;
     }
     if (foot.mode == FootMode::support && !foot.points.empty()) {
-      std::vector<Eigen::Vector2d> plane;
-      for (const auto& p : foot.points) plane.push_back(p.head<2>());
-      const ExtremeSelection now = select_extremes(soles_[static_cast<std::size_t>(f)], plane, 1e-3, p_.min_support_area);
+      const ExtremeSelection now = classify_points(f);
       if (now.contact_case != ContactCase::support) {
         foot.mode = FootMode::landing;
         foot.selection = now;
@@ -280,16 +284,14 @@ void WalkingStack::accept_contacts(double time, const std::vector<ObservedContac
   for (int f = 0; f < 2; ++f) {
     auto& foot = feet_[static_cast<std::size_t>(f)];
     if (foot.mode != FootMode::landing) continue;
-    std::vector<Eigen::Vector2d> plane;
-    for (const auto& p : foot.points) plane.push_back(p.head<2>());
+    const ExtremeSelection now = classify_points(f);
     if (foot.first_case == ContactCase::none) {
-      foot.selection = select_extremes(soles_[static_cast<std::size_t>(f)], plane, 1e-3, p_.min_support_area);
+      foot.selection = now;
       foot.first_case = foot.selection.contact_case;
       if (foot.first_case == ContactCase::one_point) ++counters_.one_point_landings;
       if (foot.first_case == ContactCase::two_points_1_3 || foot.first_case == ContactCase::two_points_2_2)
         ++counters_.two_point_landings;
     }
-    const ExtremeSelection now = select_extremes(soles_[static_cast<std::size_t>(f)], plane, 1e-3, p_.min_support_area);
     if (now.contact_case == ContactCase::support) {
       foot.mode = FootMode::support;
       foot.selection = ExtremeSelection{};

@@ -159,29 +159,25 @@ void ContactDetector::update(const std::vector<Eigen::Isometry3d>& foot_poses) {
 void ContactDetector::add_edge_contacts(int f, const Eigen::Isometry3d& foot_pose) {
   const SoleFace& sole = soles_[static_cast<std::size_t>(f)];
   const Eigen::Matrix3d& R = foot_pose.linear();
-  const Eigen::Vector3d origin = foot_pose * sole.centre;
-  const double reach = std::hypot(sole.half_x, sole.half_y) + settings_.release_distance + settings_.edge_depth;
+  sim::Face face;
+  face.rotation = R;
+  face.centre = foot_pose * sole.centre;
+  face.half_x = sole.half_x;
+  face.half_y = sole.half_y;
   for (std::size_t e = 0; e < edges_.size(); ++e) {
-    const sim::TerrainEdge& edge = edges_[e];
     char* touching = &touching_edges_[(static_cast<std::size_t>(f) * edges_.size() + e) * 2];
-    double t0 = 0.0, t1 = 1.0;
-    const Eigen::Vector3d a = R.transpose() * (edge.a - origin), d = R.transpose() * (edge.b - edge.a);
-    const bool near = (0.5 * (edge.a + edge.b) - origin).norm() <= reach + 0.5 * (edge.b - edge.a).norm() &&
-                      sim::clip_segment_over_face(a, d, sole.half_x, sole.half_y, -settings_.release_distance,
-                                                  settings_.edge_depth, &t0, &t1);
+    const sim::EdgeOverFace over =
+        sim::edge_over_face(edges_[e], face, -settings_.release_distance, settings_.edge_depth);
     for (int k = 0; k < 2; ++k) {
-      if (!near) {
+      if (!over.found || !over.counted[k]) {
         touching[k] = 0;
         continue;
       }
-      const Eigen::Vector3d q = a + (k == 0 ? t0 : t1) * d;
+      const Eigen::Vector3d& q = over.ends[k];
       const double distance = -q.z();   // the edge's height below the sole
-      // As in the plant: a new end only near the face (not an edge met with the foot's side),
-      // and a top-face corner once (by the edge it ends).
-      const bool corner_of_previous_edge = k == 0 && t0 == 0.0;
-      touching[k] = !corner_of_previous_edge &&
-                    (touching[k] ? distance <= settings_.release_distance
-                                 : distance <= settings_.touch_distance && distance >= -sim::kEdgeEntryDepth);
+      // As in the plant, a new end only near the face (not an edge met with the foot's side).
+      touching[k] = touching[k] ? distance <= settings_.release_distance
+                                : distance <= settings_.touch_distance && distance >= -sim::kEdgeEntryDepth;
       if (!touching[k]) continue;
       DetectedContact contact;
       contact.foot = f;

@@ -27,6 +27,12 @@ namespace {
 
 SimTK::Vec3 to_simbody(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 Eigen::Vector3d to_eigen(const SimTK::Vec3& v) { return {v[0], v[1], v[2]}; }
+Eigen::Matrix3d to_eigen(const SimTK::Rotation& R) {
+  Eigen::Matrix3d out;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) out(r, c) = R[r][c];
+  return out;
+}
 
 Eigen::Vector3d to_eigen(const urdf::Vector3& v) { return {v.x, v.y, v.z}; }
 Eigen::Matrix3d to_eigen(const urdf::Rotation& r) {
@@ -155,42 +161,32 @@ class PlantCore::ContactForce final : public SimTK::Force::Custom::Implementatio
     const auto& edges = p.terrain_.top_edges();
     const SimTK::MobilizedBody& body = p.robot_->mobilizedBodies()[static_cast<std::size_t>(sole.body)];
     const SimTK::Transform& X_GB = body.getBodyTransform(state);
-    Eigen::Matrix3d R_GB;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) R_GB(r, c) = X_GB.R()[r][c];
-    const Eigen::Matrix3d R_GS = R_GB * sole.rotation;
-    const Eigen::Vector3d origin = to_eigen(X_GB.p()) + R_GB * sole.centre;
-    const Eigen::Vector3d n = R_GS.col(2);
-    const double reach = Eigen::Vector3d(sole.half_x, sole.half_y, sole.thickness).norm();
+    const Eigen::Matrix3d R_GB = to_eigen(X_GB.R());
+    sim::Face face;
+    face.rotation = R_GB * sole.rotation;
+    face.centre = to_eigen(X_GB.p()) + R_GB * sole.centre;
+    face.half_x = sole.half_x;
+    face.half_y = sole.half_y;
+    const Eigen::Vector3d n = face.rotation.col(2);
     for (std::size_t e = 0; e < edges.size(); ++e) {
       const std::size_t slot = (f * edges.size() + e) * 2;
       const sim::TerrainEdge& edge = edges[e];
-      double t0 = 0.0, t1 = 1.0;
-      bool touching = p.options_.contact &&
-                      (0.5 * (edge.a + edge.b) - origin).norm() <= reach + 0.5 * (edge.b - edge.a).norm();
-      Eigen::Vector3d a, d;
-      if (touching) {
-        a = R_GS.transpose() * (edge.a - origin);
-        d = R_GS.transpose() * (edge.b - edge.a);
-        touching = sim::clip_segment_over_face(a, d, sole.half_x, sole.half_y, 0.0, sole.thickness, &t0, &t1);
-      }
+      const sim::EdgeOverFace over =
+          p.options_.contact ? sim::edge_over_face(edge, face, 0.0, sole.thickness) : sim::EdgeOverFace{};
       for (std::size_t k = 0; k < 2; ++k) {
         EdgeContactSample& sample = p.edge_samples_[slot + k];
-        const Eigen::Vector3d q = touching ? Eigen::Vector3d(a + (k == 0 ? t0 : t1) * d) : Eigen::Vector3d::Zero();
-        // An end starts only where the edge comes in through the face (shallow). A top-face
-        // corner inside the sole ends two edges: only the edge it ends (t1 = 1) keeps it.
-        const bool corner_of_previous_edge = k == 0 && t0 == 0.0;
-        if (!touching || q.z() <= 0.0 || corner_of_previous_edge ||
-            (!sample.active && q.z() > sim::kEdgeEntryDepth)) {
+        const Eigen::Vector3d& q = over.ends[k];
+        // An end starts only where the edge comes in through the face (shallow).
+        if (!over.found || !over.counted[k] || q.z() <= 0.0 || (!sample.active && q.z() > sim::kEdgeEntryDepth)) {
           sample = EdgeContactSample{};
           continue;
         }
         const Eigen::Vector3d on_face(q.x(), q.y(), 0.0);
-        const Eigen::Vector3d position = origin + R_GS * on_face;
+        const Eigen::Vector3d position = face.centre + face.rotation * on_face;
         Eigen::Vector3d& anchor = p.edge_anchors_[slot + k];
         Eigen::Vector3d& material = p.edge_material_[slot + k];
         if (!sample.active) anchor = position;
-        else anchor = position - (origin + R_GS * material - anchor);   // keep the stretch
+        else anchor = position - (face.centre + face.rotation * material - anchor);   // keep the stretch
         material = on_face;
         const SimTK::Vec3 station = to_simbody(sole.centre + sole.rotation * on_face);
         const Eigen::Vector3d velocity = to_eigen(body.findStationVelocityInGround(state, station));
@@ -501,10 +497,8 @@ void PlantCore::evaluate_contacts_for_output() {
       wrenches_[f].moment += (s.position - origin).cross(s.force);
       wrenches_[f].in_contact = wrenches_[f].in_contact || s.distance < 0.0;
     }
-    const std::size_t edges = options_.edge_contacts ? terrain_.top_edges().size() : 0;
-    for (std::size_t k = f * edges * 2; k < (f + 1) * edges * 2; ++k) {
-      const EdgeContactSample& s = edge_samples_[k];
-      if (!s.active) continue;
+    for (const EdgeContactSample& s : edge_samples_) {
+      if (!s.active || s.foot != static_cast<int>(f)) continue;
       wrenches_[f].force += s.force;
       wrenches_[f].moment += (s.position - origin).cross(s.force);
       wrenches_[f].in_contact = true;

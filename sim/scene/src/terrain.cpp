@@ -53,6 +53,22 @@ bool clip_segment_over_face(const Eigen::Vector3d& a, const Eigen::Vector3d& d, 
          clip_to_slab(a.z(), d.z(), z_min, z_max, t0, t1);
 }
 
+EdgeOverFace edge_over_face(const TerrainEdge& edge, const Face& face, double z_min, double z_max) {
+  EdgeOverFace out;
+  // Cheap rejection: the edge's bounding sphere against the face's box of heights.
+  const double reach = Eigen::Vector3d(face.half_x, face.half_y, std::max(std::abs(z_min), std::abs(z_max))).norm();
+  if ((0.5 * (edge.a + edge.b) - face.centre).norm() > reach + 0.5 * (edge.b - edge.a).norm()) return out;
+  const Eigen::Vector3d a = face.rotation.transpose() * (edge.a - face.centre);
+  const Eigen::Vector3d d = face.rotation.transpose() * (edge.b - edge.a);
+  double t0 = 0.0, t1 = 1.0;
+  if (!clip_segment_over_face(a, d, face.half_x, face.half_y, z_min, z_max, &t0, &t1)) return out;
+  out.found = true;
+  out.ends[0] = a + t0 * d;
+  out.ends[1] = a + t1 * d;
+  out.counted[0] = t0 != 0.0;
+  return out;
+}
+
 Terrain::Terrain(const Scene& scene)
     : has_ground_(scene.has_ground),
       ground_height_(scene.ground_height),

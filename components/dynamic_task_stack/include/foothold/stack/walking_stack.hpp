@@ -164,6 +164,8 @@ class WalkingStack {
   void release_points(double time, const std::array<std::vector<Eigen::Vector3d>, 2>& reported);
   void add_point(int f, const Eigen::Vector3d& local, double time);
   void keep_widest_points(int f);
+  /// Section IV-D's case for the points foot `f` has now (select_extremes).
+  ExtremeSelection classify_points(int f) const;
   void start_swing(int f, double time, const WalkingTarget& target);
   void update_modes(double time, const WalkingTarget* target);
   Eigen::Vector3d ankle_target(const Eigen::Isometry3d& sole_pose) const;

@@ -8,14 +8,15 @@
 // `release_distance` (hysteresis: a foot resting on the ground with a little compliance does
 // not chatter).
 //
-// Terrain edges (settings.edge_contacts, for a plant that has them too). A sole tilted over an obstacle rests on the obstacle's edge, between the
-// points; the points alone would see it only once the edge had cut into the sole. So each edge
-// of a box's top face (sim::Terrain::top_edges, which the plant pushes on too) is clipped to the
-// rectangle spanned by the sole points and to the heights from `release_distance` below the
-// sole to `edge_depth` into it; each end of what is left is a contact point on the sole at the
-// edge, its distance the edge's height below the sole, with the same touch/release hysteresis.
-// As in the plant, an end starts touching only within sim::kEdgeEntryDepth inside the sole,
-// and a corner of a top face is reported once.
+// Terrain edges (settings.edge_contacts, for a plant that has them too). A sole tilted over
+// an obstacle rests on the obstacle's edge, between the points; the points alone would see it
+// only once the edge had cut into the sole. So each edge of a box's top face
+// (sim::Terrain::top_edges) is found over the rectangle spanned by the sole points, from
+// `release_distance` below the sole to `edge_depth` into it (sim::edge_over_face, as in the
+// plant); each end of that part is a contact point on the sole at the edge, its distance the
+// edge's height below the sole, with the same touch/release hysteresis. As in the plant, an
+// end starts touching only within sim::kEdgeEntryDepth inside the sole, and a corner of a top
+// face is reported once.
 // Units: m; frames: world (z up) and each foot's frame.
 #pragma once
 

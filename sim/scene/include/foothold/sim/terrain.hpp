@@ -68,9 +68,28 @@ constexpr double kEdgeEntryDepth = 3e-3;
 
 /// The part of the segment a + t d, t in [0, 1], that lies over a face and between two
 /// heights, in the face's frame (the face: |x| <= half_x, |y| <= half_y at z = 0): narrows
-/// [*t0, *t1] to where also z_min <= z <= z_max; false when nothing is left. It is how a
-/// terrain edge is found under a sole (plant forces, contact detection).
+/// [*t0, *t1] to where also z_min <= z <= z_max; false when nothing is left.
 bool clip_segment_over_face(const Eigen::Vector3d& a, const Eigen::Vector3d& d, double half_x, double half_y,
                             double z_min, double z_max, double* t0, double* t1);
+
+/// A rectangular face (a sole's bottom): its frame in the world (x y in the face, z out of it
+/// into the solid it bounds) and its half sizes.
+struct Face {
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();   ///< face -> world
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();         ///< world, m
+  double half_x = 0.0, half_y = 0.0;
+};
+
+/// The part of a terrain edge over a face, between heights z_min and z_max along its normal:
+/// both ends in the face's frame (z: how far into the solid). A top-face corner ends two
+/// edges; `counted[0]` is false when the first end is the edge's own first corner, so that
+/// each corner is counted once (by the edge that ends there).
+struct EdgeOverFace {
+  bool found = false;
+  Eigen::Vector3d ends[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  bool counted[2] = {true, true};
+};
+/// How the plant and the detector find terrain edges under a sole.
+EdgeOverFace edge_over_face(const TerrainEdge& edge, const Face& face, double z_min, double z_max);
 
 }  // namespace foothold::sim
