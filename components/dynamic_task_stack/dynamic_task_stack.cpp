@@ -51,6 +51,7 @@ msg::LandingCase to_msg(stack::ContactCase c) {
     case stack::ContactCase::two_points_1_3: return msg::LANDING_TWO_POINTS_1_3;
     case stack::ContactCase::two_points_2_2: return msg::LANDING_TWO_POINTS_2_2;
     case stack::ContactCase::support: return msg::LANDING_SUPPORT;
+    case stack::ContactCase::patch: return msg::LANDING_PATCH;
   }
   return msg::LANDING_NONE;
 }
@@ -87,7 +88,8 @@ class DynamicTaskStack final : public Component {
                 "swing sole orientation gain, 1/s^2", {1e-3, 1e6});
     d.parameter("kp_extreme", p_.kp_extreme, p.kp_extreme, "foot-extreme z task gain, 1/s^2", {1e-3, 1e6});
     d.parameter("extreme_depth", p_.extreme_depth, p.extreme_depth,
-                "extremes are driven this far below the landing height, m", {0.0, 0.5});
+                "extremes are driven towards this far below the landing height (at most "
+                "descent_velocity down), m", {0.0, 0.5});
     d.parameter("kv_posture", p_.kv_posture, p.kv_posture, "posture damping Kv, 1/s (Kp = Kv^2 / 4)", {0.0, 1e4});
     d.parameter("posture", p_.posture, {}, "reference joint angles, rad (empty: the first measured)",
                 {-10.0, 10.0});
@@ -111,6 +113,9 @@ class DynamicTaskStack final : public Component {
                 "detected points farther than this from the sole are rejected, m", {1e-5, 0.1});
     d.parameter("min_support_area", p_.min_support_area, p.min_support_area,
                 "contact points spanning less than this area are a line, not a support, m^2", {1e-6, 0.1});
+    d.parameter("min_center_depth", p_.min_center_depth, p.min_center_depth,
+                "a support polygon holds the point below the ankle at least this far inside, m "
+                "(-1: area only)", {-1.0, 0.2});
     d.parameter("rotor_inertia", rotor_inertia_, {0.0},
                 "reflected rotor inertia per joint, kg m^2 (one value: all joints), as in the plant", {0.0, 100.0});
     d.parameter("joint_damping", p_.joint_damping, {0.0},
@@ -296,7 +301,7 @@ class DynamicTaskStack final : public Component {
   void fill_foot(int f, msg::FootStatus& out) const {
     const stack::FootState& foot = stack_->foot(f);
     out.mode(to_msg(foot.mode));
-    out.contact_points(static_cast<std::uint32_t>(foot.points.size()));
+    out.contact_points(static_cast<std::uint32_t>(foot.solver_points()));
     out.first_case(to_msg(foot.first_case));
     const model::SE3& placement = stack_->foot_placement(f);
     to_pose(placement.rotation, placement.translation, out.measured());

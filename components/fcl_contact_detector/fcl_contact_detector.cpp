@@ -30,7 +30,7 @@ class FclContactDetector final : public Component {
                 {2.0, 5.0}, 2);
     d.parameter("touch_distance", settings_.touch_distance, 0.002, "a point touches at or below, m",
                 {0.0, 0.1});
-    d.parameter("edge_contacts", settings_.edge_contacts, false,
+    d.parameter("edge_contacts", settings_.edge_contacts, true,
                 "also report the edges of the obstacles' top faces under the soles (for a plant with edge_contacts)");
     d.parameter("release_distance", settings_.release_distance, 0.005,
                 "a touching point is released above, m", {0.0, 0.1});

@@ -56,8 +56,9 @@ class SimbodyPlant final : public Component {
                 "stick spring per contact point, N/m", {1.0, 1e8});
     d.parameter("tangential_damping", options_.tangential_damping, 150.0,
                 "tangential damping per contact point, N s/m", {0.0, 1e6});
-    d.parameter("edge_contacts", options_.edge_contacts, false,
-                "the edges of the obstacles' top faces push on the soles too (off: sole points only)");
+    d.parameter("edge_contacts", options_.edge_contacts, true,
+                "the edges of the obstacles' top faces push on the soles too (off: sole points only, "
+                "which lets edges cut into tilted soles)");
     d.parameter("friction_scale", options_.friction_scale, 1.0, "multiplies the scene's friction coefficients", {0.0, 10.0});
     d.parameter("fall_height", options_.fall_height, 0.4, "base height below which the robot fell, m", {-1e3, 1e3});
     d.parameter("integrator", integrator_, "semi_explicit_euler",

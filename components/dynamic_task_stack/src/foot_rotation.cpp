@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace foothold::stack {
 
@@ -20,6 +21,7 @@ const char* to_string(ContactCase contact_case) {
     case ContactCase::one_point: return "one point";
     case ContactCase::two_points_1_3: return "two points (1-3)";
     case ContactCase::two_points_2_2: return "two points (2-2)";
+    case ContactCase::patch: return "patch off the centre";
     case ContactCase::support: return "support";
   }
   return "?";
@@ -37,9 +39,9 @@ double triangle_area(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const E
   return 0.5 * std::fabs(cross(a - b, a - c));
 }
 
-double convex_area(std::vector<Eigen::Vector2d> points) {
-  if (points.size() < 3) return 0.0;
-  // Monotone chain hull, then the shoelace formula.
+std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> points) {
+  if (points.size() < 3) return points;
+  // Monotone chain, counter-clockwise, collinear points dropped.
   std::sort(points.begin(), points.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
   });
@@ -54,9 +56,29 @@ double convex_area(std::vector<Eigen::Vector2d> points) {
     hull[k++] = points[i];
   }
   hull.resize(k - 1);
+  return hull;
+}
+
+double convex_area(std::vector<Eigen::Vector2d> points) {
+  if (points.size() < 3) return 0.0;
+  const std::vector<Eigen::Vector2d> hull = convex_hull(std::move(points));
   double twice = 0.0;
   for (std::size_t i = 0; i < hull.size(); ++i) twice += cross(hull[i], hull[(i + 1) % hull.size()]);
   return 0.5 * std::fabs(twice);
+}
+
+double depth_inside(std::vector<Eigen::Vector2d> points, const Eigen::Vector2d& p) {
+  const std::vector<Eigen::Vector2d> hull = convex_hull(std::move(points));
+  if (hull.size() < 3) return -std::numeric_limits<double>::infinity();
+  // Counter-clockwise hull: p is inside by its smallest distance to an edge's line, measured
+  // to the left of the edge.
+  double depth = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < hull.size(); ++i) {
+    const Eigen::Vector2d edge = hull[(i + 1) % hull.size()] - hull[i];
+    const double length = edge.norm();
+    if (length > 0.0) depth = std::min(depth, cross(edge, p - hull[i]) / length);
+  }
+  return depth;
 }
 
 int side_of_line(const Eigen::Vector2d& c1, const Eigen::Vector2d& c2, const Eigen::Vector2d& p,
@@ -71,32 +93,92 @@ int side_of_line(const Eigen::Vector2d& c1, const Eigen::Vector2d& c2, const Eig
   return signed_distance > 0 ? 1 : -1;
 }
 
+namespace {
+
+// The hull edge of a contact patch crossed by the segment from the patch's centroid to the
+// sole's centre: the line the foot tips over.
+ExtremeSelection tip_over_patch(const SoleGeometry& sole, const std::vector<Eigen::Vector2d>& points,
+                                const std::vector<int>& index) {
+  const std::vector<Eigen::Vector2d> hull = convex_hull(points);
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+  for (const auto& p : hull) centroid += p;
+  centroid /= static_cast<double>(hull.size());
+  const Eigen::Vector2d towards = sole.center - centroid;
+  std::size_t edge = 0;
+  double best = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < hull.size(); ++i) {
+    // Counter-clockwise hull: the edge whose outward normal points most along the way to the
+    // centre, among those the centre lies beyond, is the one the segment leaves through.
+    const Eigen::Vector2d a = hull[i], b = hull[(i + 1) % hull.size()];
+    const Eigen::Vector2d outward(b.y() - a.y(), a.x() - b.x());
+    const double beyond = outward.dot(sole.center - a);
+    if (beyond <= 0.0) continue;
+    // Where the ray from the centroid meets this edge's line: the smallest such parameter is
+    // the exit edge.
+    const double along = outward.dot(towards);
+    if (along <= 0.0) continue;
+    const double exit = -outward.dot(centroid - a) / along;
+    if (-exit > best) best = -exit, edge = i;
+  }
+  const Eigen::Vector2d c1 = hull[edge], c2 = hull[(edge + 1) % hull.size()];
+  ExtremeSelection selection;
+  selection.contact_case = ContactCase::patch;
+  const int centre_side = side_of_line(c1, c2, sole.center);
+  for (std::size_t i = 0; i < 4; ++i)
+    selection.bring_down[i] = side_of_line(c1, c2, sole.extremes[i], 1e-9) == centre_side;
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    if (points[k] == c1) selection.pivots[0] = index[k];
+    if (points[k] == c2) selection.pivots[1] = index[k];
+  }
+  return selection;
+}
+
+}  // namespace
+
 ExtremeSelection select_extremes(const SoleGeometry& sole,
                                  const std::vector<Eigen::Vector2d>& contacts,
-                                 double merge_distance, double min_support_area) {
-  // Distinct contact points only (a detector may report one touch from two sole samples).
+                                 double merge_distance, double min_support_area,
+                                 double min_center_depth) {
+  // Distinct contact points only (a detector may report one touch from two sole samples);
+  // index[k]: the contact that distinct[k] stands for.
   std::vector<Eigen::Vector2d> distinct;
-  for (const auto& c : contacts) {
+  std::vector<int> index;
+  for (std::size_t i = 0; i < contacts.size(); ++i) {
     bool known = false;
-    for (const auto& d : distinct) known = known || (c - d).norm() < merge_distance;
-    if (!known) distinct.push_back(c);
+    for (const auto& d : distinct) known = known || (contacts[i] - d).norm() < merge_distance;
+    if (!known) {
+      distinct.push_back(contacts[i]);
+      index.push_back(static_cast<int>(i));
+    }
   }
   ExtremeSelection selection;
   const auto& e = sole.extremes;
   if (distinct.empty()) return selection;
   if (distinct.size() >= 3) {
     if (convex_area(distinct) >= min_support_area) {
-      selection.contact_case = ContactCase::support;
-      return selection;
+      // Enough area for the paper's support, which must also hold the centre.
+      if (depth_inside(distinct, sole.center) >= min_center_depth) {
+        selection.contact_case = ContactCase::support;
+        return selection;
+      }
+      // A patch that misses the centre (the front of the sole on a box, the heel over the
+      // drop): the foot tips over the patch's edge that faces the centre, so the extremes
+      // beyond that edge go down and those over the patch stay.
+      return tip_over_patch(sole, distinct, index);
     }
     // Three or more points on (nearly) one line, e.g. a row of sole samples along an obstacle
-    // edge: the foot still rotates about that line; keep its two farthest points.
+    // edge, or a patch too small for a support (a box corner under the sole): eq. 26 with
+    // their two farthest points. (Tipping small patches over their edge facing the centre
+    // instead was measured the same: 27 of 30 walks on seeds 31-60 either way; README.)
     std::size_t a = 0, b = 1;
     for (std::size_t i = 0; i < distinct.size(); ++i)
       for (std::size_t j = i + 1; j < distinct.size(); ++j)
         if ((distinct[i] - distinct[j]).norm() > (distinct[a] - distinct[b]).norm()) a = i, b = j;
     distinct = {distinct[a], distinct[b]};
+    index = {index[a], index[b]};
   }
+  selection.pivots[0] = index[0];
+  if (index.size() > 1) selection.pivots[1] = index[1];
   if (distinct.size() == 1) {
     // Eq. 25: the consecutive pair forming the largest triangle with the contact is farthest.
     selection.contact_case = ContactCase::one_point;

@@ -59,12 +59,17 @@ void WalkingStackParameters::validate() const {
   positive(unload_time, "unload_time");
   positive(sole_tolerance, "sole_tolerance");
   positive(min_support_area, "min_support_area");
+  require(!std::isnan(min_center_depth), "parameter 'min_center_depth' must not be NaN");
   {
     std::vector<Eigen::Vector2d> corners(sole_corners.begin(), sole_corners.end());
     const double sole_area = convex_area(corners);
     require(min_support_area < sole_area, "parameter 'min_support_area' " + std::to_string(min_support_area) +
                                               " m^2 is not below the sole's area " + std::to_string(sole_area) +
                                               " m^2: no foot could ever stand");
+    const double centre_depth = depth_inside(corners, Eigen::Vector2d::Zero());
+    require(min_center_depth < centre_depth, "parameter 'min_center_depth' " + std::to_string(min_center_depth) +
+                                                 " m is not below the depth of the ankle point in the whole sole " +
+                                                 std::to_string(centre_depth) + " m: no foot could ever stand");
   }
   positive(rank_threshold, "rank_threshold");
   require(std::isfinite(sole_height), "parameter 'sole_height' must be finite");
@@ -100,6 +105,7 @@ WalkingStack::WalkingStack(const model::RobotModel& model, const WalkingStackPar
     for (int i = 0; i < 4; ++i) foot.points.push_back(sole_corner(f, i));
     foot.seen = foot.points;
     foot.point_since.assign(4, -kInfinity);   // standing from the start: no ramp
+    foot.in_solver.assign(4, 1);
     foot.point_missing_since.assign(4, kNaN);
     foot.first_case = ContactCase::support;
   }
@@ -123,7 +129,7 @@ const model::SE3& WalkingStack::foot_placement(int f) const {
 }
 
 int WalkingStack::contact_points() const {
-  return static_cast<int>(feet_[0].points.size() + feet_[1].points.size());
+  return feet_[0].solver_points() + feet_[1].solver_points();
 }
 
 Eigen::Vector3d WalkingStack::ankle_target(const Eigen::Isometry3d& sole_pose) const {
@@ -138,6 +144,18 @@ void WalkingStack::add_point(int f, const Eigen::Vector3d& local, double time) {
   foot.points.push_back(local);
   foot.point_since.push_back(time);
   foot.point_missing_since.push_back(kNaN);
+  foot.in_solver.push_back(0);
+}
+
+void WalkingStack::select_solver_points(double time) {
+  for (auto& foot : feet_) {
+    for (std::size_t i = 0; i < foot.points.size(); ++i) {
+      const bool pivot = static_cast<int>(i) == foot.pivots[0] || static_cast<int>(i) == foot.pivots[1];
+      const char in = foot.mode != FootMode::landing || pivot;
+      if (in && !foot.in_solver[i]) foot.point_since[i] = time;
+      foot.in_solver[i] = in;
+    }
+  }
 }
 
 void WalkingStack::keep_widest_points(int f) {
@@ -165,20 +183,24 @@ void WalkingStack::keep_widest_points(int f) {
         }
   std::vector<Eigen::Vector3d> points;
   std::vector<double> since, missing;
+  std::vector<char> in_solver;
   for (std::size_t i : best) {
     points.push_back(foot.points[i]);
     since.push_back(foot.point_since[i]);
     missing.push_back(foot.point_missing_since[i]);
+    in_solver.push_back(foot.in_solver[i]);
   }
   foot.points = std::move(points);
   foot.point_since = std::move(since);
   foot.point_missing_since = std::move(missing);
+  foot.in_solver = std::move(in_solver);
 }
 
 ExtremeSelection WalkingStack::classify_points(int f) const {
   std::vector<Eigen::Vector2d> plane;
   for (const auto& p : feet_[static_cast<std::size_t>(f)].points) plane.push_back(p.head<2>());
-  return select_extremes(soles_[static_cast<std::size_t>(f)], plane, 1e-3, p_.min_support_area);
+  return select_extremes(soles_[static_cast<std::size_t>(f)], plane, 1e-3, p_.min_support_area,
+                         p_.min_center_depth);
 }
 
 void WalkingStack::release_points(double time, const std::array<std::vector<Eigen::Vector3d>, 2>& reported) {
@@ -208,6 +230,7 @@ void WalkingStack::release_points(double time, const std::array<std::vector<Eige
         foot.points.erase(foot.points.begin() + static_cast<std::ptrdiff_t>(i));
         foot.point_since.erase(foot.point_since.begin() + static_cast<std::ptrdiff_t>(i));
         foot.point_missing_since.erase(foot.point_missing_since.begin() + static_cast<std::ptrdiff_t>(i));
+        foot.in_solver.erase(foot.in_solver.begin() + static_cast<std::ptrdiff_t>(i));
         ++counters_.released_points;
         released = true;
         continue;
@@ -225,6 +248,7 @@ void WalkingStack::release_points(double time, const std::array<std::vector<Eige
         foot.points.push_back(r);
         foot.point_since.push_back(time);
         foot.point_missing_since.push_back(kNaN);
+        foot.in_solver.push_back(0);
       }
       foot.seen = foot.points;
     }
@@ -233,6 +257,7 @@ void WalkingStack::release_points(double time, const std::array<std::vector<Eige
       if (now.contact_case != ContactCase::support) {
         foot.mode = FootMode::landing;
         foot.selection = now;
+        foot.pivots = now.pivots;
       }
     }
   }
@@ -285,6 +310,7 @@ void WalkingStack::accept_contacts(double time, const std::vector<ObservedContac
     auto& foot = feet_[static_cast<std::size_t>(f)];
     if (foot.mode != FootMode::landing) continue;
     const ExtremeSelection now = classify_points(f);
+    foot.pivots = now.pivots;
     if (foot.first_case == ContactCase::none) {
       foot.selection = now;
       foot.first_case = foot.selection.contact_case;
@@ -310,6 +336,8 @@ void WalkingStack::start_swing(int f, double time, const WalkingTarget& target) 
   foot.points.clear();
   foot.point_since.clear();
   foot.point_missing_since.clear();
+  foot.in_solver.clear();
+  foot.pivots = {-1, -1};
   foot.seen.clear();
   foot.stepping = true;
   foot.first_case = ContactCase::none;
@@ -370,6 +398,7 @@ void WalkingStack::update(double time, const Eigen::VectorXd& q, const Eigen::Ve
   }
   update_modes(time, target);
   accept_contacts(time, contacts);
+  select_solver_points(time);
   build(time, target);
 }
 
@@ -441,7 +470,8 @@ void WalkingStack::build(double time, const WalkingTarget* target) {
     body.drift.tail<3>() += p_.contact_damping * twist.angular;
     body.angular_velocity = twist.angular;
     const Eigen::Matrix3d& R = foot_placement(f).rotation;
-    for (const auto& p : foot.points) body.points.push_back(R * p);
+    for (std::size_t i = 0; i < foot.points.size(); ++i)
+      if (foot.in_solver[i]) body.points.push_back(R * foot.points[i]);
     bodies_.push_back(std::move(body));
     body_foot_.push_back(f);
   }
@@ -458,7 +488,9 @@ void WalkingStack::build(double time, const WalkingTarget* target) {
     double unload = 1.0;
     if (target && target->swing_foot < 0 && target->next_lift == f && feet_[1 - static_cast<std::size_t>(f)].mode == FootMode::support)
       unload = std::clamp(target->time_to_lift / p_.unload_time, 0.0, 1.0);
-    for (double since : foot.point_since) {
+    for (std::size_t i = 0; i < foot.points.size(); ++i) {
+      if (!foot.in_solver[i]) continue;
+      const double since = foot.point_since[i];
       const double ramp = std::clamp((time - since) / p_.force_ramp_time, 0.0, 1.0);
       const double s = std::min(ramp, unload);
       force_cap_.push_back(s >= 1.0 ? kInfinity : std::max(s, 0.02) * weight_);
@@ -597,9 +629,14 @@ void WalkingStack::build(double time, const WalkingTarget* target) {
       const Eigen::Vector3d drift = model::point_drift(model_, data_, frame, corner);
       const Eigen::Vector3d position = placement.rotation * corner + placement.translation;
       const double z_velocity = Jp.row(2).dot(v_);
+      // PD towards `extreme_depth` below the landing height, its velocity capped at
+      // descent_velocity: a corner above a drop (the heel past an obstacle's edge) keeps coming
+      // down at a bounded speed until it touches, instead of stopping at a height it guessed.
       const double kp = p_.kp_extreme, kv = 2.0 * std::sqrt(kp);
+      const double velocity_target =
+          std::clamp(-(kp / kv) * (position.z() - (ground - p_.extreme_depth)), -p_.descent_velocity, p_.descent_velocity);
       Eigen::VectorXd reference(1), drift_z(1);
-      reference[0] = -kp * (position.z() - (ground - p_.extreme_depth)) - kv * z_velocity;
+      reference[0] = -kv * (z_velocity - velocity_target);
       drift_z[0] = drift.z();
       add_task(Jp.row(2), drift_z, reference);
     }

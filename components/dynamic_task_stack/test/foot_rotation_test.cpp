@@ -2,7 +2,9 @@
 // line-side rule (eq. 26, Fig. 4a/4b).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "foothold/stack/foot_rotation.hpp"
 
@@ -25,6 +27,19 @@ TEST(FootRotation, GeometryPrimitives) {
   EXPECT_DOUBLE_EQ(triangle_area({0, 0}, {1, 0}, {0, 1}), 0.5);
   EXPECT_DOUBLE_EQ(convex_area({{0, 0}, {2, 0}, {2, 1}, {0, 1}, {1, 0.5}}), 2.0);   // inner point ignored
   EXPECT_DOUBLE_EQ(convex_area({{0, 0}, {1, 1}}), 0.0);
+  // Hull: counter-clockwise from the lowest-x point, inner and collinear points dropped.
+  const auto hull = convex_hull({{2, 1}, {1, 0.5}, {0, 0}, {1, 0}, {2, 0}, {0, 1}});
+  ASSERT_EQ(hull.size(), 4u);
+  EXPECT_EQ(hull[0], Vector2d(0, 0));
+  EXPECT_EQ(hull[1], Vector2d(2, 0));
+  EXPECT_EQ(hull[2], Vector2d(2, 1));
+  EXPECT_EQ(hull[3], Vector2d(0, 1));
+  // Depth inside: distance to the nearest edge, negative outside.
+  const std::vector<Vector2d> box = {{0, 0}, {2, 0}, {2, 1}, {0, 1}};
+  EXPECT_DOUBLE_EQ(depth_inside(box, {1, 0.5}), 0.5);
+  EXPECT_DOUBLE_EQ(depth_inside(box, {1.8, 0.5}), 0.2);
+  EXPECT_DOUBLE_EQ(depth_inside(box, {3, 0.5}), -1.0);
+  EXPECT_EQ(depth_inside({{0, 0}, {1, 1}, {2, 2}}, {0, 1}), -std::numeric_limits<double>::infinity());
   EXPECT_EQ(side_of_line({0, 1}, {0, 0}, {-1, 0.5}), 1);    // v = (0, 1): left is -x
   EXPECT_EQ(side_of_line({0, 1}, {0, 0}, {1, 0.5}), -1);
   EXPECT_EQ(side_of_line({0, 1}, {0, 0}, {0, 3}), 0);
@@ -78,6 +93,51 @@ TEST(FootRotation, TwoContactsTwoTwoBringsTheLargerSideDown) {
   EXPECT_EQ(select_extremes(kSole, {{0.08, -0.045}, {0.07, 0.07}}).bring_down, only({BL, BR}));
   // Lengthwise near the left edge: the right pair goes down.
   EXPECT_EQ(select_extremes(kSole, {{0.09, 0.05}, {-0.06, 0.055}}).bring_down, only({FR, BR}));
+}
+
+TEST(FootRotation, ASupportMustHoldThePointBelowTheAnkle) {
+  // Three corners whose triangle misses the sole's centre (0, 0) by about 3 mm: a support by
+  // area alone (the paper's rule), not once it must hold the centre.
+  const std::vector<Vector2d> triangle = {kSole.extremes[FL], kSole.extremes[BL], kSole.extremes[BR]};
+  ASSERT_LT(depth_inside(triangle, kSole.center), 0.0);
+  EXPECT_EQ(select_extremes(kSole, triangle).contact_case, ContactCase::support);
+  const auto tip = select_extremes(kSole, triangle, 1e-3, 1e-3, 0.0);
+  EXPECT_EQ(tip.contact_case, ContactCase::patch);
+  // It tips over the diagonal FL-BR, towards the centre: FR is the one extreme beyond it.
+  EXPECT_EQ(tip.bring_down, only({FR}));
+  EXPECT_EQ(tip.pivots[0] + tip.pivots[1], 0 + 2);   // triangle[0] = FL and triangle[2] = BR
+  // The other diagonal's triangle holds the centre 18 mm inside: a support.
+  const std::vector<Vector2d> other = {kSole.extremes[BL], kSole.extremes[BR], kSole.extremes[FR]};
+  EXPECT_GT(depth_inside(other, kSole.center), 0.015);
+  EXPECT_EQ(select_extremes(kSole, other, 1e-3, 1e-3, 0.0).contact_case, ContactCase::support);
+}
+
+TEST(FootRotation, APatchOffTheCentreTipsOverTheEdgeFacingTheCentre) {
+  // The front of the sole on a box whose edge crosses the sole at x = 0.03: the heel pair goes
+  // down, about the two points on that edge.
+  const std::vector<Vector2d> front = {{0.11, -0.045}, {0.11, 0.07}, {0.03, 0.07}, {0.03, -0.045}};
+  const auto tip = select_extremes(kSole, front, 1e-3, 1e-3, 0.0);
+  EXPECT_EQ(tip.contact_case, ContactCase::patch);
+  EXPECT_EQ(tip.bring_down, only({BL, BR}));
+  EXPECT_EQ(std::min(tip.pivots[0], tip.pivots[1]), 2);
+  EXPECT_EQ(std::max(tip.pivots[0], tip.pivots[1]), 3);
+  // Measured in a walk (obstacle seed 11, left foot on a box corner): the patch's two farthest
+  // points are a diagonal, whose eq. 26 side test pushes a corner resting on the box; the edge
+  // facing the centre is (0.010, -0.070)-(0.081, 0.041), beyond which lie only the heel pair.
+  const SoleGeometry left = SoleGeometry::hrp2_left();
+  const std::vector<Vector2d> corner = {{0.110, -0.070}, {0.110, 0.024}, {0.010, -0.070}, {0.081, 0.041}};
+  const auto left_tip = select_extremes(left, corner, 1e-3, 1e-3, 0.0);
+  EXPECT_EQ(left_tip.contact_case, ContactCase::patch);
+  EXPECT_EQ(left_tip.bring_down, only({BL, BR}));
+  EXPECT_EQ(std::min(left_tip.pivots[0], left_tip.pivots[1]), 2);
+  EXPECT_EQ(std::max(left_tip.pivots[0], left_tip.pivots[1]), 3);
+  // One and two points keep the paper's rules, and name the points they rotate about.
+  const auto one = select_extremes(kSole, {{0.10, 0.01}}, 1e-3, 1e-3, 0.0);
+  EXPECT_EQ(one.contact_case, ContactCase::one_point);
+  EXPECT_EQ(one.pivots, (std::array<int, 2>{0, -1}));
+  const auto two = select_extremes(kSole, {{0.11, 0.03}, {0.07, 0.07}}, 1e-3, 1e-3, 0.0);
+  EXPECT_EQ(two.contact_case, ContactCase::two_points_1_3);
+  EXPECT_EQ(two.pivots, (std::array<int, 2>{0, 1}));
 }
 
 TEST(FootRotation, ANewContactRemovesTheClosestExtremeTask) {

@@ -117,6 +117,8 @@ TEST(WalkingStack, SwingsWhenTheGeneratorSaysSoAndLandsOnDetectedContacts) {
   EXPECT_EQ(stack.foot(0).first_case, ContactCase::one_point);
   EXPECT_EQ(stack.foot(0).selection.count(), 2);
   EXPECT_EQ(stack.counters().one_point_landings, 1u);
+  EXPECT_EQ(stack.foot(0).solver_points(), 1);
+  EXPECT_EQ(stack.contact_points(), 5);
   EXPECT_EQ(level(stack.problem(), "swing_foot"), nullptr);
   ASSERT_NE(level(stack.problem(), "foot_extremes"), nullptr);
   EXPECT_EQ(level(stack.problem(), "foot_extremes")->num_rows(), 2);
@@ -126,9 +128,22 @@ TEST(WalkingStack, SwingsWhenTheGeneratorSaysSoAndLandsOnDetectedContacts) {
   EXPECT_EQ(stack.foot(0).mode, FootMode::landing);
   EXPECT_EQ(stack.foot(0).selection.count(), 1);
   EXPECT_FALSE(stack.foot(0).selection.bring_down[1]);
-  // A third, off the line: support, the step ends.
-  stack.update(0.52, s.q, s.v, &target, &(contacts = touching(stack, {{0, heel_outer}, {0, heel_inner}, {0, stack.sole_corner(0, 0)}})));
+  // A third, off the line, but the triangle heel-heel-front left misses the point below the
+  // ankle (by 3 mm): a patch, the foot tips over its diagonal on the two points at its ends,
+  // the front-right corner (3) goes down.
+  const Eigen::Vector3d front_left = stack.sole_corner(0, 0), front_right = stack.sole_corner(0, 3);
+  stack.update(0.52, s.q, s.v, &target, &(contacts = touching(stack, {{0, heel_outer}, {0, heel_inner}, {0, front_left}})));
+  EXPECT_EQ(stack.foot(0).mode, FootMode::landing);
+  EXPECT_EQ(stack.foot(0).selection.contact_case, ContactCase::patch);
+  EXPECT_EQ(stack.foot(0).selection.count(), 1);
+  EXPECT_TRUE(stack.foot(0).selection.bring_down[3]);
+  EXPECT_EQ(stack.foot(0).solver_points(), 2);
+  EXPECT_EQ(stack.dynamics().contact_dimension(), 3 * 6);
+  // The fourth: support, the step ends, every point in the solver.
+  stack.update(0.525, s.q, s.v, &target,
+               &(contacts = touching(stack, {{0, heel_outer}, {0, heel_inner}, {0, front_left}, {0, front_right}})));
   EXPECT_EQ(stack.foot(0).mode, FootMode::support);
+  EXPECT_EQ(stack.foot(0).solver_points(), 4);
   EXPECT_EQ(stack.counters().steps, 1u);
   EXPECT_EQ(level(stack.problem(), "foot_extremes"), nullptr);
   // The generator still says "right swings" for this step: the landed foot is not lifted again.
@@ -154,6 +169,51 @@ TEST(WalkingStack, NewContactsAreRampedIn) {
   const double weight = s.model.totalMass() * 9.81;
   EXPECT_NEAR(contact->upper[0], 0.5 * weight, 1e-9 * weight);
   EXPECT_EQ(contact->lower[0], 0.0);
+}
+
+TEST(WalkingStack, APointEnteringTheSolverLateIsRampedFromThen) {
+  // A landing foot holds only the points it rotates about; when it becomes a support the
+  // others enter the solver, and their force ramp starts then, not when they were first seen.
+  Standing s;
+  WalkingStackParameters parameters;
+  parameters.force_ramp_time = 0.1;
+  WalkingStack stack(s.model, parameters);
+  stack.update(0.0, s.q, s.v, nullptr, nullptr);
+  WalkingTarget target = right_swing(stack, 0.7);
+  std::vector<ObservedContact> contacts;
+  stack.update(0.001, s.q, s.v, &target, nullptr);
+  // Three points close together at the front-right corner (a box corner under the toe): 6 cm^2,
+  // not a support; the foot rotates about the farthest two.
+  const std::vector<ObservedContact> toe = {{0, {0.11, -0.045, -0.105}}, {0, {0.09, -0.045, -0.105}},
+                                            {0, {0.11, -0.015, -0.105}}};
+  stack.update(0.5, s.q, s.v, &target, &(contacts = touching(stack, toe)));
+  ASSERT_EQ(stack.foot(0).mode, FootMode::landing);
+  EXPECT_EQ(stack.foot(0).solver_points(), 2);
+  // 0.2 s later the heel comes down: support, with the third toe point (seen at 0.5 s) ramped
+  // from 0.7 s. Bodies are in foot order, points in the foot's order: the right foot's rows
+  // come first in the contact level (normal force row, then its four pyramid faces).
+  std::vector<ObservedContact> down = toe;
+  down.push_back({0, stack.sole_corner(0, 1)});
+  down.push_back({0, stack.sole_corner(0, 2)});
+  stack.update(0.7, s.q, s.v, &target, &(contacts = touching(stack, down)));
+  stack.update(0.75, s.q, s.v, &target, &(contacts = touching(stack, down)));
+  ASSERT_EQ(stack.foot(0).mode, FootMode::support);
+  ASSERT_EQ(stack.foot(0).solver_points(), 4);
+  const hqp::HqpLevel* contact = level(stack.problem(), "contact_and_limits");
+  ASSERT_NE(contact, nullptr);
+  const double weight = s.model.totalMass() * 9.81;
+  int half_ramped = 0, full = 0;
+  for (int k = 0; k < 4; ++k) {
+    const double cap = contact->upper[5 * k];
+    ASSERT_EQ(contact->A.row(5 * k).tail(stack.dynamics().contact_dimension()).sum(), 1.0);   // a normal row
+    half_ramped += std::abs(cap - 0.5 * weight) < 1e-9 * weight;
+    full += std::isinf(cap);
+  }
+  // keep_widest_points keeps four of the five: the heel corners and the toe's outer two. Of
+  // those, only the pivot (0.11, -0.015) was in the solver from 0.5 s (ramp done); the corner
+  // (0.11, -0.045), seen at 0.5 s but not a pivot, and the heel corners entered at 0.7 s.
+  EXPECT_EQ(full, 1);
+  EXPECT_EQ(half_ramped, 3);
 }
 
 TEST(WalkingStack, RejectsNonFiniteAndOffSoleContactsWithACount) {

@@ -80,7 +80,9 @@ TEST(ContactDetector, HalfOverABoxEdgeOnlyThePointsAboveTheBoxTouch) {
   box.size = Eigen::Vector3d(0.2, 0.4, 0.03);          // 3 cm high, its front edge at x = 0
   box.position = Eigen::Vector3d(-0.1, 0.0, 0.015);
   scene.boxes.push_back(box);
-  ContactDetector detector(scene, {right_foot()});
+  DetectorSettings points_only;
+  points_only.edge_contacts = false;   // the box's front edge, also 1 mm under the sole: next test
+  ContactDetector detector(scene, {right_foot()}, points_only);
   // The heel over the box (x < 0), the toes in the air above the ground, 1 mm above the box.
   detector.update({ankle_at(0.0, 0.0, 0.03 + 0.105 + 0.001)});
   ASSERT_EQ(detector.contacts().size(), 2u);
@@ -107,6 +109,7 @@ TEST(ContactDetector, WithEdgeContactsAnEdgeUnderATiltedSoleIsReportedWhereItCro
   const Eigen::Vector3d on_sole(0.0, 0.0, -0.105);
   pose.translation() = Eigen::Vector3d(0, 0, 0.031) - pose.linear() * on_sole;
   DetectorSettings settings;
+  settings.edge_contacts = false;
   ContactDetector points_only(scene, {right_foot()}, settings);
   points_only.update({pose});
   for (double d : points_only.distances()) EXPECT_GT(d, 0.005);

@@ -15,7 +15,11 @@
 //            accepted once the foot comes down (second phase);
 //   landing  one or two points touch: they enter the solver at once, the swing task stops and
 //            the extremes chosen by eqs. (25)/(26) are brought down by z tasks; each new
-//            contact removes the task of the closest extreme; three points make it a support.
+//            contact removes the task of the closest extreme; three points spanning an area
+//            that holds the point below the ankle make it a support. Beyond the paper, for
+//            rigid obstacle edges: a patch of points that misses that point tips over its edge
+//            facing it, and a landing foot holds in the solver only the one or two points it
+//            rotates about (select_extremes' pivots).
 // The pattern generator runs open loop on its own timeline; a foot is lifted only when the
 // other one is a support (a late landing postpones the next lift-off, counted).
 //
@@ -27,7 +31,9 @@
 // their velocity instead of 0 (a foot that lands moving is stopped, not kept moving).
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -53,14 +59,18 @@ struct WalkingStackParameters {
   double kp_waist = 1000.0;         ///< 1/s^2 (paper: 1000)
   double kp_foot_orientation = 300.0;   ///< swing sole orientation, 1/s^2
   double kp_extreme = 100.0;        ///< foot-extreme z tasks, 1/s^2
-  double extreme_depth = 0.02;      ///< extremes are driven this far below the landing height, m
+  /// Extremes are driven towards this far below the landing height (at most descent_velocity
+  /// down), m: as deep as the highest obstacle, so that a corner past an obstacle's edge
+  /// reaches the ground beside it.
+  double extreme_depth = 0.05;
   double kv_posture = 20.0;         ///< posture damping Kv (Kp = Kv^2 / 4), 1/s
   double friction = 0.6;            ///< linearised friction pyramid (0: normal forces only)
   bool torque_limits = true;
   double step_height = 0.05;        ///< m above the higher of lift-off and landing
   double hold_below = 0.01;         ///< s: below this time left eq. (24) holds its last value
   double landing_velocity = 0.05;   ///< m/s down at the landing time (touches, not hovers)
-  double descent_velocity = 0.1;    ///< m/s down when the landing time passed without contact
+  /// m/s down when the landing time passed without contact; also the foot extremes' speed cap
+  double descent_velocity = 0.1;
   double contact_damping = 20.0;    ///< 1/s
   double force_ramp_time = 0.03;    ///< s
   double unload_time = 0.08;        ///< s
@@ -68,6 +78,10 @@ struct WalkingStackParameters {
   /// m^2: contact points spanning less than this (a sliver along an obstacle's edge) are a
   /// line, not a support: the foot keeps rotating down (select_extremes).
   double min_support_area = 1e-3;
+  /// m: and a support must hold the point below the ankle (where the pattern generator puts
+  /// the ZMP) at least this far inside its polygon; a patch that misses it (the toe on a box,
+  /// the heel over a drop) is not a support: the foot keeps rotating down. -inf: area only.
+  double min_center_depth = 0.0;
   /// s: a point the detector has not reported for this long leaves the solver; 0 (default):
   /// never, contacts leave only when the generator lifts the foot, as in the paper (measured
   /// on the obstacle seeds 1-10: 0.02 s completes 1 of 10 walks, never 7 of 10).
@@ -112,13 +126,21 @@ struct FootState {
   FootMode mode = FootMode::support;
   std::vector<Eigen::Vector3d> points;           ///< contact points in the solver, foot frame
   std::vector<double> point_since;               ///< time each point entered the solver, s
+  /// Whether each point is in the solver: all of a support; while landing, only the one or
+  /// two the foot rotates about (ExtremeSelection::pivots): more points held fixed would stop
+  /// the rotation of section IV-D (three close points at a box corner lock the foot).
+  std::vector<char> in_solver;
   std::vector<Eigen::Vector3d> seen;             ///< every point reported since the foot landed
   std::vector<double> point_missing_since;       ///< NaN while the detector reports the point
   bool stepping = false;                         ///< lifted by the generator, not landed yet
   ContactCase first_case = ContactCase::none;    ///< of the current/last landing
   ExtremeSelection selection;                    ///< extremes being brought down (landing)
+  std::array<int, 2> pivots = {-1, -1};          ///< of the points now (landing), else -1
   Eigen::Vector3d target = Eigen::Vector3d::Zero();   ///< ankle landing target, world
   double target_yaw = 0.0, t_lift = 0.0, t_land = 0.0;
+
+  /// Points in the solver (in_solver).
+  int solver_points() const { return static_cast<int>(std::count(in_solver.begin(), in_solver.end(), 1)); }
 };
 
 struct WalkingCounters {
@@ -154,6 +176,7 @@ class WalkingStack {
   const model::SE3& foot_placement(int f) const;
   const DecoupledDynamics& dynamics() const { return dynamics_; }
   const model::RobotData& data() const { return data_; }
+  /// Contact points in the solver, both feet.
   int contact_points() const;
   /// Sole corner i of foot f in its frame (z = sole height).
   Eigen::Vector3d sole_corner(int f, int i) const;
@@ -163,6 +186,9 @@ class WalkingStack {
   void accept_contacts(double time, const std::vector<ObservedContact>* contacts);
   void release_points(double time, const std::array<std::vector<Eigen::Vector3d>, 2>& reported);
   void add_point(int f, const Eigen::Vector3d& local, double time);
+  /// FootState::in_solver from the modes and pivots; a point entering the solver restarts
+  /// its force ramp.
+  void select_solver_points(double time);
   void keep_widest_points(int f);
   /// Section IV-D's case for the points foot `f` has now (select_extremes).
   ExtremeSelection classify_points(int f) const;

@@ -42,7 +42,7 @@ struct DetectorSettings {
   double touch_distance = 0.002;    ///< m: at or below, a point touches
   double release_distance = 0.005;  ///< m: above, a touching point is released (>= touch)
   double point_radius = 1e-4;       ///< m: radius of the FCL sphere of a point (subtracted)
-  bool edge_contacts = false;       ///< also report terrain edges under the soles
+  bool edge_contacts = true;        ///< also report terrain edges under the soles
   double edge_depth = 0.01;         ///< m: a terrain edge counts up to this far into the sole
 };
 

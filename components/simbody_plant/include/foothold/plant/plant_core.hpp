@@ -93,7 +93,7 @@ struct PlantOptions {
   /// tilted over an obstacle then rests on its edge. Off: sole points only, and an edge under a
   /// tilted sole cuts into it until a point enters the box (and is pushed out of its nearest
   /// face, often a side).
-  bool edge_contacts = false;
+  bool edge_contacts = true;
 };
 
 /// One robot point that can touch the terrain.
