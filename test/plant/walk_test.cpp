@@ -165,47 +165,53 @@ TEST(Walk, SolverSwappedFromHcodToCascadeMidWalk) {
   EXPECT_GE(run.log.last.steps(), 9u);
 }
 
-// Obstacles 4-40 mm high (below the 5 cm step height) in the walking corridor, seeds 1-10.
-// The issue asks for 9 of 10 walks without a fall, and for the runs to meet both of section
-// IV-D's cases. With the plant's edge contacts a sole meets an obstacle's edge along a
-// line, so most first contacts are two points: one-point landings happen in most walks, not
-// all (README, walking: seeds 1, 8 and 9 have none); every completed walk must have landed
-// through the IV-D rotation at least once, and the ten walks must have met both cases.
-TEST(Walk, ObstacleSeedsOneToTen) {
+// Obstacles 4-40 mm high (below the 5 cm step height) in the walking corridor, seeds 1-10,
+// straight or with the solver swapped from hqp_hcod to hqp_cascade half way (13 s). The issue
+// asks for 9 of 10 walks without a fall in both cases, and for the runs to meet both of
+// section IV-D's cases. With the plant's edge contacts a sole meets an obstacle's edge along
+// a line, so most first contacts are two points: one-point landings happen in most walks,
+// not all (README, walking: seeds 1 and 9 have none); every completed walk must have
+// landed through the IV-D rotation at least once, and the ten walks must meet both cases.
+namespace {
+
+int walk_obstacle_seeds(bool swap_solver) {
   int completed = 0;
   unsigned long long one_point = 0, two_point = 0;
   for (int seed = 1; seed <= 10; ++seed) {
-    const WalkRun run = run_walk("walk_obstacles.xml", 26000, use_scene(scene_with_seed(seed)));
-    ASSERT_FALSE(run.result.failed) << run.result.failure;
+    msg::ExecutorReply reply;
+    const WalkRun run = run_walk("walk_obstacles.xml", 26000, use_scene(scene_with_seed(seed)),
+                                 swap_solver ? swap_solver_to_cascade_at(13000, reply) : nullptr);
+    EXPECT_FALSE(run.result.failed) << "seed " << seed << ": " << run.result.failure;
+    if (swap_solver) {
+      EXPECT_TRUE(reply.accepted()) << "seed " << seed << ": " << reply.message();
+      EXPECT_EQ(run.solver_plugin, "hqp_cascade") << "seed " << seed;
+    }
     const bool walked = run.result.stopped_by == "duration";
     completed += walked;
     const auto one = run.log.last.one_point_landings(), two = run.log.last.two_point_landings();
     one_point += one;
     two_point += two;
-    std::printf("obstacles seed %d: %s, CoM RMS %.4f m, %llu steps, %llu one-point and %llu two-point landings\n",
-                seed, walked ? "completed" : run.result.verdict.c_str(), run.rms(),
-                static_cast<unsigned long long>(run.log.last.steps()), static_cast<unsigned long long>(one),
+    std::printf("obstacles seed %d%s: %s, CoM RMS %.4f m, %llu steps, %llu one-point and %llu two-point landings\n",
+                seed, swap_solver ? " (solver swapped at 13 s)" : "", walked ? "completed" : run.result.verdict.c_str(),
+                run.rms(), static_cast<unsigned long long>(run.log.last.steps()), static_cast<unsigned long long>(one),
                 static_cast<unsigned long long>(two));
     if (!walked) continue;
     EXPECT_GE(one + two, 1u) << "seed " << seed;
     EXPECT_GE(run.log.last.steps(), 25u) << "seed " << seed;
   }
-  EXPECT_GE(completed, 9) << "walks completed without a fall, of 10";
   EXPECT_GE(one_point, 1u);
   EXPECT_GE(two_point, 1u);
+  return completed;
 }
 
-// The swap itself, on one seed: the walk goes on with the cascade. Over seeds 1-10 the
-// swapped walks complete 8 of 10, short of the issue's 9 (README, walking).
-TEST(Walk, ObstacleWalkWithTheSolverSwappedFromHcodToCascadeMidWalk) {
-  msg::ExecutorReply reply;
-  const WalkRun run = run_walk("walk_obstacles.xml", 26000, use_scene(scene_with_seed(1)),
-                               swap_solver_to_cascade_at(13000, reply));
-  ASSERT_FALSE(run.result.failed) << run.result.failure;
-  ASSERT_TRUE(reply.accepted()) << reply.message();
-  EXPECT_EQ(run.solver_plugin, "hqp_cascade");
-  EXPECT_EQ(run.result.stopped_by, "duration") << run.result.verdict;
-  EXPECT_GE(run.log.last.one_point_landings() + run.log.last.two_point_landings(), 1u);
+}  // namespace
+
+TEST(Walk, ObstacleSeedsOneToTen) {
+  EXPECT_GE(walk_obstacle_seeds(false), 9) << "walks completed without a fall, of 10";
+}
+
+TEST(Walk, ObstacleSeedsOneToTenWithTheSolverSwappedFromHcodToCascadeMidWalk) {
+  EXPECT_GE(walk_obstacle_seeds(true), 9) << "walks completed without a fall, of 10";
 }
 
 // Another robot, the same code: JVRC-1 from ../shared (skipped when absent) with a deployment

@@ -95,8 +95,9 @@ int side_of_line(const Eigen::Vector2d& c1, const Eigen::Vector2d& c2, const Eig
 
 namespace {
 
-// The hull edge of a contact patch crossed by the segment from the patch's centroid to the
-// sole's centre: the line the foot tips over.
+// The hull edge of a contact patch through which the ray from the patch's centroid towards
+// the sole's centre leaves it: the line the foot tips over (the centre beyond it, or inside
+// the patch but too shallow for a support).
 ExtremeSelection tip_over_patch(const SoleGeometry& sole, const std::vector<Eigen::Vector2d>& points,
                                 const std::vector<int>& index) {
   const std::vector<Eigen::Vector2d> hull = convex_hull(points);
@@ -104,28 +105,35 @@ ExtremeSelection tip_over_patch(const SoleGeometry& sole, const std::vector<Eige
   for (const auto& p : hull) centroid += p;
   centroid /= static_cast<double>(hull.size());
   const Eigen::Vector2d towards = sole.center - centroid;
-  std::size_t edge = 0;
-  double best = -std::numeric_limits<double>::infinity();
+  std::size_t edge = hull.size();
+  double first_exit = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < hull.size(); ++i) {
-    // Counter-clockwise hull: the edge whose outward normal points most along the way to the
-    // centre, among those the centre lies beyond, is the one the segment leaves through.
+    // Counter-clockwise hull: outward normal (dy, -dx). The ray centroid + t towards meets an
+    // edge it heads out of at t = outward.(a - centroid) / outward.towards; the smallest such
+    // t is the edge it leaves through.
     const Eigen::Vector2d a = hull[i], b = hull[(i + 1) % hull.size()];
     const Eigen::Vector2d outward(b.y() - a.y(), a.x() - b.x());
-    const double beyond = outward.dot(sole.center - a);
-    if (beyond <= 0.0) continue;
-    // Where the ray from the centroid meets this edge's line: the smallest such parameter is
-    // the exit edge.
     const double along = outward.dot(towards);
     if (along <= 0.0) continue;
-    const double exit = -outward.dot(centroid - a) / along;
-    if (-exit > best) best = -exit, edge = i;
+    const double exit = outward.dot(a - centroid) / along;
+    if (exit < first_exit) first_exit = exit, edge = i;
+  }
+  if (edge == hull.size()) {
+    // The centre is the centroid itself: the edge nearest to it.
+    double nearest = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < hull.size(); ++i) {
+      const Eigen::Vector2d a = hull[i], d = hull[(i + 1) % hull.size()] - a;
+      const double distance = std::fabs(cross(d, sole.center - a)) / d.norm();
+      if (distance < nearest) nearest = distance, edge = i;
+    }
   }
   const Eigen::Vector2d c1 = hull[edge], c2 = hull[(edge + 1) % hull.size()];
   ExtremeSelection selection;
   selection.contact_case = ContactCase::patch;
-  const int centre_side = side_of_line(c1, c2, sole.center);
-  for (std::size_t i = 0; i < 4; ++i)
-    selection.bring_down[i] = side_of_line(c1, c2, sole.extremes[i], 1e-9) == centre_side;
+  // The extremes on the far side of that edge from the patch (the centroid is strictly inside
+  // a hull with area, so its side is never 0; the centre may lie on the edge).
+  const int patch_side = side_of_line(c1, c2, centroid);
+  for (std::size_t i = 0; i < 4; ++i) selection.bring_down[i] = side_of_line(c1, c2, sole.extremes[i]) == -patch_side;
   for (std::size_t k = 0; k < points.size(); ++k) {
     if (points[k] == c1) selection.pivots[0] = index[k];
     if (points[k] == c2) selection.pivots[1] = index[k];

@@ -58,6 +58,8 @@ void WalkingStackParameters::validate() const {
   positive(force_ramp_time, "force_ramp_time");
   positive(unload_time, "unload_time");
   positive(sole_tolerance, "sole_tolerance");
+  for (const auto& c : sole_corners)
+    require(c.allFinite(), "parameter 'sole_corners' has a non-finite value");
   positive(min_support_area, "min_support_area");
   require(!std::isnan(min_center_depth), "parameter 'min_center_depth' must not be NaN");
   {
@@ -73,8 +75,6 @@ void WalkingStackParameters::validate() const {
   }
   positive(rank_threshold, "rank_threshold");
   require(std::isfinite(sole_height), "parameter 'sole_height' must be finite");
-  for (const auto& c : sole_corners)
-    require(c.allFinite(), "parameter 'sole_corners' has a non-finite value");
 }
 
 WalkingStack::WalkingStack(const model::RobotModel& model, const WalkingStackParameters& parameters)
@@ -177,8 +177,12 @@ void WalkingStack::keep_widest_points(int f) {
             plane.push_back(foot.points[i].head<2>());
             for (std::size_t j : pick) spread += (foot.points[i] - foot.points[j]).norm();
           }
-          // Area first; on a line (no area) the most spread-out points.
-          const double score = convex_area(plane) + 1e-6 * spread;
+          // Four that make a support first (area, holding the point below the ankle), then
+          // area; on a line (no area) the most spread-out points.
+          const double area = convex_area(plane);
+          const bool support = area >= p_.min_support_area &&
+                               depth_inside(plane, soles_[static_cast<std::size_t>(f)].center) >= p_.min_center_depth;
+          const double score = (support ? 1.0 : 0.0) + area + 1e-6 * spread;
           if (score > best_score) best_score = score, best = pick;
         }
   std::vector<Eigen::Vector3d> points;
@@ -323,8 +327,10 @@ void WalkingStack::accept_contacts(double time, const std::vector<ObservedContac
       foot.selection = ExtremeSelection{};
       if (foot.stepping) ++counters_.steps;
       foot.stepping = false;
-    } else if (foot.selection.count() == 0) {
-      foot.selection = now;   // every selected extreme was reached without a third point
+    } else if (now.contact_case == ContactCase::patch || foot.selection.count() == 0) {
+      // A patch's extremes follow its edge facing the centre as points are added; otherwise
+      // every selected extreme was reached without a third point: select again.
+      foot.selection = now;
     }
   }
 }

@@ -105,7 +105,8 @@ TEST(FootRotation, ASupportMustHoldThePointBelowTheAnkle) {
   EXPECT_EQ(tip.contact_case, ContactCase::patch);
   // It tips over the diagonal FL-BR, towards the centre: FR is the one extreme beyond it.
   EXPECT_EQ(tip.bring_down, only({FR}));
-  EXPECT_EQ(tip.pivots[0] + tip.pivots[1], 0 + 2);   // triangle[0] = FL and triangle[2] = BR
+  EXPECT_EQ(std::min(tip.pivots[0], tip.pivots[1]), 0);   // triangle[0] = FL
+  EXPECT_EQ(std::max(tip.pivots[0], tip.pivots[1]), 2);   // triangle[2] = BR
   // The other diagonal's triangle holds the centre 18 mm inside: a support.
   const std::vector<Vector2d> other = {kSole.extremes[BL], kSole.extremes[BR], kSole.extremes[FR]};
   EXPECT_GT(depth_inside(other, kSole.center), 0.015);
@@ -131,6 +132,17 @@ TEST(FootRotation, APatchOffTheCentreTipsOverTheEdgeFacingTheCentre) {
   EXPECT_EQ(left_tip.bring_down, only({BL, BR}));
   EXPECT_EQ(std::min(left_tip.pivots[0], left_tip.pivots[1]), 2);
   EXPECT_EQ(std::max(left_tip.pivots[0], left_tip.pivots[1]), 3);
+  // The centre inside the patch but shallower than min_center_depth (5 mm < 1 cm): the patch
+  // is x in [-0.005, 0.11]; it tips over its back edge, the heel pair goes down.
+  const std::vector<Vector2d> shallow = {{0.11, -0.045}, {0.11, 0.07}, {-0.005, 0.07}, {-0.005, -0.045}};
+  const auto back = select_extremes(kSole, shallow, 1e-3, 1e-3, 0.01);
+  EXPECT_EQ(back.contact_case, ContactCase::patch);
+  EXPECT_EQ(back.bring_down, only({BL, BR}));
+  EXPECT_EQ(std::min(back.pivots[0], back.pivots[1]), 2);
+  EXPECT_EQ(std::max(back.pivots[0], back.pivots[1]), 3);
+  // The centre exactly on the patch's edge (depth 0 < 1e-9 margin asked): still the heel pair.
+  const std::vector<Vector2d> on_edge = {{0.11, -0.045}, {0.11, 0.07}, {0.0, 0.07}, {0.0, -0.045}};
+  EXPECT_EQ(select_extremes(kSole, on_edge, 1e-3, 1e-3, 1e-9).bring_down, only({BL, BR}));
   // One and two points keep the paper's rules, and name the points they rotate about.
   const auto one = select_extremes(kSole, {{0.10, 0.01}}, 1e-3, 1e-3, 0.0);
   EXPECT_EQ(one.contact_case, ContactCase::one_point);

@@ -74,6 +74,25 @@ std::vector<ObservedContact> touching(const WalkingStack& stack, std::vector<Obs
   return right;
 }
 
+// Standing, then the generator starts a right swing landing at 0.7 s (updates at 0 and 1 ms).
+struct SwingingRight {
+  Standing s;
+  WalkingStack stack;
+  WalkingTarget target;
+  std::vector<ObservedContact> contacts;
+  explicit SwingingRight(const WalkingStackParameters& parameters = WalkingStackParameters{})
+      : stack(s.model, parameters) {
+    stack.update(0.0, s.q, s.v, nullptr, nullptr);
+    target = right_swing(stack, 0.7);
+    stack.update(0.001, s.q, s.v, &target, nullptr);
+  }
+  /// One tick at `time` with the detector reporting `right` (plus the standing left foot).
+  void touch(double time, std::vector<ObservedContact> right) {
+    contacts = touching(stack, std::move(right));
+    stack.update(time, s.q, s.v, &target, &contacts);
+  }
+};
+
 }  // namespace
 
 TEST(WalkingStack, StandsOnEightCornersWithoutAReference) {
@@ -152,21 +171,17 @@ TEST(WalkingStack, SwingsWhenTheGeneratorSaysSoAndLandsOnDetectedContacts) {
 }
 
 TEST(WalkingStack, NewContactsAreRampedIn) {
-  Standing s;
   WalkingStackParameters parameters;
   parameters.force_ramp_time = 0.1;
-  WalkingStack stack(s.model, parameters);
-  stack.update(0.0, s.q, s.v, nullptr, nullptr);
-  WalkingTarget target = right_swing(stack, 0.7);
-  std::vector<ObservedContact> contacts;
-  stack.update(0.001, s.q, s.v, &target, nullptr);
-  stack.update(0.5, s.q, s.v, &target, &(contacts = touching(stack, {{0, stack.sole_corner(0, 2)}})));
-  stack.update(0.55, s.q, s.v, &target, &(contacts = touching(stack, {{0, stack.sole_corner(0, 2)}})));
+  SwingingRight w(parameters);
+  WalkingStack& stack = w.stack;
+  w.touch(0.5, {{0, stack.sole_corner(0, 2)}});
+  w.touch(0.55, {{0, stack.sole_corner(0, 2)}});
   // The right foot's point is the first body's only point: its normal force row is the first
   // row of the contact level, capped at half the weight 0.05 s into a 0.1 s ramp.
   const hqp::HqpLevel* contact = level(stack.problem(), "contact_and_limits");
   ASSERT_NE(contact, nullptr);
-  const double weight = s.model.totalMass() * 9.81;
+  const double weight = w.s.model.totalMass() * 9.81;
   EXPECT_NEAR(contact->upper[0], 0.5 * weight, 1e-9 * weight);
   EXPECT_EQ(contact->lower[0], 0.0);
 }
@@ -174,19 +189,15 @@ TEST(WalkingStack, NewContactsAreRampedIn) {
 TEST(WalkingStack, APointEnteringTheSolverLateIsRampedFromThen) {
   // A landing foot holds only the points it rotates about; when it becomes a support the
   // others enter the solver, and their force ramp starts then, not when they were first seen.
-  Standing s;
   WalkingStackParameters parameters;
   parameters.force_ramp_time = 0.1;
-  WalkingStack stack(s.model, parameters);
-  stack.update(0.0, s.q, s.v, nullptr, nullptr);
-  WalkingTarget target = right_swing(stack, 0.7);
-  std::vector<ObservedContact> contacts;
-  stack.update(0.001, s.q, s.v, &target, nullptr);
+  SwingingRight w(parameters);
+  WalkingStack& stack = w.stack;
   // Three points close together at the front-right corner (a box corner under the toe): 6 cm^2,
   // not a support; the foot rotates about the farthest two.
   const std::vector<ObservedContact> toe = {{0, {0.11, -0.045, -0.105}}, {0, {0.09, -0.045, -0.105}},
                                             {0, {0.11, -0.015, -0.105}}};
-  stack.update(0.5, s.q, s.v, &target, &(contacts = touching(stack, toe)));
+  w.touch(0.5, toe);
   ASSERT_EQ(stack.foot(0).mode, FootMode::landing);
   EXPECT_EQ(stack.foot(0).solver_points(), 2);
   // 0.2 s later the heel comes down: support, with the third toe point (seen at 0.5 s) ramped
@@ -195,13 +206,15 @@ TEST(WalkingStack, APointEnteringTheSolverLateIsRampedFromThen) {
   std::vector<ObservedContact> down = toe;
   down.push_back({0, stack.sole_corner(0, 1)});
   down.push_back({0, stack.sole_corner(0, 2)});
-  stack.update(0.7, s.q, s.v, &target, &(contacts = touching(stack, down)));
-  stack.update(0.75, s.q, s.v, &target, &(contacts = touching(stack, down)));
+  w.touch(0.7, down);
+  w.touch(0.75, down);
   ASSERT_EQ(stack.foot(0).mode, FootMode::support);
   ASSERT_EQ(stack.foot(0).solver_points(), 4);
+  ASSERT_EQ(stack.foot(0).in_solver.size(), stack.foot(0).points.size());
+  ASSERT_EQ(stack.foot(0).point_since.size(), stack.foot(0).points.size());
   const hqp::HqpLevel* contact = level(stack.problem(), "contact_and_limits");
   ASSERT_NE(contact, nullptr);
-  const double weight = s.model.totalMass() * 9.81;
+  const double weight = w.s.model.totalMass() * 9.81;
   int half_ramped = 0, full = 0;
   for (int k = 0; k < 4; ++k) {
     const double cap = contact->upper[5 * k];
@@ -216,18 +229,31 @@ TEST(WalkingStack, APointEnteringTheSolverLateIsRampedFromThen) {
   EXPECT_EQ(half_ramped, 3);
 }
 
+TEST(WalkingStack, TheFourPointsKeptMakeASupportWhenSomeFourDo) {
+  // Five points holding the point below the ankle 1 cm deep; the four spanning the largest
+  // area (the rectangle y in [0.005, 0.06]) miss it. The stack keeps four that hold it: a
+  // support, not a patch.
+  SwingingRight w;
+  WalkingStack& stack = w.stack;
+  const std::vector<ObservedContact> five = {{0, {0.1, 0.06, -0.105}}, {0, {-0.07, 0.06, -0.105}},
+                                             {0, {0.1, 0.005, -0.105}}, {0, {-0.07, 0.005, -0.105}},
+                                             {0, {0.0, -0.01, -0.105}}};
+  w.touch(0.5, five);
+  EXPECT_EQ(stack.foot(0).mode, FootMode::support);
+  ASSERT_EQ(stack.foot(0).points.size(), 4u);
+  bool kept_the_low_point = false;
+  for (const auto& p : stack.foot(0).points) kept_the_low_point = kept_the_low_point || p.y() < 0.0;
+  EXPECT_TRUE(kept_the_low_point);
+}
+
 TEST(WalkingStack, RejectsNonFiniteAndOffSoleContactsWithACount) {
-  Standing s;
-  WalkingStack stack(s.model, WalkingStackParameters{});
-  stack.update(0.0, s.q, s.v, nullptr, nullptr);
-  WalkingTarget target = right_swing(stack, 0.7);
-  std::vector<ObservedContact> contacts;
-  stack.update(0.001, s.q, s.v, &target, nullptr);
+  SwingingRight w;
+  WalkingStack& stack = w.stack;
   const double nan = std::nan("");
-  stack.update(0.5, s.q, s.v, &target, &(contacts = touching(stack, {{0, Eigen::Vector3d(nan, 0.0, -0.105)},        // NaN
-                {0, Eigen::Vector3d(0.3, 0.0, -0.105)},        // ahead of the toe
-                {0, Eigen::Vector3d(0.0, 0.0, 0.0)},           // at the ankle, not the sole
-                {5, stack.sole_corner(0, 0)}})));                // no such foot
+  w.touch(0.5, {{0, Eigen::Vector3d(nan, 0.0, -0.105)},   // NaN
+                {0, Eigen::Vector3d(0.3, 0.0, -0.105)},   // ahead of the toe
+                {0, Eigen::Vector3d(0.0, 0.0, 0.0)},      // at the ankle, not the sole
+                {5, stack.sole_corner(0, 0)}});           // no such foot
   EXPECT_EQ(stack.counters().rejected_contacts, 4u);
   EXPECT_EQ(stack.foot(0).mode, FootMode::swing);   // nothing was accepted
 }
@@ -300,6 +326,14 @@ TEST(WalkingStack, BadParametersNameTheField) {
   }
   p.min_support_area = 0.02;   // below it: accepted
   EXPECT_NO_THROW(WalkingStack(s.model, p));
+  p = WalkingStackParameters{};
+  p.min_center_depth = 0.05;   // deeper than the ankle point lies in the whole sole (0.045 m)
+  try {
+    WalkingStack stack(s.model, p);
+    FAIL() << "accepted a centre depth no foot can reach";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("min_center_depth"), std::string::npos) << e.what();
+  }
 }
 
 TEST(WalkingStack, PointsTheDetectorNoLongerReportsLeaveTheSolver) {
