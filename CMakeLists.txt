@@ -17,6 +17,15 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(FOOTHOLD_PLUGIN_DIR ${CMAKE_LIBRARY_OUTPUT_DIRECTORY})
 
+# Optional: code for this machine's CPU (AVX2, FMA, AVX-512 where it has them); the binaries
+# then run only on CPUs like it. Eigen's alignment stays at 16 bytes, the ABI of the Debian
+# libraries built against Eigen with SSE2 (FCL), so Eigen types still cross into them.
+option(FOOTHOLD_NATIVE_ARCH "compile for this machine's CPU (-march=native)" OFF)
+if(FOOTHOLD_NATIVE_ARCH)
+  add_compile_options(-march=native)
+  add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=16)
+endif()
+
 # Warnings for our own code only (generated DDS code is compiled without -Werror-class flags).
 set(FOOTHOLD_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wno-psabi)
 
