@@ -328,6 +328,7 @@ class DynamicTaskStack final : public Component {
     s.steps(c.steps);
     s.one_point_landings(c.one_point_landings);
     s.two_point_landings(c.two_point_landings);
+    s.patch_landings(c.patch_landings);
     s.rejected_contacts(c.rejected_contacts);
     s.stale_references(stale_count_);
     status_out_.publish();

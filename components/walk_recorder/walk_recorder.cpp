@@ -111,6 +111,7 @@ class WalkRecorder final : public Component {
     sample.steps = status->steps();
     sample.one_point_landings = status->one_point_landings();
     sample.two_point_landings = status->two_point_landings();
+    sample.patch_landings = status->patch_landings();
     sample.rejected_contacts = status->rejected_contacts();
     sample.stale_references = status->stale_references();
     const msg::WalkingReference* reference = reference_in_.get();

@@ -321,6 +321,7 @@ void WalkingStack::accept_contacts(double time, const std::vector<ObservedContac
       if (foot.first_case == ContactCase::one_point) ++counters_.one_point_landings;
       if (foot.first_case == ContactCase::two_points_1_3 || foot.first_case == ContactCase::two_points_2_2)
         ++counters_.two_point_landings;
+      if (foot.first_case == ContactCase::patch) ++counters_.patch_landings;
     }
     if (now.contact_case == ContactCase::support) {
       foot.mode = FootMode::support;

@@ -246,6 +246,26 @@ TEST(WalkingStack, TheFourPointsKeptMakeASupportWhenSomeFourDo) {
   EXPECT_TRUE(kept_the_low_point);
 }
 
+TEST(WalkingStack, AFirstContactOnAPatchOffTheCentreIsCountedAndTipsOverIt) {
+  // The front of the sole lands on a box whose edge crosses it at x = 0.03 (92 cm^2, the
+  // point below the ankle 3 cm behind the patch): a patch landing, on its back edge's points.
+  SwingingRight w;
+  const std::vector<ObservedContact> front = {{0, {0.11, -0.045, -0.105}}, {0, {0.11, 0.07, -0.105}},
+                                              {0, {0.03, 0.07, -0.105}}, {0, {0.03, -0.045, -0.105}}};
+  w.touch(0.5, front);
+  EXPECT_EQ(w.stack.foot(0).mode, FootMode::landing);
+  EXPECT_EQ(w.stack.foot(0).first_case, ContactCase::patch);
+  EXPECT_EQ(w.stack.counters().patch_landings, 1u);
+  EXPECT_EQ(w.stack.counters().one_point_landings + w.stack.counters().two_point_landings, 0u);
+  ASSERT_EQ(w.stack.foot(0).solver_points(), 2);
+  for (std::size_t i = 0; i < 4; ++i)
+    EXPECT_EQ(w.stack.foot(0).in_solver[i] != 0, w.stack.foot(0).points[i].x() < 0.05) << i;
+  // The heel pair goes down (right sole: corners 1 and 2 are the heel's).
+  EXPECT_EQ(w.stack.foot(0).selection.count(), 2);
+  EXPECT_TRUE(w.stack.foot(0).selection.bring_down[1]);
+  EXPECT_TRUE(w.stack.foot(0).selection.bring_down[2]);
+}
+
 TEST(WalkingStack, RejectsNonFiniteAndOffSoleContactsWithACount) {
   SwingingRight w;
   WalkingStack& stack = w.stack;

@@ -213,6 +213,7 @@ WalkSummary WalkLog::summary() const {
   out.steps = last.steps;
   out.one_point_landings = last.one_point_landings;
   out.two_point_landings = last.two_point_landings;
+  out.patch_landings = last.patch_landings;
   out.rejected_contacts = last.rejected_contacts;
   out.stale_references = last.stale_references;
   double walking_squares = 0.0, all_squares = 0.0;
@@ -246,8 +247,9 @@ std::string to_text(const WalkSummary& s) {
   appendf(text, "  distance walked     CoM path %.3f m in the ground plane, straight-line "
           "displacement %.3f m\n", s.path_length, s.displacement);
   appendf(text, "  steps               %llu\n", static_cast<ull>(s.steps));
-  appendf(text, "  landings            %llu one-point, %llu two-point (first contact)\n",
-          static_cast<ull>(s.one_point_landings), static_cast<ull>(s.two_point_landings));
+  appendf(text, "  landings            %llu one-point, %llu two-point, %llu patch (first contact)\n",
+          static_cast<ull>(s.one_point_landings), static_cast<ull>(s.two_point_landings),
+          static_cast<ull>(s.patch_landings));
   appendf(text, "  rejected contacts   %llu\n", static_cast<ull>(s.rejected_contacts));
   appendf(text, "  stale references    %llu ticks without a fresh walking reference\n",
           static_cast<ull>(s.stale_references));
@@ -267,7 +269,7 @@ void WalkLog::write_csv(const std::string& path) const {
       "left_x_m,left_y_m,left_z_m,left_ref_x_m,left_ref_y_m,left_ref_z_m,"
       "right_x_m,right_y_m,right_z_m,right_ref_x_m,right_ref_y_m,right_ref_z_m,"
       "left_mode,right_mode,left_contact_points,right_contact_points,steps,walking,"
-      "one_point_landings,two_point_landings,rejected_contacts,stale_references,"
+      "one_point_landings,two_point_landings,patch_landings,rejected_contacts,stale_references,"
       "zmp_ref_x_m,zmp_ref_y_m\n";
   text.reserve(text.size() + samples_.size() * 400);
   char row[1024];
@@ -279,12 +281,13 @@ void WalkLog::write_csv(const std::string& path) const {
       n += std::snprintf(row + n, sizeof row - static_cast<std::size_t>(n), ",%.9g,%.9g,%.9g",
                          (*p)[0], (*p)[1], (*p)[2]);
     std::snprintf(row + n, sizeof row - static_cast<std::size_t>(n),
-                  ",%s,%s,%u,%u,%llu,%d,%llu,%llu,%llu,%llu,%.9g,%.9g\n", to_string(s.left.mode),
+                  ",%s,%s,%u,%u,%llu,%d,%llu,%llu,%llu,%llu,%llu,%.9g,%.9g\n", to_string(s.left.mode),
                   to_string(s.right.mode), static_cast<unsigned>(s.left.contact_points),
                   static_cast<unsigned>(s.right.contact_points),
                   static_cast<unsigned long long>(s.steps), s.walking ? 1 : 0,
                   static_cast<unsigned long long>(s.one_point_landings),
                   static_cast<unsigned long long>(s.two_point_landings),
+                  static_cast<unsigned long long>(s.patch_landings),
                   static_cast<unsigned long long>(s.rejected_contacts),
                   static_cast<unsigned long long>(s.stale_references), s.zmp_reference[0],
                   s.zmp_reference[1]);

@@ -145,6 +145,7 @@ TEST(WalkLog, CountersAreTheTaskStacksAtTheLastTick) {
     s.steps = k;
     s.one_point_landings = k / 2;
     s.two_point_landings = k / 3;
+    s.patch_landings = k / 6;
     s.rejected_contacts = k / 4;
     s.stale_references = k / 5;
     log.add(s);
@@ -153,11 +154,12 @@ TEST(WalkLog, CountersAreTheTaskStacksAtTheLastTick) {
   EXPECT_EQ(s.steps, 9u);
   EXPECT_EQ(s.one_point_landings, 4u);
   EXPECT_EQ(s.two_point_landings, 3u);
+  EXPECT_EQ(s.patch_landings, 1u);
   EXPECT_EQ(s.rejected_contacts, 2u);
   EXPECT_EQ(s.stale_references, 1u);
   const std::string text = to_text(s);
   EXPECT_NE(text.find("steps               9\n"), std::string::npos) << text;
-  EXPECT_NE(text.find("4 one-point, 3 two-point"), std::string::npos) << text;
+  EXPECT_NE(text.find("4 one-point, 3 two-point, 1 patch"), std::string::npos) << text;
 }
 
 TEST(WalkLog, AnEmptyLogSaysSoAndHasNoFigure) {
@@ -187,7 +189,7 @@ TEST(WalkLog, CsvHasAHeaderWithUnitsAndOneRowPerTickOfEqualWidth) {
   const auto columns = [](const std::string& line) {
     return 1 + static_cast<std::size_t>(std::count(line.begin(), line.end(), ','));
   };
-  EXPECT_EQ(columns(header), 31u);
+  EXPECT_EQ(columns(header), 32u);
   std::size_t rows = 0;
   std::string row, last;
   for (; std::getline(in, row); ++rows) {
@@ -197,7 +199,7 @@ TEST(WalkLog, CsvHasAHeaderWithUnitsAndOneRowPerTickOfEqualWidth) {
   EXPECT_EQ(rows, log.samples().size());
   // The last row: t = 7 s, CoM at (3, 4), walking, no walking_reference (zmp nan).
   EXPECT_EQ(last.rfind("7.000000,3,4,0.8,", 0), 0u) << last;
-  EXPECT_NE(last.find(",support,support,4,4,0,1,0,0,0,0,nan,nan"), std::string::npos) << last;
+  EXPECT_NE(last.find(",support,support,4,4,0,1,0,0,0,0,0,nan,nan"), std::string::npos) << last;
 }
 
 TEST(WalkLog, FiguresArePngFilesOfTheExpectedSize) {

@@ -144,7 +144,7 @@ struct FootState {
 };
 
 struct WalkingCounters {
-  unsigned long long steps = 0, one_point_landings = 0, two_point_landings = 0,
+  unsigned long long steps = 0, one_point_landings = 0, two_point_landings = 0, patch_landings = 0,
                      rejected_contacts = 0, postponed_lifts = 0, released_points = 0;
 };
 

@@ -31,7 +31,7 @@ struct WalkSample {
   Vec3 com_measured{}, com_reference{};
   FootSample left, right;
   // Counters of the walking task stack, cumulative since its start.
-  std::uint64_t steps = 0, one_point_landings = 0, two_point_landings = 0,
+  std::uint64_t steps = 0, one_point_landings = 0, two_point_landings = 0, patch_landings = 0,
                 rejected_contacts = 0, stale_references = 0;
   /// Reference ZMP (x, y) from walking_reference; NaN on ticks without a fresh sample.
   double zmp_reference[2] = {std::numeric_limits<double>::quiet_NaN(),
@@ -54,7 +54,7 @@ struct WalkSummary {
   double path_length = 0.0;                 ///< m, measured CoM path in the plane
   double displacement = 0.0;                ///< m, straight line from first to last CoM (xy)
   // Task stack counters at the last tick.
-  std::uint64_t steps = 0, one_point_landings = 0, two_point_landings = 0,
+  std::uint64_t steps = 0, one_point_landings = 0, two_point_landings = 0, patch_landings = 0,
                 rejected_contacts = 0, stale_references = 0;
   std::size_t walking_ticks = 0;
   TrackingError com_error_walking;  ///< over the ticks where `walking` was true
