@@ -259,9 +259,8 @@ void WalkingStack::release_points(double time, const std::array<std::vector<Eige
     if (foot.mode == FootMode::support && !foot.points.empty()) {
       const ExtremeSelection now = classify_points(f);
       if (now.contact_case != ContactCase::support) {
-        foot.mode = FootMode::landing;
+        foot.mode = FootMode::landing;   // pivots: classified again once the points are pruned
         foot.selection = now;
-        foot.pivots = now.pivots;
       }
     }
   }

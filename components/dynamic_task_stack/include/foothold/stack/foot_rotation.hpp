@@ -45,8 +45,8 @@ struct ExtremeSelection {
   ContactCase contact_case = ContactCase::none;
   std::array<bool, 4> bring_down = {false, false, false, false};
   /// The contacts the foot rotates about (indices into select_extremes' input): one for the
-  /// one-point case, two for the two-point cases (the farthest two of a line); -1 when unused
-  /// (none, support).
+  /// one-point case, two for the two-point cases (the farthest two of a line) and for a patch
+  /// (the ends of its tip edge); -1 when unused (none, support).
   std::array<int, 2> pivots = {-1, -1};
   int count() const;
 };
@@ -61,8 +61,9 @@ std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> points);
 /// Area of the convex hull of `points` (shoelace on the hull).
 double convex_area(std::vector<Eigen::Vector2d> points);
 
-/// How deep `p` lies inside the convex hull of `points`: its distance to the nearest edge,
-/// negative outside (-inf for fewer than 3 points or collinear ones).
+/// How deep `p` lies inside the convex hull of `points`: the smallest signed distance to the
+/// lines of its edges, positive inside, negative outside (-inf for fewer than 3 points or
+/// collinear ones).
 double depth_inside(std::vector<Eigen::Vector2d> points, const Eigen::Vector2d& p);
 
 /// Which side of the line through `c1` and `c2` the point `p` lies on: +1 to the left of the

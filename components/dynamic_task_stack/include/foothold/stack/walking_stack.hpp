@@ -84,7 +84,8 @@ struct WalkingStackParameters {
   double min_center_depth = 0.0;
   /// s: a point the detector has not reported for this long leaves the solver; 0 (default):
   /// never, contacts leave only when the generator lifts the foot, as in the paper (measured
-  /// on the obstacle seeds 1-10: 0.02 s completes 1 of 10 walks, never 7 of 10).
+  /// on the obstacle seeds 1-30, rigid edges, before the patch selection and pruning mends:
+  /// 0.02 s completes 9 of 30 walks, 0.05 s 14, never 27).
   double release_time = 0.0;
   double rank_threshold = 1e-9;
   std::vector<double> posture;      ///< actuated joints' reference, rad (empty: first measured)
@@ -124,7 +125,7 @@ const char* to_string(FootMode mode);
 
 struct FootState {
   FootMode mode = FootMode::support;
-  std::vector<Eigen::Vector3d> points;           ///< contact points in the solver, foot frame
+  std::vector<Eigen::Vector3d> points;           ///< contact points kept (at most 4), foot frame
   std::vector<double> point_since;               ///< time each point entered the solver, s
   /// Whether each point is in the solver: all of a support; while landing, only the one or
   /// two the foot rotates about (ExtremeSelection::pivots): more points held fixed would stop
@@ -135,7 +136,10 @@ struct FootState {
   bool stepping = false;                         ///< lifted by the generator, not landed yet
   ContactCase first_case = ContactCase::none;    ///< of the current/last landing
   ExtremeSelection selection;                    ///< extremes being brought down (landing)
-  std::array<int, 2> pivots = {-1, -1};          ///< of the points now (landing), else -1
+  /// Indices into `points` of the one or two points a landing foot rotates about, from the
+  /// classification of its points this tick (`selection` may still be the first case's); -1
+  /// otherwise.
+  std::array<int, 2> pivots = {-1, -1};
   Eigen::Vector3d target = Eigen::Vector3d::Zero();   ///< ankle landing target, world
   double target_yaw = 0.0, t_lift = 0.0, t_land = 0.0;
 
