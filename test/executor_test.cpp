@@ -300,6 +300,37 @@ TEST(Executor, NaNCommandsAreNotAppliedAndAreCounted) {
   }
 }
 
+TEST(Executor, ASwapAskedForATickLandsOnItAndTheRunIsReproducible) {
+  // Two lockstep runs, each swapping the controller at tick 1500 (asked at tick 200 or later,
+  // whenever the thread wakes): the swap lands on tick 1500 in both, the constant effort of
+  // the new plugin starts exactly there, and the two records are bit-identical.
+  std::string records[2];
+  for (int run = 0; run < 2; ++run) {
+    ExecutorOptions options = quiet_local();
+    options.record_path = ::testing::TempDir() + "/scheduled_swap" + std::to_string(run) + ".rec";
+    options.max_ticks = 3000;
+    Executor executor(load_deployment(source("deploy/pendulum_hold.xml")), options);
+    executor.setup();
+    msg::ExecutorReply reply;
+    std::thread swapper([&] {
+      while (executor.current_tick() < 200) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      reply = executor.swap("controller",
+                            std::string(FOOTHOLD_TEST_PLUGIN_DIR) + "/libfoothold_test_constant_effort.so", 1500);
+    });
+    const RunResult result = executor.run();
+    swapper.join();
+    ASSERT_FALSE(result.failed) << result.failure;
+    ASSERT_TRUE(reply.accepted()) << reply.message();
+    EXPECT_EQ(reply.applied_tick(), 1500u);
+    for (const auto& sample : read_record(options.record_path)) {
+      if (sample.topic != "joint_command") continue;
+      EXPECT_EQ(first_effort(sample.hex) == 0.25, sample.tick >= 1500) << "tick " << sample.tick;
+    }
+    records[run] = read_file(options.record_path);
+  }
+  EXPECT_EQ(records[0], records[1]);
+}
+
 TEST(Executor, SwapHandsTheSavedStateOver) {
   // Replace the running plant by a fresh instance of the same plugin: with its saved state
   // (q, u, held torque) it continues the motion instead of restarting from its initial pose.

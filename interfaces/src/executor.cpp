@@ -557,10 +557,16 @@ void Executor::publish_outputs(Instance& instance) {
 }
 
 void Executor::apply_due_swap(std::uint64_t tick) {
-  std::unique_lock<std::mutex> lock(swap_mutex_, std::try_to_lock);
-  if (!lock.owns_lock() || !pending_swap_ || pending_swap_->done) return;
+  // A swap asked for a given tick lands on that very tick, so that a lockstep run with a swap
+  // is reproducible: the loop waits for the mutex, which the asking thread holds only for
+  // moments. A swap asked for "the next boundary" takes the first tick the mutex is free.
+  const std::uint64_t due = scheduled_swap_tick_.load();
+  std::unique_lock<std::mutex> lock(swap_mutex_, std::defer_lock);
+  if (due != 0 && due <= tick) lock.lock();
+  else if (!lock.try_lock()) return;
+  if (!pending_swap_ || pending_swap_->done) return;
   PendingSwap& swap = *pending_swap_;
-  if (swap.at_tick != 0 && swap.at_tick != tick) return;
+  if (swap.at_tick > tick) return;
   for (auto& slot : instances_) {
     if (slot->config->name != swap.component) continue;
     Instance& old_instance = *slot;
@@ -657,16 +663,23 @@ msg::ExecutorReply Executor::swap(const std::string& component, const std::strin
   pending_swap_ = std::make_unique<PendingSwap>();
   pending_swap_->component = component;
   pending_swap_->at_tick = at_tick;
+  scheduled_swap_tick_ = at_tick;
   pending_swap_->replacement = std::move(fresh);
   pending_swap_->reply = reply;
   while (!pending_swap_->done) {
-    if (!running_ && !service_running_) return refuse("the executor stopped before the swap");
+    if (!running_ && !service_running_) {
+      pending_swap_.reset();
+      scheduled_swap_tick_ = 0;
+      return refuse("the executor stopped before the swap");
+    }
     swap_done_.wait_for(lock, std::chrono::milliseconds(50));
     if (!running_ && tick_.load() > 0 && !pending_swap_->done) {
       pending_swap_.reset();
+      scheduled_swap_tick_ = 0;
       return refuse("the run ended before the swap could take effect");
     }
   }
+  scheduled_swap_tick_ = 0;
   msg::ExecutorReply result = pending_swap_->reply;
   if (!notes.empty()) result.message((result.message().to_string() + "; " + notes).substr(0, 1000));
   // The replaced instance (or the refused replacement) is retired here, off the loop.

@@ -109,12 +109,13 @@ std::function<void(Deployment&)> use_scene(const std::string& scene) {
 }
 
 
-// During a run: waits for `tick`, then swaps the solver to hqp_cascade; the reply lands in
-// `reply`.
+// During a run: swaps the solver to hqp_cascade at exactly `tick` (asked half a second
+// before, so the replacement is loaded and configured in time); the reply lands in `reply`.
+// The swap tick is then the same in every run, and so is the swapped walk.
 std::function<void(Executor&)> swap_solver_to_cascade_at(std::uint64_t tick, msg::ExecutorReply& reply) {
   return [tick, &reply](Executor& executor) {
-    while (executor.current_tick() < tick) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    reply = executor.swap("solver", "hqp_cascade");
+    while (executor.current_tick() + 500 < tick) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    reply = executor.swap("solver", "hqp_cascade", tick);
   };
 }
 
@@ -184,6 +185,7 @@ int walk_obstacle_seeds(bool swap_solver) {
     EXPECT_FALSE(run.result.failed) << "seed " << seed << ": " << run.result.failure;
     if (swap_solver) {
       EXPECT_TRUE(reply.accepted()) << "seed " << seed << ": " << reply.message();
+      EXPECT_EQ(reply.applied_tick(), 13000u) << "seed " << seed;
       EXPECT_EQ(run.solver_plugin, "hqp_cascade") << "seed " << seed;
     }
     const bool walked = run.result.stopped_by == "duration";
@@ -210,17 +212,10 @@ TEST(Walk, ObstacleSeedsOneToTen) {
   EXPECT_GE(walk_obstacle_seeds(false), 9) << "walks completed without a fall, of 10";
 }
 
-// The swap itself, on one seed. The swap lands on a tick that depends on thread timing, so
-// the swapped walks differ from run to run: over seeds 1-10 they completed 9 of 10 in three
-// runs and 8 of 10 in a fourth (README, walking), too close to the 9 to assert.
-TEST(Walk, ObstacleWalkWithTheSolverSwappedFromHcodToCascadeMidWalk) {
-  msg::ExecutorReply reply;
-  const WalkRun run = run_walk("walk_obstacles.xml", 26000, use_scene(scene_with_seed(1)),
-                               swap_solver_to_cascade_at(13000, reply));
-  ASSERT_FALSE(run.result.failed) << run.result.failure;
-  ASSERT_TRUE(reply.accepted()) << reply.message();
-  EXPECT_EQ(run.solver_plugin, "hqp_cascade");
-  EXPECT_EQ(run.result.stopped_by, "duration") << run.result.verdict;
+// The same ten seeds with the solver swapped at tick 13000 exactly (the swap is scheduled for
+// that tick, so every run of this test is the same walk).
+TEST(Walk, ObstacleSeedsOneToTenWithTheSolverSwappedFromHcodToCascadeMidWalk) {
+  EXPECT_GE(walk_obstacle_seeds(true), 9) << "walks completed without a fall, of 10";
 }
 
 // Another robot, the same code: JVRC-1 from ../shared (skipped when absent) with a deployment

@@ -173,6 +173,7 @@ class Executor {
   std::mutex swap_mutex_;
   std::condition_variable swap_done_;
   std::unique_ptr<PendingSwap> pending_swap_;
+  std::atomic<std::uint64_t> scheduled_swap_tick_{0};   // the pending swap's tick, 0: none or "next"
   std::vector<ComponentHandle> retired_;
 
   // Service thread: requests, status.
