@@ -17,6 +17,14 @@ target_compile_definitions(foothold_task_stack_tests PRIVATE FOOTHOLD_SOURCE_DIR
 target_compile_options(foothold_task_stack_tests PRIVATE ${FOOTHOLD_WARNINGS})
 gtest_discover_tests(foothold_task_stack_tests TEST_PREFIX "task_stack.")
 
+# Its own executable: it replaces malloc and operator new to count allocations.
+add_executable(foothold_task_stack_allocation_tests test/allocation_test.cpp)
+target_link_libraries(foothold_task_stack_allocation_tests PRIVATE foothold::task_stack foothold::robot_model
+  GTest::gtest_main)
+target_compile_definitions(foothold_task_stack_allocation_tests PRIVATE FOOTHOLD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(foothold_task_stack_allocation_tests PRIVATE ${FOOTHOLD_WARNINGS})
+gtest_discover_tests(foothold_task_stack_allocation_tests TEST_PREFIX "task_stack.")
+
 foothold_add_plugin(dynamic_task_stack SOURCES dynamic_task_stack.cpp
   LIBRARIES foothold::task_stack foothold::robot_model)
 if(TARGET foothold_plant_tests)   # test/plant/inverse_dynamics_stand_test.cpp loads the plugins

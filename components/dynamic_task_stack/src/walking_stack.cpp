@@ -117,6 +117,12 @@ WalkingStack::WalkingStack(const model::RobotModel& model, const WalkingStackPar
   q_.setZero(model_.nq());
   v_.setZero(nv);
   J_.resize(6, nv);
+  // Capacities of the per-tick containers (a foot holds at most four points in the solver).
+  problem_.levels.reserve(8);
+  level_pool_.reserve(8);
+  force_cap_.reserve(8);
+  for (auto& body : bodies_) body.points.reserve(4);
+  for (auto& points : reported_) points.reserve(32);
 }
 
 Eigen::Vector3d WalkingStack::sole_corner(int f, int i) const {
@@ -269,7 +275,8 @@ void WalkingStack::release_points(double time, const std::array<std::vector<Eige
 void WalkingStack::accept_contacts(double time, const std::vector<ObservedContact>* observed) {
   if (!observed) return;   // no detector: the assumed contacts stay
   const std::vector<ObservedContact>& contacts = *observed;
-  std::array<std::vector<Eigen::Vector3d>, 2> reported;
+  auto& reported = reported_;
+  for (auto& points : reported) points.clear();
   for (const auto& c : contacts) {
     const bool finite = c.local.allFinite() && (c.foot == 0 || c.foot == 1);
     bool on_sole = false;
@@ -386,10 +393,10 @@ void WalkingStack::update_modes(double time, const WalkingTarget* target) {
 
 void WalkingStack::update(double time, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
                           const WalkingTarget* target, const std::vector<ObservedContact>* contacts) {
-  require(q.size() == model_.nq() && v.size() == model_.nv(),
-          "walking stack: q has " + std::to_string(q.size()) + " and v " + std::to_string(v.size()) +
-              " entries, the model " + std::to_string(model_.nq()) + " and " + std::to_string(model_.nv()));
-  require(q.allFinite() && v.allFinite(), "walking stack: non-finite robot state");
+  if (q.size() != model_.nq() || v.size() != model_.nv())   // the message only when it is thrown
+    require(false, "walking stack: q has " + std::to_string(q.size()) + " and v " + std::to_string(v.size()) +
+                       " entries, the model " + std::to_string(model_.nq()) + " and " + std::to_string(model_.nv()));
+  if (!q.allFinite() || !v.allFinite()) require(false, "walking stack: non-finite robot state");
   q_ = q;
   v_ = v;
   model::forward_kinematics(model_, data_, q_, v_);
@@ -410,9 +417,18 @@ void WalkingStack::update(double time, const Eigen::VectorXd& q, const Eigen::Ve
 
 void WalkingStack::begin_level(const char* name) {
   finish_level();
-  hqp::HqpLevel level;
-  level.name = name;
-  problem_.levels.push_back(std::move(level));
+  // Levels are taken from the pool of the previous ticks' levels: their names and matrices
+  // keep their storage, so a tick with the same layout as the last one allocates nothing.
+  // The level of the same name is taken (its sizes are likeliest to match).
+  auto reused = std::find_if(level_pool_.begin(), level_pool_.end(),
+                             [name](const hqp::HqpLevel& level) { return level.name == name; });
+  if (reused == level_pool_.end()) {
+    if (level_pool_.empty()) level_pool_.emplace_back();
+    reused = level_pool_.end() - 1;
+  }
+  problem_.levels.push_back(std::move(*reused));
+  level_pool_.erase(reused);
+  problem_.levels.back().name = name;
   // Rows are staged in buffers sized once per problem size, then copied into the level
   // (growing the level's matrix row by row would copy it at every row).
   const Eigen::Index capacity = 2 * problem_.num_variables + 200;
@@ -432,23 +448,34 @@ void WalkingStack::finish_level() {
   level.upper = stage_upper_.head(staged_);
 }
 
-void WalkingStack::add_row(const Eigen::Ref<const Eigen::RowVectorXd>& row_u,
-                           const Eigen::Ref<const Eigen::RowVectorXd>& row_f, double lower, double upper) {
+Eigen::Block<Eigen::MatrixXd, 1, Eigen::Dynamic, false> WalkingStack::new_row(double lower, double upper) {
   const Eigen::Index r = staged_++;
   if (r >= stage_A_.rows()) throw std::logic_error("walking stack: level staging capacity exceeded");
-  const Eigen::Index nu = row_u.size();
-  stage_A_.row(r).head(nu) = row_u;
-  if (row_f.size() > 0) stage_A_.row(r).tail(row_f.size()) = row_f;
-  else stage_A_.row(r).tail(problem_.num_variables - nu).setZero();
   stage_lower_[r] = lower;
   stage_upper_[r] = upper;
+  auto row = stage_A_.row(r);
+  row.setZero();
+  return row;
 }
 
-void WalkingStack::add_task(const Eigen::MatrixXd& J, const Eigen::VectorXd& drift,
-                            const Eigen::VectorXd& reference) {
-  dynamics_.task_rows(J, drift, reference, M_, rhs_);
-  const Eigen::RowVectorXd none;
-  for (Eigen::Index i = 0; i < M_.rows(); ++i) add_row(M_.row(i), none, rhs_[i], rhs_[i]);
+void WalkingStack::add_row(const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& row_u,
+                           const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& row_f, double lower,
+                           double upper) {
+  auto row = new_row(lower, upper);
+  row.head(row_u.size()) = row_u;
+  if (row_f.size() > 0) row.tail(row_f.size()) = row_f;
+}
+
+void WalkingStack::add_task(const Eigen::Ref<const Eigen::MatrixXd>& J, const Eigen::Ref<const Eigen::VectorXd>& drift,
+                            const Eigen::Ref<const Eigen::VectorXd>& reference) {
+  // Written straight into the level's rows: M u = rhs, the force columns zero.
+  const Eigen::Index k = J.rows(), first = staged_;
+  for (Eigen::Index i = 0; i < k; ++i) new_row(0.0, 0.0);
+  if (task_rhs_.size() < k) task_rhs_.resize(k);
+  auto rhs = task_rhs_.head(k);
+  dynamics_.task_rows(J, drift, reference, stage_A_.block(first, 0, k, dynamics_.motion_dimension()), rhs);
+  stage_lower_.segment(first, k) = rhs;
+  stage_upper_.segment(first, k) = rhs;
 }
 
 void WalkingStack::build(double time, const WalkingTarget* target) {
@@ -458,13 +485,13 @@ void WalkingStack::build(double time, const WalkingTarget* target) {
   b_.tail(nj) += damping_.cwiseProduct(v_.tail(nj));
   const Eigen::VectorXd& b = b_;
 
-  // Contact bodies: the feet with points, their Jacobians and (damped) drifts.
-  bodies_.clear();
-  body_foot_.clear();
+  // Contact bodies: one per foot (a foot without points brings no rows), their Jacobians and
+  // (damped) drifts.
   for (int f = 0; f < 2; ++f) {
     const auto& foot = feet_[static_cast<std::size_t>(f)];
+    ContactBody& body = bodies_[static_cast<std::size_t>(f)];
+    body.points.clear();
     if (foot.points.empty()) continue;
-    ContactBody body;
     body.jacobian.resize(6, nv);
     const auto frame = foot_frames_[static_cast<std::size_t>(f)];
     model::frame_jacobian(model_, data_, frame, model::ReferenceFrame::LocalWorldAligned, body.jacobian);
@@ -478,18 +505,16 @@ void WalkingStack::build(double time, const WalkingTarget* target) {
     const Eigen::Matrix3d& R = foot_placement(f).rotation;
     for (std::size_t i = 0; i < foot.points.size(); ++i)
       if (foot.in_solver[i]) body.points.push_back(R * foot.points[i]);
-    bodies_.push_back(std::move(body));
-    body_foot_.push_back(f);
   }
   dynamics_.compute(A, b, bodies_);
   const int nu = dynamics_.motion_dimension(), nf = dynamics_.contact_dimension();
   problem_.num_variables = nu + nf;
+  for (auto& level : problem_.levels) level_pool_.push_back(std::move(level));
   problem_.levels.clear();
 
   // Normal force caps: ramps at contact creation and before lift-off.
   force_cap_.clear();
-  for (std::size_t k = 0; k < bodies_.size(); ++k) {
-    const int f = body_foot_[k];
+  for (int f = 0; f < 2; ++f) {
     const auto& foot = feet_[static_cast<std::size_t>(f)];
     double unload = 1.0;
     if (target && target->swing_foot < 0 && target->next_lift == f && feet_[1 - static_cast<std::size_t>(f)].mode == FootMode::support)
@@ -503,38 +528,32 @@ void WalkingStack::build(double time, const WalkingTarget* target) {
     }
   }
 
-  const Eigen::RowVectorXd no_f = Eigen::RowVectorXd::Zero(nf), no_u = Eigen::RowVectorXd::Zero(nu);
   // (7) the torque-free dynamics.
-  Eigen::VectorXd rhs;
-  dynamics_.dynamics_rows(M_u_, M_f_, rhs);
+  dynamics_.dynamics_rows(M_u_, M_f_, rhs_);
   begin_level("dynamics");
-  for (int i = 0; i < 6; ++i) add_row(M_u_.row(i), M_f_.row(i), rhs[i], rhs[i]);
+  for (int i = 0; i < 6; ++i) add_row(M_u_.row(i), M_f_.row(i), rhs_[i], rhs_[i]);
 
   // (3) unilateral normal forces (world z: the paper's horizontal contacts), the friction
   // pyramid, the force caps and the torque limits of eq. (8).
   begin_level("contact_and_limits");
   for (int k = 0; k < nf / 3; ++k) {
-    Eigen::RowVectorXd row = no_f;
-    row[3 * k + 2] = 1.0;
-    add_row(no_u, row, 0.0, force_cap_[static_cast<std::size_t>(k)]);
+    new_row(0.0, force_cap_[static_cast<std::size_t>(k)])[nu + 3 * k + 2] = 1.0;
     if (p_.friction > 0.0) {
       for (int axis = 0; axis < 2; ++axis) {
         for (double sign : {1.0, -1.0}) {
-          Eigen::RowVectorXd cone = no_f;   // sign f_t - mu f_n <= 0
-          cone[3 * k + axis] = sign;
-          cone[3 * k + 2] = -p_.friction;
-          add_row(no_u, cone, -kInfinity, 0.0);
+          auto cone = new_row(-kInfinity, 0.0);   // sign f_t - mu f_n <= 0
+          cone[nu + 3 * k + axis] = sign;
+          cone[nu + 3 * k + 2] = -p_.friction;
         }
       }
     }
   }
-  Eigen::MatrixXd T_u, T_f;
-  dynamics_.torque_map(tau0_, T_u, T_f);
+  dynamics_.torque_map(tau0_, T_u_, T_f_);
   if (p_.torque_limits) {
     for (int j = 0; j < nj; ++j) {
       const double limit = model_.joints()[static_cast<std::size_t>(j)].effort_limit;
       if (!(limit > 0.0) || !std::isfinite(limit)) continue;
-      add_row(T_u.row(j), T_f.row(j), -limit - tau0_[j], limit - tau0_[j]);
+      add_row(T_u_.row(j), T_f_.row(j), -limit - tau0_[j], limit - tau0_[j]);
     }
   }
 
@@ -556,7 +575,7 @@ void WalkingStack::build(double time, const WalkingTarget* target) {
   }
   {
     const double kp = p_.kp_com, kv = 2.0 * std::sqrt(kp);
-    Eigen::VectorXd reference(2), drift(2);
+    Eigen::Vector2d reference, drift;
     for (int k = 0; k < 2; ++k) {
       reference[k] = ref_a[k] - kp * (com_[k] - com_reference_[k]) - kv * (com_velocity[k] - ref_v[k]);
       drift[k] = com_drift[k];
@@ -574,16 +593,13 @@ void WalkingStack::build(double time, const WalkingTarget* target) {
     // Roll/pitch error: the tilt of the waist's z axis (world x, y of z_waist x z).
     const Eigen::Vector3d tilt = waist.rotation.col(2).cross(Eigen::Vector3d::UnitZ());
     const double kp = p_.kp_waist, kv = 2.0 * std::sqrt(kp);
-    Eigen::MatrixXd Jw(3, nv);
-    Jw.row(0) = J_.row(2);
-    Jw.row(1) = J_.row(3);
-    Jw.row(2) = J_.row(4);
-    Eigen::VectorXd drift(3), reference(3);
+    // z, roll, pitch: rows 2, 3, 4 of the frame Jacobian, consecutive.
+    Eigen::Vector3d drift, reference;
     drift << drift6[2], drift6[3], drift6[4];
     reference << -kp * (waist.translation.z() - waist_height_) - kv * velocity.linear.z(),
         kp * tilt.x() - kv * velocity.angular.x(), kp * tilt.y() - kv * velocity.angular.y();
     begin_level("waist");
-    add_task(Jw, drift, reference);
+    add_task(J_.middleRows(2, 3), drift, reference);
   }
 
   // Swing foot: eq. (24) on the ankle position (two phases), the sole level and turned to the
@@ -611,7 +627,7 @@ void WalkingStack::build(double time, const WalkingTarget* target) {
     const Eigen::Matrix3d R_target = Eigen::AngleAxisd(foot.target_yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     const double kp = p_.kp_foot_orientation, kv = 2.0 * std::sqrt(kp);
     const Eigen::Vector3d angular = -kp * orientation_error(placement.rotation, R_target) - kv * velocity.angular;
-    Eigen::VectorXd reference(6);
+    model::Vector6d reference;
     reference << linear, angular;
     add_task(J_, drift, reference);
   }
@@ -630,7 +646,8 @@ void WalkingStack::build(double time, const WalkingTarget* target) {
       if (!extreme_level) begin_level("foot_extremes");
       extreme_level = true;
       const Eigen::Vector3d corner = sole_corner(f, i);
-      Eigen::MatrixXd Jp(3, nv);
+      auto& Jp = point_jacobian_;
+      Jp.resize(3, nv);
       model::point_jacobian(model_, data_, frame, corner, Jp);
       const Eigen::Vector3d drift = model::point_drift(model_, data_, frame, corner);
       const Eigen::Vector3d position = placement.rotation * corner + placement.translation;
@@ -641,32 +658,30 @@ void WalkingStack::build(double time, const WalkingTarget* target) {
       const double kp = p_.kp_extreme, kv = 2.0 * std::sqrt(kp);
       const double velocity_target =
           std::clamp(-(kp / kv) * (position.z() - (ground - p_.extreme_depth)), -p_.descent_velocity, p_.descent_velocity);
-      Eigen::VectorXd reference(1), drift_z(1);
-      reference[0] = -kv * (z_velocity - velocity_target);
-      drift_z[0] = drift.z();
-      add_task(Jp.row(2), drift_z, reference);
+      const Eigen::Matrix<double, 1, 1> reference(-kv * (z_velocity - velocity_target)), drift_z(drift.z());
+      add_task(Jp.middleRows(2, 1), drift_z, reference);
     }
   }
 
   // Posture: qdd_a = -Kp (q - q_ref) - Kv qd on the actuated joints, Kp = Kv^2 / 4.
-  dynamics_.acceleration_map(qdd0_, M_);
+  dynamics_.acceleration_map(qdd_, M_);
   begin_level("posture");
   {
     const double kv = p_.kv_posture, kp = 0.25 * kv * kv;
     for (int j = 0; j < nj; ++j) {
       const double reference = -kp * (q_[7 + j] - posture_reference_[j]) - kv * v_[6 + j];
-      const double value = reference - qdd0_[6 + j];
-      add_row(M_.row(6 + j), no_f, value, value);
+      const double value = reference - qdd_[6 + j];
+      new_row(value, value).head(nu) = M_.row(6 + j);
     }
   }
 
   finish_level();
   // Output maps: eq. (8) torques, eq. (10) accelerations of the actuated joints.
   T_.resize(nj, nu + nf);
-  T_ << T_u, T_f;
+  T_ << T_u_, T_f_;
   Q_.setZero(nj, nu + nf);
   Q_.leftCols(nu) = M_.bottomRows(nj);
-  qdd0_ = qdd0_.tail(nj).eval();
+  qdd0_ = qdd_.tail(nj);
 }
 
 }  // namespace foothold::stack

@@ -69,16 +69,30 @@ class DecoupledDynamics {
   /// Eq. (10): vdot = y0 + Y_u u (nv rows; no f term).
   void acceleration_map(Eigen::VectorXd& y0, Eigen::MatrixXd& Y_u) const;
   /// Eq. (11) for a task of Jacobian J (k x nv), drift Jdot v (k) and reference acceleration
-  /// (k): rows  M u = rhs.
-  void task_rows(const Eigen::MatrixXd& J, const Eigen::VectorXd& drift,
-                 const Eigen::VectorXd& reference, Eigen::MatrixXd& M, Eigen::VectorXd& rhs) const;
+  /// (k): rows  M u = rhs, written into M (k x dim u) and rhs (k), e.g. blocks of the caller's
+  /// level; k <= nv. Throws std::invalid_argument on other sizes.
+  void task_rows(const Eigen::Ref<const Eigen::MatrixXd>& J, const Eigen::Ref<const Eigen::VectorXd>& drift,
+                 const Eigen::Ref<const Eigen::VectorXd>& reference, Eigen::Ref<Eigen::MatrixXd> M,
+                 Eigen::Ref<Eigen::VectorXd> rhs) const;
+  // compute() and the maps allocate nothing when the sizes (nv, contact points, rank) are those
+  // of the previous call: every intermediate lives in a member below.
 
  private:
+  /// Basic least-squares solution of qr's matrix times x = rhs, as Eigen's solve() computes
+  /// it, with `work` in place of its temporary copy of rhs.
+  static void least_squares_solve(const Eigen::ColPivHouseholderQR<Eigen::MatrixXd>& qr,
+                                  const Eigen::VectorXd& rhs, Eigen::VectorXd& work, Eigen::VectorXd& x);
+
   double rank_threshold_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
-  Eigen::MatrixXd U_, B_, J_f_, G_, V_;
+  Eigen::MatrixXd U_, Ut_, B_, J_f_, G_, V_;
   Eigen::VectorXd b_, drift_f_, delta_c_;
-  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr_;
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr_;         // of G^T: rank and kernel
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> range_qr_;   // of G Q1: delta_c
+  Eigen::MatrixXd Q_, GQ1_, point_rows_;
+  Eigen::VectorXd householder_workspace_, rhs_work_, y_;
+  mutable Eigen::MatrixXd JB_;          // task_rows' J B
+  mutable Eigen::VectorXd product_;     // the maps' matrix-vector products (nv, heads used)
   int rank_ = 0;
 };
 

@@ -202,9 +202,12 @@ class WalkingStack {
   void build(double time, const WalkingTarget* target);
   void begin_level(const char* name);
   void finish_level();
-  void add_row(const Eigen::Ref<const Eigen::RowVectorXd>& row_u,
-               const Eigen::Ref<const Eigen::RowVectorXd>& row_f, double lower, double upper);
-  void add_task(const Eigen::MatrixXd& J, const Eigen::VectorXd& drift, const Eigen::VectorXd& reference);
+  /// A zero row of the level being built, with its bounds, to fill in.
+  Eigen::Block<Eigen::MatrixXd, 1, Eigen::Dynamic, false> new_row(double lower, double upper);
+  void add_row(const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& row_u,
+               const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& row_f, double lower, double upper);
+  void add_task(const Eigen::Ref<const Eigen::MatrixXd>& J, const Eigen::Ref<const Eigen::VectorXd>& drift,
+                const Eigen::Ref<const Eigen::VectorXd>& reference);
 
   const model::RobotModel& model_;
   WalkingStackParameters p_;
@@ -216,8 +219,7 @@ class WalkingStack {
   std::array<SwingFootTask, 2> swing_;
   WalkingCounters counters_;
   DecoupledDynamics dynamics_;
-  std::vector<ContactBody> bodies_;
-  std::vector<int> body_foot_;
+  std::vector<ContactBody> bodies_ = std::vector<ContactBody>(2);   // one per foot, in foot order
   double weight_ = 0.0;
 
   Eigen::VectorXd q_, v_, posture_reference_, damping_, b_;
@@ -230,11 +232,13 @@ class WalkingStack {
   bool lift_postponed_ = false;
 
   hqp::HqpProblem problem_;
-  Eigen::VectorXd tau0_, qdd0_;
+  std::vector<hqp::HqpLevel> level_pool_;   // the previous ticks' levels, reused
+  Eigen::VectorXd tau0_, qdd0_, qdd_;
   Eigen::MatrixXd T_, Q_;
-  Eigen::MatrixXd J_, M_u_, M_f_, M_;
-  Eigen::VectorXd rhs_;
+  Eigen::MatrixXd J_, M_u_, M_f_, M_, T_u_, T_f_, point_jacobian_;
+  Eigen::VectorXd rhs_, task_rhs_ = Eigen::VectorXd(6);
   std::vector<double> force_cap_;   // per contact point, N (inf: none)
+  std::array<std::vector<Eigen::Vector3d>, 2> reported_;   // this tick's valid contacts per foot
   Eigen::MatrixXd stage_A_;         // rows of the level being built
   Eigen::VectorXd stage_lower_, stage_upper_;
   Eigen::Index staged_ = 0;

@@ -1,0 +1,153 @@
+// Heap allocations of the walking stack's tick (its own executable: malloc and operator new are
+// replaced to count; Eigen allocates with malloc). A tick whose problem layout (contact points,
+// levels, rows) is that of the tick before allocates nothing, with the HQP solve included.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <new>
+#include <sstream>
+
+#include "foothold/hqp/cascade.hpp"
+#include "foothold/hqp/hcod.hpp"
+#include "foothold/hqp/solution.hpp"
+#include "foothold/model/robot_model.hpp"
+#include "foothold/stack/walking_stack.hpp"
+
+extern "C" void* __libc_malloc(std::size_t size);
+
+namespace {
+std::atomic<long> allocation_count{0};
+}  // namespace
+
+extern "C" void* malloc(std::size_t size) {
+  allocation_count.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(size);
+}
+void* operator new(std::size_t size) {
+  allocation_count.fetch_add(1, std::memory_order_relaxed);
+  if (void* memory = __libc_malloc(size == 0 ? 1 : size)) return memory;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void operator delete(void* memory) noexcept { std::free(memory); }
+void operator delete[](void* memory) noexcept { std::free(memory); }
+void operator delete(void* memory, std::size_t) noexcept { std::free(memory); }
+void operator delete[](void* memory, std::size_t) noexcept { std::free(memory); }
+
+using namespace foothold;
+using namespace foothold::stack;
+
+namespace {
+
+void* volatile escape = nullptr;
+
+// HRP-2 in half-sitting with its soles on z = 0.
+struct Standing {
+  model::RobotModel model = model::RobotModel::fromUrdfFile(std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/hrp2.urdf");
+  Eigen::VectorXd q, v;
+  Standing() {
+    q = model::neutral_configuration(model);
+    std::ifstream in(std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/half_sitting.txt");
+    std::map<std::string, double> posture;
+    std::string line;
+    while (std::getline(in, line)) {
+      std::istringstream words(line.substr(0, line.find('#')));
+      std::string name;
+      double angle;
+      if (words >> name >> angle) posture[name] = angle;
+    }
+    for (int j = 0; j < model.nj(); ++j) {
+      const auto it = posture.find(model.joints()[static_cast<std::size_t>(j)].name);
+      if (it != posture.end()) q[7 + j] = it->second;
+    }
+    model::RobotData data = model::make_data(model);
+    model::forward_kinematics(model, data, q);
+    q[2] += 0.105 - model::frame_placement(data, model.frameIndex("RLEG_LINK5")).translation.z();
+    v = Eigen::VectorXd::Zero(model.nv());
+  }
+  // A state that changes from tick to tick (the joints move a little), so that every value
+  // of the problem is recomputed, not only copied.
+  void move(int tick) {
+    for (int j = 0; j < model.nj(); ++j) v[6 + j] = 0.01 * std::sin(0.01 * tick + j);
+    q.tail(model.nj()) += 0.001 * v.tail(model.nj());
+  }
+};
+
+std::vector<ObservedContact> corners(const WalkingStack& stack, std::initializer_list<int> feet) {
+  std::vector<ObservedContact> contacts;
+  for (int f : feet)
+    for (int i = 0; i < 4; ++i) contacts.push_back({f, stack.sole_corner(f, i)});
+  return contacts;
+}
+
+}  // namespace
+
+TEST(Allocation, CounterSeesEigenAndNew) {
+  long before = allocation_count.load();
+  Eigen::VectorXd v = Eigen::VectorXd::Random(100);
+  escape = v.data();
+  EXPECT_GE(allocation_count.load() - before, 1);
+  before = allocation_count.load();
+  auto* p = new int(3);
+  escape = p;
+  delete p;
+  EXPECT_GE(allocation_count.load() - before, 1);
+}
+
+TEST(Allocation, AStandingTickWithItsHqpSolveAllocatesNothing) {
+  Standing s;
+  WalkingStack stack(s.model, WalkingStackParameters{});
+  const std::vector<ObservedContact> contacts = corners(stack, {0, 1});
+  hqp::HcodSolver hcod;
+  hqp::CascadeHqpSolver cascade;
+  hqp::HqpSolution hcod_solution, cascade_solution;
+  for (int tick = 0; tick < 3; ++tick) {   // sizes the stack and both solvers
+    stack.update(0.001 * tick, s.q, s.v, nullptr, &contacts);
+    hcod.solve(stack.problem(), hcod_solution);
+    cascade.solve(stack.problem(), cascade_solution);
+  }
+  const long before = allocation_count.load();
+  for (int tick = 3; tick < 203; ++tick) {
+    s.move(tick);
+    stack.update(0.001 * tick, s.q, s.v, nullptr, &contacts);
+    hcod.solve(stack.problem(), hcod_solution);
+    cascade.solve(stack.problem(), cascade_solution);
+  }
+  EXPECT_EQ(allocation_count.load() - before, 0) << "in 200 ticks";
+  EXPECT_EQ(stack.contact_points(), 8);
+  EXPECT_EQ(hcod_solution.status, hqp::HqpStatus::optimal) << hcod_solution.message;
+  EXPECT_EQ(cascade_solution.status, hqp::HqpStatus::optimal) << cascade_solution.message;
+}
+
+TEST(Allocation, ASwingTickAllocatesNothing) {
+  // Single support on the left foot while the right one swings through both phases of eq. 24
+  // (no contact reported for it): the swing level's reference changes every tick.
+  Standing s;
+  WalkingStack stack(s.model, WalkingStackParameters{});
+  WalkingTarget target;
+  target.com = Eigen::Vector3d(0, 0.05, 0.8085);
+  target.swing_foot = 0;
+  target.has_landing[0] = true;
+  target.landing[0].translation() = stack.foot_placement(0).translation + Eigen::Vector3d(0.15, 0, -0.105);
+  target.landing_time[0] = 0.7;
+  const std::vector<ObservedContact> left = corners(stack, {1});
+  hqp::HcodSolver hcod;
+  hqp::HqpSolution solution;
+  for (int tick = 0; tick < 3; ++tick) {
+    stack.update(0.001 * tick, s.q, s.v, tick == 0 ? nullptr : &target, &left);
+    hcod.solve(stack.problem(), solution);
+  }
+  ASSERT_EQ(stack.foot(0).mode, FootMode::swing);
+  const long before = allocation_count.load();
+  for (int tick = 3; tick < 650; ++tick) {
+    s.move(tick);
+    stack.update(0.001 * tick, s.q, s.v, &target, &left);
+    hcod.solve(stack.problem(), solution);
+  }
+  EXPECT_EQ(allocation_count.load() - before, 0) << "in 647 ticks";
+  EXPECT_EQ(stack.foot(0).mode, FootMode::swing);
+  EXPECT_EQ(stack.contact_points(), 4);
+}
