@@ -1,8 +1,11 @@
 #include "foothold/stack/foot_rotation.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 namespace foothold::stack {
 
@@ -33,19 +36,49 @@ int ExtremeSelection::count() const {
 
 namespace {
 double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
-}  // namespace
 
-double triangle_area(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
-  return 0.5 * std::fabs(cross(a - b, a - c));
-}
+// The IV-D classification of a landing foot runs at every tick and must not allocate: its
+// point lists live on the stack. A foot holds at most four points; kMaxContacts distinct
+// contacts leave room for any detector set (a hull needs twice as many slots while built).
+constexpr std::size_t kMaxContacts = 64;
 
-std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> points) {
+template <class T>
+class FixedList {
+ public:
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  void resize(std::size_t size) {
+    if (size > items_.size())
+      throw std::length_error("foot rotation: more than " + std::to_string(kMaxContacts) + " distinct contacts");
+    size_ = size;
+  }
+  void push_back(const T& item) {
+    resize(size_ + 1);
+    items_[size_ - 1] = item;
+  }
+  T& operator[](std::size_t i) { return items_[i]; }
+  const T& operator[](std::size_t i) const { return items_[i]; }
+  T* begin() { return items_.data(); }
+  T* end() { return items_.data() + size_; }
+  const T* begin() const { return items_.data(); }
+  const T* end() const { return items_.data() + size_; }
+
+ private:
+  std::array<T, 2 * kMaxContacts> items_{};
+  std::size_t size_ = 0;
+};
+
+using PointList = FixedList<Eigen::Vector2d>;
+
+// Monotone chain, counter-clockwise, collinear points dropped (any list type).
+template <class Points>
+Points hull_of(Points points) {
   if (points.size() < 3) return points;
-  // Monotone chain, counter-clockwise, collinear points dropped.
   std::sort(points.begin(), points.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
   });
-  std::vector<Eigen::Vector2d> hull(2 * points.size());
+  Points hull;
+  hull.resize(2 * points.size());
   std::size_t k = 0;
   for (const auto& p : points) {
     while (k >= 2 && cross(hull[k - 1] - hull[k - 2], p - hull[k - 2]) <= 0) --k;
@@ -59,16 +92,18 @@ std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> points) {
   return hull;
 }
 
-double convex_area(std::vector<Eigen::Vector2d> points) {
+template <class Points>
+double area_of(Points points) {
   if (points.size() < 3) return 0.0;
-  const std::vector<Eigen::Vector2d> hull = convex_hull(std::move(points));
+  const Points hull = hull_of(std::move(points));
   double twice = 0.0;
   for (std::size_t i = 0; i < hull.size(); ++i) twice += cross(hull[i], hull[(i + 1) % hull.size()]);
   return 0.5 * std::fabs(twice);
 }
 
-double depth_inside(std::vector<Eigen::Vector2d> points, const Eigen::Vector2d& p) {
-  const std::vector<Eigen::Vector2d> hull = convex_hull(std::move(points));
+template <class Points>
+double depth_of(Points points, const Eigen::Vector2d& p) {
+  const Points hull = hull_of(std::move(points));
   if (hull.size() < 3) return -std::numeric_limits<double>::infinity();
   // Counter-clockwise hull: p is inside by its smallest distance to an edge's line, measured
   // to the left of the edge.
@@ -79,6 +114,19 @@ double depth_inside(std::vector<Eigen::Vector2d> points, const Eigen::Vector2d& 
     if (length > 0.0) depth = std::min(depth, cross(edge, p - hull[i]) / length);
   }
   return depth;
+}
+}  // namespace
+
+double triangle_area(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
+  return 0.5 * std::fabs(cross(a - b, a - c));
+}
+
+std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> points) { return hull_of(std::move(points)); }
+
+double convex_area(std::vector<Eigen::Vector2d> points) { return area_of(std::move(points)); }
+
+double depth_inside(std::vector<Eigen::Vector2d> points, const Eigen::Vector2d& p) {
+  return depth_of(std::move(points), p);
 }
 
 int side_of_line(const Eigen::Vector2d& c1, const Eigen::Vector2d& c2, const Eigen::Vector2d& p,
@@ -98,9 +146,8 @@ namespace {
 // The hull edge of a contact patch through which the ray from the patch's centroid towards
 // the sole's centre leaves it: the line the foot tips over (the centre beyond it, or inside
 // the patch but too shallow for a support).
-ExtremeSelection tip_over_patch(const SoleGeometry& sole, const std::vector<Eigen::Vector2d>& points,
-                                const std::vector<int>& index) {
-  const std::vector<Eigen::Vector2d> hull = convex_hull(points);
+ExtremeSelection tip_over_patch(const SoleGeometry& sole, const PointList& points, const FixedList<int>& index) {
+  const PointList hull = hull_of(points);
   Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
   for (const auto& p : hull) centroid += p;
   centroid /= static_cast<double>(hull.size());
@@ -149,8 +196,8 @@ ExtremeSelection select_extremes(const SoleGeometry& sole,
                                  double min_center_depth) {
   // Distinct contact points only (a detector may report one touch from two sole samples);
   // index[k]: the contact that distinct[k] stands for.
-  std::vector<Eigen::Vector2d> distinct;
-  std::vector<int> index;
+  PointList distinct;
+  FixedList<int> index;
   for (std::size_t i = 0; i < contacts.size(); ++i) {
     bool known = false;
     for (const auto& d : distinct) known = known || (contacts[i] - d).norm() < merge_distance;
@@ -163,9 +210,9 @@ ExtremeSelection select_extremes(const SoleGeometry& sole,
   const auto& e = sole.extremes;
   if (distinct.empty()) return selection;
   if (distinct.size() >= 3) {
-    if (convex_area(distinct) >= min_support_area) {
+    if (area_of(distinct) >= min_support_area) {
       // Enough area for the paper's support, which must also hold the centre.
-      if (depth_inside(distinct, sole.center) >= min_center_depth) {
+      if (depth_of(distinct, sole.center) >= min_center_depth) {
         selection.contact_case = ContactCase::support;
         return selection;
       }
@@ -182,8 +229,14 @@ ExtremeSelection select_extremes(const SoleGeometry& sole,
     for (std::size_t i = 0; i < distinct.size(); ++i)
       for (std::size_t j = i + 1; j < distinct.size(); ++j)
         if ((distinct[i] - distinct[j]).norm() > (distinct[a] - distinct[b]).norm()) a = i, b = j;
-    distinct = {distinct[a], distinct[b]};
-    index = {index[a], index[b]};
+    const Eigen::Vector2d da = distinct[a], db = distinct[b];
+    const int ia = index[a], ib = index[b];
+    distinct.resize(0);
+    distinct.push_back(da);
+    distinct.push_back(db);
+    index.resize(0);
+    index.push_back(ia);
+    index.push_back(ib);
   }
   selection.pivots[0] = index[0];
   if (index.size() > 1) selection.pivots[1] = index[1];
@@ -230,9 +283,13 @@ ExtremeSelection select_extremes(const SoleGeometry& sole,
   }
   // 2-2: the side whose quadrilateral (contacts + its extremes) is larger is farther.
   selection.contact_case = ContactCase::two_points_2_2;
-  std::vector<Eigen::Vector2d> quad_positive = {c1, c2}, quad_negative = {c1, c2};
+  PointList quad_positive, quad_negative;
+  for (PointList* quad : {&quad_positive, &quad_negative}) {
+    quad->push_back(c1);
+    quad->push_back(c2);
+  }
   for (std::size_t i = 0; i < 4; ++i) (side[i] > 0 ? quad_positive : quad_negative).push_back(e[i]);
-  const int down = convex_area(quad_positive) >= convex_area(quad_negative) ? 1 : -1;
+  const int down = area_of(quad_positive) >= area_of(quad_negative) ? 1 : -1;
   for (std::size_t i = 0; i < 4; ++i) selection.bring_down[i] = side[i] == down;
   return selection;
 }

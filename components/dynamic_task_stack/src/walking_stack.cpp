@@ -123,6 +123,7 @@ WalkingStack::WalkingStack(const model::RobotModel& model, const WalkingStackPar
   force_cap_.reserve(8);
   for (auto& body : bodies_) body.points.reserve(4);
   for (auto& points : reported_) points.reserve(32);
+  plane_.reserve(32);
 }
 
 Eigen::Vector3d WalkingStack::sole_corner(int f, int i) const {
@@ -206,8 +207,9 @@ void WalkingStack::keep_widest_points(int f) {
   foot.in_solver = std::move(in_solver);
 }
 
-ExtremeSelection WalkingStack::classify_points(int f) const {
-  std::vector<Eigen::Vector2d> plane;
+ExtremeSelection WalkingStack::classify_points(int f) {
+  auto& plane = plane_;   // kept: its capacity serves every tick
+  plane.clear();
   for (const auto& p : feet_[static_cast<std::size_t>(f)].points) plane.push_back(p.head<2>());
   return select_extremes(soles_[static_cast<std::size_t>(f)], plane, 1e-3, p_.min_support_area,
                          p_.min_center_depth);

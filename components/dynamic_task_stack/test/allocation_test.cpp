@@ -151,3 +151,49 @@ TEST(Allocation, ASwingTickAllocatesNothing) {
   EXPECT_EQ(stack.foot(0).mode, FootMode::swing);
   EXPECT_EQ(stack.contact_points(), 4);
 }
+
+TEST(Allocation, ALandingTickAllocatesNothingOnceItsPointsAreKnown) {
+  // The right foot comes down on one point, then on two (eq. 25, then eq. 26): at every tick
+  // the stack classifies the points again and brings the selected extremes down. Only the
+  // ticks where a point appears change the layout; the others allocate nothing.
+  Standing s;
+  WalkingStack stack(s.model, WalkingStackParameters{});
+  WalkingTarget target;
+  target.com = Eigen::Vector3d(0, 0.05, 0.8085);
+  target.swing_foot = 0;
+  target.has_landing[0] = true;
+  target.landing[0].translation() = stack.foot_placement(0).translation + Eigen::Vector3d(0, 0, -0.105);
+  target.landing_time[0] = 0.7;
+  hqp::HcodSolver hcod;
+  hqp::HqpSolution solution;
+  std::vector<ObservedContact> contacts = corners(stack, {1});
+  stack.update(0.0, s.q, s.v, nullptr, &contacts);
+  stack.update(0.001, s.q, s.v, &target, &contacts);
+  ASSERT_EQ(stack.foot(0).mode, FootMode::swing);
+  const Eigen::Vector3d heel_outer = stack.sole_corner(0, 3), heel_inner = stack.sole_corner(0, 2);
+  const std::vector<std::vector<ObservedContact>> touches = {{{0, heel_outer}}, {{0, heel_outer}, {0, heel_inner}}};
+  int tick = 500;
+  for (std::size_t phase = 0; phase < touches.size(); ++phase) {
+    contacts = corners(stack, {1});
+    contacts.insert(contacts.end(), touches[phase].begin(), touches[phase].end());
+    for (int k = 0; k < 3; ++k, ++tick) {   // the point arrives: the layout changes
+      stack.update(0.001 * tick, s.q, s.v, &target, &contacts);
+      hcod.solve(stack.problem(), solution);
+    }
+    ASSERT_EQ(stack.foot(0).mode, FootMode::landing) << "phase " << phase;
+    const long before = allocation_count.load();
+    for (int k = 0; k < 100; ++k, ++tick) {
+      s.move(tick);
+      stack.update(0.001 * tick, s.q, s.v, &target, &contacts);
+      hcod.solve(stack.problem(), solution);
+    }
+    EXPECT_EQ(allocation_count.load() - before, 0) << "in 100 landing ticks, phase " << phase;
+    EXPECT_EQ(stack.foot(0).mode, FootMode::landing);
+    EXPECT_EQ(stack.foot(0).first_case, ContactCase::one_point);
+    // It rotates about the one point, then about the two.
+    EXPECT_GE(stack.foot(0).pivots[0], 0);
+    EXPECT_EQ(stack.foot(0).pivots[1] >= 0, phase == 1) << "phase " << phase;
+    EXPECT_EQ(stack.foot(0).solver_points(), static_cast<int>(phase) + 1);
+    EXPECT_GT(stack.foot(0).selection.count(), 0) << "extremes still coming down";
+  }
+}

@@ -78,7 +78,8 @@ int side_of_line(const Eigen::Vector2d& c1, const Eigen::Vector2d& c2, const Eig
 /// (depth_inside): support; 3 or more spanning that area around a patch that misses the
 /// centre: patch (the patch's edge facing the centre is the rotation axis); 3 or more on a
 /// line or spanning less: eq. 26 with their two farthest points. Two contacts closer than
-/// `merge_distance` count as one.
+/// `merge_distance` count as one. Allocates nothing (it runs at every tick of a landing);
+/// throws std::length_error beyond 64 distinct contacts.
 ExtremeSelection select_extremes(const SoleGeometry& sole,
                                  const std::vector<Eigen::Vector2d>& contacts,
                                  double merge_distance = 1e-3, double min_support_area = 1e-3,

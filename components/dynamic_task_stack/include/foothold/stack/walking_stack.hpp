@@ -195,7 +195,7 @@ class WalkingStack {
   void select_solver_points(double time);
   void keep_widest_points(int f);
   /// Section IV-D's case for the points foot `f` has now (select_extremes).
-  ExtremeSelection classify_points(int f) const;
+  ExtremeSelection classify_points(int f);
   void start_swing(int f, double time, const WalkingTarget& target);
   void update_modes(double time, const WalkingTarget* target);
   Eigen::Vector3d ankle_target(const Eigen::Isometry3d& sole_pose) const;
@@ -239,6 +239,7 @@ class WalkingStack {
   Eigen::VectorXd rhs_, task_rhs_ = Eigen::VectorXd(6);
   std::vector<double> force_cap_;   // per contact point, N (inf: none)
   std::array<std::vector<Eigen::Vector3d>, 2> reported_;   // this tick's valid contacts per foot
+  std::vector<Eigen::Vector2d> plane_;                      // classify_points' points in the sole plane
   Eigen::MatrixXd stage_A_;         // rows of the level being built
   Eigen::VectorXd stage_lower_, stage_upper_;
   Eigen::Index staged_ = 0;
