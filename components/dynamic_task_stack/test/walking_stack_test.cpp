@@ -186,6 +186,29 @@ TEST(WalkingStack, NewContactsAreRampedIn) {
   EXPECT_EQ(contact->lower[0], 0.0);
 }
 
+TEST(WalkingStack, TheExtremesComeDownAtTheCappedVelocity) {
+  // The foot-extreme tasks are PD towards `extreme_depth` below the landing height with their
+  // velocity capped at `descent_velocity`: reference = -kv (zdot - clamp(-(kp/kv) e, +-cap)).
+  // The robot is at rest (v = 0: no drift, delta_c = 0), so each row's bound is that reference.
+  // The right sole is on the ground (z = 0) at the generator's landing height: e = 0.05 m.
+  for (const double cap : {0.1, 1.0}) {
+    WalkingStackParameters parameters;
+    parameters.descent_velocity = cap;
+    SwingingRight w(parameters);
+    w.touch(0.5, {{0, w.stack.sole_corner(0, 2)}});   // the heel's inner corner: eq. 25
+    ASSERT_EQ(w.stack.foot(0).mode, FootMode::landing);
+    const hqp::HqpLevel* extremes = level(w.stack.problem(), "foot_extremes");
+    ASSERT_NE(extremes, nullptr);
+    ASSERT_EQ(extremes->num_rows(), 2);
+    const double kp = parameters.kp_extreme, kv = 2.0 * std::sqrt(kp);
+    const double velocity_target = std::max(-(kp / kv) * parameters.extreme_depth, -cap);   // -0.1 or -0.25
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_NEAR(extremes->lower[i], -kv * (0.0 - velocity_target), 1e-12) << "cap " << cap << ", row " << i;
+      EXPECT_EQ(extremes->lower[i], extremes->upper[i]);
+    }
+  }
+}
+
 TEST(WalkingStack, APointEnteringTheSolverLateIsRampedFromThen) {
   // A landing foot holds only the points it rotates about; when it becomes a support the
   // others enter the solver, and their force ramp starts then, not when they were first seen.
