@@ -34,16 +34,14 @@
     <component name="detector" plugin="fcl_contact_detector">
       <param name="robot" value="../shared/robots/jvrc1/jvrc1.urdf"/>
       <param name="feet" value="R_ANKLE_P_S L_ANKLE_P_S"/>
-      <param name="sole_corners" value="0.13 0.06 -0.09 0.06 -0.09 -0.06 0.13 -0.06"/>
-      <param name="sole_height" value="-0.1"/>
+      <param name="sole_box" value="0.02 0 -0.09 0.22 0.12 0.02"/>
       <param name="sole_grid" value="5 3"/>
     </component>
     <component name="stack" plugin="dynamic_task_stack">
       <param name="robot" value="../shared/robots/jvrc1/jvrc1.urdf"/>
       <param name="feet" value="R_ANKLE_P_S L_ANKLE_P_S"/>
       <param name="waist" value="PELVIS_S"/>
-      <param name="sole_corners" value="0.13 0.06 -0.09 0.06 -0.09 -0.06 0.13 -0.06"/>
-      <param name="sole_height" value="-0.1"/>
+      <param name="sole_box" value="0.02 0 -0.09 0.22 0.12 0.02"/>
       <param name="rotor_inertia" value="0.1"/>
       <param name="joint_damping" value="1"/>
     </component>

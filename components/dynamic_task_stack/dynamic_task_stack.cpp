@@ -16,6 +16,7 @@
 #include <stdexcept>
 
 #include "foothold/model/robot_model.hpp"
+#include "foothold/model/sole.hpp"
 #include "foothold/plugin.hpp"
 #include "foothold/stack/walking_stack.hpp"
 
@@ -79,9 +80,8 @@ class DynamicTaskStack final : public Component {
     d.parameter("robot", robot_, "sim/robots/hrp2/hrp2.urdf", "URDF of the robot");
     d.parameter("feet", feet_, "RLEG_LINK5 LLEG_LINK5", "right and left foot links (the left mirrors the right)");
     d.parameter("waist", p_.waist, p.waist, "waist link");
-    d.parameter("sole_corners", corners_, {0.11, 0.07, -0.08, 0.07, -0.08, -0.045, 0.11, -0.045},
-                "sole corners of the right foot, x y pairs in its frame, consecutive, m", {-1.0, 1.0}, 8);
-    d.parameter("sole_height", p_.sole_height, p.sole_height, "z of the sole in the foot frame, m", {-1.0, 1.0});
+    d.parameter("sole_box", sole_box_, {}, "sole box of the right foot in its frame: centre x y z, size x y z, m (mirrored in y for "
+                "the left; empty: the foot's URDF collision box, as the plant reads it)", {-10.0, 10.0});
     d.parameter("kp_com", p_.kp_com, p.kp_com, "CoM task gain, 1/s^2 (paper: 10)", {1e-3, 1e5});
     d.parameter("kp_waist", p_.kp_waist, p.kp_waist, "waist task gain, 1/s^2 (paper: 1000)", {1e-3, 1e6});
     d.parameter("kp_foot_orientation", p_.kp_foot_orientation, p.kp_foot_orientation,
@@ -134,7 +134,13 @@ class DynamicTaskStack final : public Component {
     for (std::string name; words >> name;) names.push_back(name);
     if (names.size() != 2) throw std::invalid_argument("parameter 'feet': give two links, right then left");
     p_.feet = {names[0], names[1]};
-    for (int i = 0; i < 4; ++i) p_.sole_corners[static_cast<std::size_t>(i)] = Eigen::Vector2d(corners_[2 * i], corners_[2 * i + 1]);
+    // The sole every component uses (model::foot_sole), the right foot's; the stack mirrors it.
+    const model::SoleBox sole = model::foot_sole(context.resolve_path(robot_), names, sole_box_);
+    if (!sole.axis_aligned())
+      throw std::invalid_argument("the sole box of '" + names[0] + "' is rotated in the foot frame; the stack "
+                                  "needs an axis-aligned sole");
+    p_.sole_corners = sole.corners();
+    p_.sole_height = sole.height();
     stack_ = std::make_unique<stack::WalkingStack>(*model_, p_);   // validates
     q_.setZero(model_->nq());
     v_.setZero(model_->nv());
@@ -341,7 +347,7 @@ class DynamicTaskStack final : public Component {
   OutputPort<msg::WalkingStatus> status_out_;
   stack::WalkingStackParameters p_;
   std::string robot_, feet_;
-  std::vector<double> corners_, rotor_inertia_;
+  std::vector<double> sole_box_, rotor_inertia_;
   std::int64_t stale_ticks_ = 20;
   std::unique_ptr<model::RobotModel> model_;
   std::unique_ptr<stack::WalkingStack> stack_;

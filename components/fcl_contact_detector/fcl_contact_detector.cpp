@@ -2,14 +2,16 @@
 //
 // Ports:   robot_state (in, RobotState)  ->  detected_contacts (out, ContactSet)
 // The foot placements come from the robot model's forward kinematics of the measured state;
-// the points from `sole_corners` (x, y pairs of the first foot; mirrored in y for the second)
-// at height `sole_height` in the foot frame. Thresholds: see ContactDetector.
+// the points from the sole (model::foot_sole: the first foot's URDF collision box or
+// `sole_box`, mirrored in y for the second, as the plant reads it). Thresholds: see
+// ContactDetector.
 #include <algorithm>
 #include <sstream>
 #include <stdexcept>
 
 #include "foothold/contacts/contact_detector.hpp"
 #include "foothold/model/robot_model.hpp"
+#include "foothold/model/sole.hpp"
 #include "foothold/plugin.hpp"
 
 namespace foothold::components {
@@ -22,11 +24,10 @@ class FclContactDetector final : public Component {
     d.parameter("robot", robot_, "sim/robots/hrp2/hrp2.urdf", "URDF of the robot");
     d.parameter("scene", scene_, "sim/scenes/flat.xml", "terrain scene file");
     d.parameter("feet", feet_, "RLEG_LINK5 LLEG_LINK5", "foot links (the second mirrors the first)");
-    d.parameter("sole_corners", corners_, {0.11, 0.07, -0.08, 0.07, -0.08, -0.045, 0.11, -0.045},
-                "sole corners of the first foot, x y pairs in its frame, m", {-1.0, 1.0}, 8);
-    d.parameter("sole_height", sole_height_, -0.105, "z of the sole in the foot frame, m", {-1.0, 1.0});
+    d.parameter("sole_box", sole_box_, {}, "sole box of the first foot in its frame: centre x y z, size x y z, m (mirrored in y for "
+                "the second; empty: the foot's URDF collision box, as the plant reads it)", {-10.0, 10.0});
     d.parameter("sole_grid", grid_, {2, 2},
-                "sole points: nx ny grid over the corners' rectangle, corners included (2 2: the corners)",
+                "sole points: nx ny grid over the sole's bottom face, corners included (2 2: the corners)",
                 {2.0, 5.0}, 2);
     d.parameter("touch_distance", settings_.touch_distance, 0.002, "a point touches at or below, m",
                 {0.0, 0.1});
@@ -41,30 +42,33 @@ class FclContactDetector final : public Component {
         model::RobotModel::fromUrdfFile(context.resolve_path(robot_)));
     data_ = model::make_data(*model_);
     std::istringstream words(feet_);
+    std::vector<std::string> names;
+    for (std::string name; words >> name;) names.push_back(name);
+    if (names.empty() || names.size() > 2) throw std::invalid_argument("parameter 'feet': give one or two foot links");
+    const model::SoleBox first = model::foot_sole(context.resolve_path(robot_), names, sole_box_);
+    if (!first.axis_aligned())
+      throw std::invalid_argument("the sole box of '" + names[0] + "' is rotated in the foot frame; the detector "
+                                  "samples an axis-aligned sole");
     std::vector<contacts::Foot> feet;
     frames_.clear();
-    for (std::string name; words >> name;) {
+    for (const std::string& name : names) {
       if (!model_->hasFrame(name))
         throw std::invalid_argument("parameter 'feet': no link '" + name + "' in " + robot_);
-      const double mirror = feet.empty() ? 1.0 : -1.0;
+      const model::SoleBox sole = feet.empty() ? first : first.mirrored();
       contacts::Foot foot{name, {}};
-      // A grid over the rectangle spanned by the corners (2 x 2: the corners themselves); the
-      // plant's `sole_grid` samples the same sole, so both see the same points.
-      double x_min = corners_[0], x_max = corners_[0], y_min = corners_[1], y_max = corners_[1];
-      for (int i = 1; i < 4; ++i) {
-        x_min = std::min(x_min, corners_[2 * i]), x_max = std::max(x_max, corners_[2 * i]);
-        y_min = std::min(y_min, corners_[2 * i + 1]), y_max = std::max(y_max, corners_[2 * i + 1]);
-      }
+      // A grid over the sole's bottom face (2 x 2: its corners), x from the front, y from the
+      // first foot's y_min side (mirrored on the second); the plant's `sole_grid` samples the
+      // same sole, so both see the same points.
+      const double x_max = first.centre.x() + 0.5 * first.size.x(), y_min = first.centre.y() - 0.5 * first.size.y();
+      const double mirror = feet.empty() ? 1.0 : -1.0;
       const int nx = static_cast<int>(grid_[0]), ny = static_cast<int>(grid_[1]);
       for (int i = 0; i < nx; ++i)
         for (int j = 0; j < ny; ++j)
-          foot.sole_points.emplace_back(x_max - (x_max - x_min) * i / (nx - 1),
-                                        mirror * (y_min + (y_max - y_min) * j / (ny - 1)), sole_height_);
+          foot.sole_points.emplace_back(x_max - first.size.x() * i / (nx - 1),
+                                        mirror * (y_min + first.size.y() * j / (ny - 1)), sole.height());
       feet.push_back(std::move(foot));
       frames_.push_back(model_->frameIndex(name));
     }
-    if (feet.empty() || feet.size() > 2)
-      throw std::invalid_argument("parameter 'feet': give one or two foot links");
     if (grid_[0] * grid_[1] * static_cast<double>(feet.size()) > 32)
       throw std::invalid_argument("parameter 'sole_grid': more than 32 sole points in all (the capacity of a ContactSet)");
     detector_ = std::make_unique<contacts::ContactDetector>(
@@ -123,8 +127,7 @@ class FclContactDetector final : public Component {
   InputPort<msg::RobotState> state_in_;
   OutputPort<msg::ContactSet> contacts_out_;
   std::string robot_, scene_, feet_;
-  std::vector<double> corners_, grid_;
-  double sole_height_ = 0;
+  std::vector<double> sole_box_, grid_;
   contacts::DetectorSettings settings_;
   std::unique_ptr<model::RobotModel> model_;
   model::RobotData data_;

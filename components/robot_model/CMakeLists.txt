@@ -27,7 +27,8 @@ add_library(foothold_robot_model
   src/configuration.cpp
   src/kinematics.cpp
   src/dynamics.cpp
-  src/rotor_inertia.cpp)
+  src/rotor_inertia.cpp
+  src/sole.cpp)
 add_library(foothold::robot_model ALIAS foothold_robot_model)
 target_include_directories(foothold_robot_model PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

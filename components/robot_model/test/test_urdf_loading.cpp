@@ -1,6 +1,9 @@
 // URDF loading: structure, ordering, frames, limits, merged inertia and malformed inputs.
 #include <cmath>
+#include <fstream>
+#include <stdexcept>
 
+#include "foothold/model/sole.hpp"
 #include "test_support.hpp"
 
 namespace foothold::model {
@@ -208,3 +211,77 @@ TEST(UrdfLoading, WrapsParserAndFileErrors) {
 
 }  // namespace
 }  // namespace foothold::model
+
+// ---------------------------------------------------------------------------
+// The sole every component reads (model::foot_sole).
+
+namespace {
+
+std::string write_feet_urdf(const std::string& name, const std::string& left_box_origin) {
+  const std::string path = ::testing::TempDir() + "/" + name + ".urdf";
+  std::ofstream(path) << "<robot name=\"feet\">\n"
+                         "<link name=\"base\"/>\n"
+                         "<link name=\"right\"><collision><origin xyz=\"0.01 0.02 -0.09\" rpy=\"0 0 0\"/>"
+                         "<geometry><box size=\"0.2 0.1 0.02\"/></geometry></collision></link>\n"
+                         "<link name=\"left\"><collision><origin xyz=\"" +
+                             left_box_origin +
+                             "\" rpy=\"0 0 0\"/><geometry><box size=\"0.2 0.1 0.02\"/></geometry></collision></link>\n"
+                             "<link name=\"bare\"/>\n"
+                             "<joint name=\"r\" type=\"fixed\"><parent link=\"base\"/><child link=\"right\"/></joint>\n"
+                             "<joint name=\"l\" type=\"fixed\"><parent link=\"base\"/><child link=\"left\"/></joint>\n"
+                             "<joint name=\"b\" type=\"fixed\"><parent link=\"base\"/><child link=\"bare\"/></joint>\n"
+                             "</robot>\n";
+  return path;
+}
+
+}  // namespace
+
+TEST(FootSole, Hrp2SoleIsItsUrdfCollisionBox) {
+  const std::string urdf = std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/hrp2.urdf";
+  const foothold::model::SoleBox sole = foothold::model::foot_sole(urdf, {"RLEG_LINK5", "LLEG_LINK5"}, {});
+  EXPECT_TRUE(sole.axis_aligned());
+  EXPECT_EQ(sole.height(), -0.105);
+  const auto corners = sole.corners();
+  EXPECT_EQ(corners[0], Eigen::Vector2d(0.11, 0.07));
+  EXPECT_EQ(corners[1], Eigen::Vector2d(-0.08, 0.07));
+  EXPECT_EQ(corners[2], Eigen::Vector2d(-0.08, -0.045));
+  EXPECT_EQ(corners[3], Eigen::Vector2d(0.11, -0.045));
+  EXPECT_EQ(sole.mirrored().corners()[1], Eigen::Vector2d(-0.08, 0.045));   // the left sole
+  EXPECT_EQ(sole.mirrored().corners()[2], Eigen::Vector2d(-0.08, -0.07));
+}
+
+TEST(FootSole, AGivenSoleBoxWinsAndIsChecked) {
+  const std::string urdf = write_feet_urdf("feet_given", "0.01 -0.02 -0.09");
+  const foothold::model::SoleBox sole = foothold::model::foot_sole(urdf, {"bare"}, {0.02, 0, -0.09, 0.22, 0.12, 0.02});
+  EXPECT_EQ(sole.centre, Eigen::Vector3d(0.02, 0, -0.09));
+  EXPECT_NEAR(sole.height(), -0.1, 1e-15);
+  try {
+    foothold::model::foot_sole(urdf, {"right"}, {0.02, 0, -0.09});
+    ADD_FAILURE() << "three values accepted";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("'sole_box' has 3 values"), std::string::npos) << error.what();
+  }
+  EXPECT_THROW(foothold::model::foot_sole(urdf, {"right"}, {0, 0, 0, 0.2, 0, 0.02}), std::invalid_argument);
+}
+
+TEST(FootSole, ErrorsNameTheFileAndTheLink) {
+  const std::string mirrored = write_feet_urdf("feet_mirrored", "0.01 -0.02 -0.09");
+  EXPECT_EQ(foothold::model::foot_sole(mirrored, {"right", "left"}, {}).centre, Eigen::Vector3d(0.01, 0.02, -0.09));
+  auto message = [](const std::string& urdf, std::vector<std::string> feet) {
+    try {
+      foothold::model::foot_sole(urdf, feet, {});
+    } catch (const std::invalid_argument& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  const std::string missing = message(mirrored, {"right", "nowhere"});
+  EXPECT_NE(missing.find(mirrored), std::string::npos) << missing;
+  EXPECT_NE(missing.find("'nowhere' is not a link"), std::string::npos) << missing;
+  const std::string bare = message(mirrored, {"bare"});
+  EXPECT_NE(bare.find("'bare' has no <collision> box"), std::string::npos) << bare;
+  // The left box not the mirror of the right one: every component mirrors the first sole.
+  const std::string skewed = write_feet_urdf("feet_skewed", "0.01 0.02 -0.09");
+  const std::string not_mirrored = message(skewed, {"right", "left"});
+  EXPECT_NE(not_mirrored.find("not mirror images"), std::string::npos) << not_mirrored;
+}

@@ -1,5 +1,7 @@
 #include "foothold/plant/plant_core.hpp"
 
+#include "foothold/model/sole.hpp"
+
 #include <Simbody.h>
 #include <tinyxml2.h>
 #include <urdf_parser/urdf_parser.h>
@@ -283,37 +285,18 @@ void PlantCore::build_contact_points(const std::string& urdf_path) {
     point.foot = foot;
     points_.push_back(point);
   };
+  // One sole for every component (model::foot_sole): the first foot's, mirrored for the second.
+  model::SoleBox first;
+  try {
+    first = model::foot_sole(urdf_path, options_.feet, options_.sole_box);
+  } catch (const std::invalid_argument& error) {
+    throw PlantError(error.what());
+  }
   for (std::size_t foot = 0; foot < options_.feet.size(); ++foot) {
     const std::string& name = options_.feet[foot];
-    const urdf::LinkConstSharedPtr link = urdf->getLink(name);
-    if (!link)
-      throw PlantError(urdf_path + ": foot link '" + name + "' is not a link of the robot");
-    const urdf::Box* sole = nullptr;
-    urdf::Pose pose;
-    for (const auto& collision : link->collision_array) {
-      if (collision && collision->geometry && collision->geometry->type == urdf::Geometry::BOX) {
-        sole = static_cast<const urdf::Box*>(collision->geometry.get());
-        pose = collision->origin;
-        break;
-      }
-    }
-    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-    Eigen::Vector3d c = Eigen::Vector3d::Zero(), size = Eigen::Vector3d::Zero();
-    if (!options_.sole_box.empty()) {
-      if (options_.sole_box.size() != 6)
-        throw PlantError("sole_box has " + std::to_string(options_.sole_box.size()) +
-                         " values; expected 6: centre x y z, size x y z (m)");
-      const double mirror = foot == 0 ? 1.0 : -1.0;
-      c = Eigen::Vector3d(options_.sole_box[0], mirror * options_.sole_box[1], options_.sole_box[2]);
-      size = Eigen::Vector3d(options_.sole_box[3], options_.sole_box[4], options_.sole_box[5]);
-    } else {
-      if (!sole)
-        throw PlantError(urdf_path + ": foot link '" + name +
-                         "' has no <collision> box (the sole); give the plant a sole_box");
-      R = to_eigen(pose.rotation);
-      c = to_eigen(pose.position);
-      size = Eigen::Vector3d(sole->dim.x, sole->dim.y, sole->dim.z);
-    }
+    const model::SoleBox sole = foot == 0 ? first : first.mirrored();
+    const Eigen::Matrix3d R = sole.rotation;
+    const Eigen::Vector3d c = sole.centre, size = sole.size;
     const model::Frame& frame = model_->frames()[static_cast<std::size_t>(model_->frameIndex(name))];
     foot_frames_.emplace_back(frame.body, frame.placement.translation);
     const double hx = size.x() / 2, hy = size.y() / 2, hz = size.z() / 2;
