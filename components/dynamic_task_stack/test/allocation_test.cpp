@@ -4,17 +4,16 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
-#include <fstream>
-#include <map>
 #include <new>
-#include <sstream>
 
 #include "foothold/hqp/cascade.hpp"
 #include "foothold/hqp/hcod.hpp"
 #include "foothold/hqp/solution.hpp"
 #include "foothold/model/robot_model.hpp"
 #include "foothold/stack/walking_stack.hpp"
+#include "standing.hpp"
 
 extern "C" void* __libc_malloc(std::size_t size);
 
@@ -44,37 +43,25 @@ namespace {
 
 void* volatile escape = nullptr;
 
-// HRP-2 in half-sitting with its soles on z = 0.
-struct Standing {
-  model::RobotModel model = model::RobotModel::fromUrdfFile(std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/hrp2.urdf");
-  Eigen::VectorXd q, v;
-  Standing() {
-    q = model::neutral_configuration(model);
-    std::ifstream in(std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/half_sitting.txt");
-    std::map<std::string, double> posture;
-    std::string line;
-    while (std::getline(in, line)) {
-      std::istringstream words(line.substr(0, line.find('#')));
-      std::string name;
-      double angle;
-      if (words >> name >> angle) posture[name] = angle;
-    }
-    for (int j = 0; j < model.nj(); ++j) {
-      const auto it = posture.find(model.joints()[static_cast<std::size_t>(j)].name);
-      if (it != posture.end()) q[7 + j] = it->second;
-    }
-    model::RobotData data = model::make_data(model);
-    model::forward_kinematics(model, data, q);
-    q[2] += 0.105 - model::frame_placement(data, model.frameIndex("RLEG_LINK5")).translation.z();
-    v = Eigen::VectorXd::Zero(model.nv());
-  }
-  // A state that changes from tick to tick (the joints move a little), so that every value
-  // of the problem is recomputed, not only copied.
-  void move(int tick) {
-    for (int j = 0; j < model.nj(); ++j) v[6 + j] = 0.01 * std::sin(0.01 * tick + j);
-    q.tail(model.nj()) += 0.001 * v.tail(model.nj());
-  }
-};
+// A state that changes from tick to tick (the joints move a little), so that every value of
+// the problem is recomputed, not only copied.
+void move(test::Standing& s, int tick) {
+  const int nj = s.model.nj();
+  for (int j = 0; j < nj; ++j) s.v[6 + j] = 0.01 * std::sin(0.01 * tick + j);
+  s.q.tail(nj) += 0.001 * s.v.tail(nj);
+}
+
+// The generator's single support on the left foot: the right one lands `ahead` m forward at
+// 0.7 s.
+WalkingTarget right_step(const WalkingStack& stack, double ahead) {
+  WalkingTarget target;
+  target.com = Eigen::Vector3d(0, 0.05, 0.8085);
+  target.swing_foot = 0;
+  target.has_landing[0] = true;
+  target.landing[0].translation() = stack.foot_placement(0).translation + Eigen::Vector3d(ahead, 0, -0.105);
+  target.landing_time[0] = 0.7;
+  return target;
+}
 
 std::vector<ObservedContact> corners(const WalkingStack& stack, std::initializer_list<int> feet) {
   std::vector<ObservedContact> contacts;
@@ -98,7 +85,7 @@ TEST(Allocation, CounterSeesEigenAndNew) {
 }
 
 TEST(Allocation, AStandingTickWithItsHqpSolveAllocatesNothing) {
-  Standing s;
+  test::Standing s;
   WalkingStack stack(s.model, WalkingStackParameters{});
   const std::vector<ObservedContact> contacts = corners(stack, {0, 1});
   hqp::HcodSolver hcod;
@@ -111,7 +98,7 @@ TEST(Allocation, AStandingTickWithItsHqpSolveAllocatesNothing) {
   }
   const long before = allocation_count.load();
   for (int tick = 3; tick < 203; ++tick) {
-    s.move(tick);
+    move(s, tick);
     stack.update(0.001 * tick, s.q, s.v, nullptr, &contacts);
     hcod.solve(stack.problem(), hcod_solution);
     cascade.solve(stack.problem(), cascade_solution);
@@ -125,14 +112,9 @@ TEST(Allocation, AStandingTickWithItsHqpSolveAllocatesNothing) {
 TEST(Allocation, ASwingTickAllocatesNothing) {
   // Single support on the left foot while the right one swings through both phases of eq. 24
   // (no contact reported for it): the swing level's reference changes every tick.
-  Standing s;
+  test::Standing s;
   WalkingStack stack(s.model, WalkingStackParameters{});
-  WalkingTarget target;
-  target.com = Eigen::Vector3d(0, 0.05, 0.8085);
-  target.swing_foot = 0;
-  target.has_landing[0] = true;
-  target.landing[0].translation() = stack.foot_placement(0).translation + Eigen::Vector3d(0.15, 0, -0.105);
-  target.landing_time[0] = 0.7;
+  const WalkingTarget target = right_step(stack, 0.15);
   const std::vector<ObservedContact> left = corners(stack, {1});
   hqp::HcodSolver hcod;
   hqp::HqpSolution solution;
@@ -143,7 +125,7 @@ TEST(Allocation, ASwingTickAllocatesNothing) {
   ASSERT_EQ(stack.foot(0).mode, FootMode::swing);
   const long before = allocation_count.load();
   for (int tick = 3; tick < 650; ++tick) {
-    s.move(tick);
+    move(s, tick);
     stack.update(0.001 * tick, s.q, s.v, &target, &left);
     hcod.solve(stack.problem(), solution);
   }
@@ -156,14 +138,9 @@ TEST(Allocation, ALandingTickAllocatesNothingOnceItsPointsAreKnown) {
   // The right foot comes down on one point, then on two (eq. 25, then eq. 26): at every tick
   // the stack classifies the points again and brings the selected extremes down. Only the
   // ticks where a point appears change the layout; the others allocate nothing.
-  Standing s;
+  test::Standing s;
   WalkingStack stack(s.model, WalkingStackParameters{});
-  WalkingTarget target;
-  target.com = Eigen::Vector3d(0, 0.05, 0.8085);
-  target.swing_foot = 0;
-  target.has_landing[0] = true;
-  target.landing[0].translation() = stack.foot_placement(0).translation + Eigen::Vector3d(0, 0, -0.105);
-  target.landing_time[0] = 0.7;
+  const WalkingTarget target = right_step(stack, 0.0);
   hqp::HcodSolver hcod;
   hqp::HqpSolution solution;
   std::vector<ObservedContact> contacts = corners(stack, {1});
@@ -183,7 +160,7 @@ TEST(Allocation, ALandingTickAllocatesNothingOnceItsPointsAreKnown) {
     ASSERT_EQ(stack.foot(0).mode, FootMode::landing) << "phase " << phase;
     const long before = allocation_count.load();
     for (int k = 0; k < 100; ++k, ++tick) {
-      s.move(tick);
+      move(s, tick);
       stack.update(0.001 * tick, s.q, s.v, &target, &contacts);
       hcod.solve(stack.problem(), solution);
     }

@@ -13,40 +13,15 @@
 #include "foothold/hqp/solution.hpp"
 #include "foothold/model/robot_model.hpp"
 #include "foothold/stack/walking_stack.hpp"
+#include "standing.hpp"
 
 using namespace foothold;
 using namespace foothold::stack;
 
 namespace {
 
-const std::string kRobot = std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/hrp2.urdf";
-
-// Half-sitting, the base placed so that the soles are on z = 0.
-struct Standing {
-  model::RobotModel model = model::RobotModel::fromUrdfFile(kRobot);
-  Eigen::VectorXd q, v;
-  Standing() {
-    q = model::neutral_configuration(model);
-    std::ifstream in(std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/half_sitting.txt");
-    std::map<std::string, double> posture;
-    std::string line;
-    while (std::getline(in, line)) {
-      std::istringstream words(line.substr(0, line.find('#')));
-      std::string name;
-      double angle;
-      if (words >> name >> angle) posture[name] = angle;
-    }
-    for (int j = 0; j < model.nj(); ++j) {
-      const auto it = posture.find(model.joints()[static_cast<std::size_t>(j)].name);
-      if (it != posture.end()) q[7 + j] = it->second;
-    }
-    model::RobotData data = model::make_data(model);
-    model::forward_kinematics(model, data, q);
-    const double ankle = model::frame_placement(data, model.frameIndex("RLEG_LINK5")).translation.z();
-    q[2] += 0.105 - ankle;
-    v = Eigen::VectorXd::Zero(model.nv());
-  }
-};
+using test::kRobot;
+using test::Standing;
 
 const hqp::HqpLevel* level(const hqp::HqpProblem& p, const std::string& name) {
   for (const auto& l : p.levels)
