@@ -177,6 +177,44 @@ TEST(PlantStand, DroppedFromFiveCentimetresItRestsWithoutSlidingAndBalancesItsWe
   EXPECT_LE(allocations.load(), 4 * 5000);
 }
 
+TEST(PlantStand, TheWalkingControllersComponentsDoNotAllocateInUpdateWhileStanding) {
+  // walk_flat.xml without its walking script: the generator stands, the detector sees the 8
+  // sole corners... of a 5 x 3 grid, the stack builds its full standing problem every tick
+  // and HCOD solves it. After the first second (buffers sized, the robot settled), their
+  // update() allocates nothing: operator new and malloc (Eigen) are both counted.
+  std::string xml = read_text(test::source("deploy/walk_flat.xml"));
+  replace(xml, "duration=\"26\"", "duration=\"3\"");
+  replace(xml, "<param name=\"schedule\" value=\"1.0 0.1 0 0; 21.0 0.1 0 0.1\"/>",
+          "<param name=\"schedule\" value=\"0 0 0 0\"/>");
+  replace(xml, "<param name=\"output\" value=\"build/walk_flat\"/>", "<param name=\"output\" value=\"\"/>");
+  std::map<std::string, long> per_component;
+  long counted_ticks = 0;
+  ExecutorOptions options = local_options();
+  options.update_observer = [&](const std::string& component, bool before) {
+    static thread_local long ticks = 0;
+    if (component == "plant" && before) ++ticks;
+    if (component == "plant") return;   // Simbody's own temporaries: PlantStand above
+    if (before) {
+      foothold::test::allocations = 0;
+      count_allocations = ticks > 1000;
+      counted_ticks += component == "stack" && ticks > 1000;
+    } else {
+      count_allocations = false;
+      per_component[component] += foothold::test::allocations.load();
+    }
+  };
+  Executor executor(parse_deployment(xml, "walk_flat.xml", test::source("deploy")), options);
+  executor.setup();
+  const RunResult result = executor.run();
+  ASSERT_FALSE(result.failed) << result.failure;
+  ASSERT_EQ(result.stopped_by, "duration") << result.verdict;
+  EXPECT_EQ(counted_ticks, 2000);
+  for (const char* component : {"script", "pattern_generator", "detector", "stack", "solver", "recorder"}) {
+    ASSERT_EQ(per_component.count(component), 1u) << component;
+    EXPECT_EQ(per_component[component], 0) << component << " allocated in update() over 2000 ticks";
+  }
+}
+
 namespace {
 /// Publishes effort = 0.001 * tick on every joint, NaN at tick 50.
 class NanController final : public Component {

@@ -4,7 +4,7 @@
 #include <stdexcept>
 
 #include <fcl/narrowphase/collision_object.h>
-#include <fcl/narrowphase/distance.h>
+#include <fcl/narrowphase/detail/primitive_shape_algorithm/sphere_box.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/sphere.h>
 
@@ -12,6 +12,8 @@ namespace foothold::contacts {
 
 struct ContactDetector::Fcl {
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> terrain;
+  std::vector<const fcl::Boxd*> boxes;             // terrain[i]'s shape (every solid is a box)
+  std::vector<fcl::ContactPointd> penetration;     // sphereBoxIntersect's output, reused
   fcl::CollisionObjectd* ground = nullptr;        // terrain[0] when the scene has a ground
   double ground_height = 0.0;
   std::unique_ptr<fcl::CollisionObjectd> probe;   // the sphere moved to each sole point
@@ -24,6 +26,27 @@ namespace {
 /// (5e-5 m errors on a 2 km slab), and a half-space is not a GJK shape.
 constexpr double kGroundThickness = 1.0;
 constexpr double kGroundWidth = 4.0;
+
+/// Signed distance from the sphere's surface to the box (< 0: penetration) and the normal out
+/// of the box towards the sphere, by FCL's exact sphere-box routines, which its GJK solver
+/// uses for a sphere-box distance itself: fcl::distance with signed distances runs EPA once
+/// the sphere penetrates, and EPA allocates its polytope at every query.
+double sphere_box_distance(const fcl::Sphered& sphere, const fcl::Transform3d& at, const fcl::Boxd& box,
+                           const fcl::Transform3d& pose, std::vector<fcl::ContactPointd>& scratch,
+                           Eigen::Vector3d& normal) {
+  double distance = 0.0;
+  fcl::Vector3d on_sphere, on_box;
+  if (fcl::detail::sphereBoxDistance(sphere, at, box, pose, &distance, &on_sphere, &on_box)) {
+    const Eigen::Vector3d direction = at.translation() - on_box;
+    const double length = direction.norm();
+    normal = length > 1e-9 ? Eigen::Vector3d(direction / length) : Eigen::Vector3d::UnitZ();
+    return distance;
+  }
+  scratch.clear();   // within its capacity: no allocation
+  fcl::detail::sphereBoxIntersect(sphere, at, box, pose, &scratch);
+  normal = -scratch.front().normal;   // FCL's normal points from the sphere into the box
+  return -scratch.front().penetration_depth;
+}
 
 /// Euclidean distance from a point to an axis-aligned box (0 inside).
 double distance_to_box(const Eigen::Vector3d& point, const fcl::AABBd& box) {
@@ -53,6 +76,7 @@ ContactDetector::ContactDetector(const sim::Scene& scene, std::vector<Foot> feet
     fcl::Transform3d pose = fcl::Transform3d::Identity();
     pose.translation() = Eigen::Vector3d(0, 0, scene.ground_height - kGroundThickness / 2);
     fcl_->terrain.push_back(std::make_unique<fcl::CollisionObjectd>(slab, pose));
+    fcl_->boxes.push_back(slab.get());
     fcl_->ground = fcl_->terrain.back().get();
     fcl_->ground_height = scene.ground_height;
   }
@@ -62,7 +86,9 @@ ContactDetector::ContactDetector(const sim::Scene& scene, std::vector<Foot> feet
     pose.linear() = box.orientation.toRotationMatrix();
     pose.translation() = box.position;
     fcl_->terrain.push_back(std::make_unique<fcl::CollisionObjectd>(shape, pose));
+    fcl_->boxes.push_back(shape.get());
   }
+  fcl_->penetration.reserve(4);
   for (const auto& solid : fcl_->terrain) {
     solid->computeAABB();
     fcl_->bounds.push_back(solid->getAABB());
@@ -90,11 +116,7 @@ void ContactDetector::update(const std::vector<Eigen::Isometry3d>& foot_poses) {
     throw std::invalid_argument("contact detector: " + std::to_string(foot_poses.size()) +
                                 " foot poses for " + std::to_string(feet_.size()) + " feet");
   contacts_.clear();
-  fcl::DistanceRequestd request(true /*nearest points*/, true /*signed distance*/);
-  // GJK stops at distance_tolerance (1e-6 by default), which leaves errors of ~1e-4 m on a
-  // 4 m slab; the independent solver with a tight tolerance is exact to well below 1e-9 here.
-  request.gjk_solver_type = fcl::GST_INDEP;
-  request.distance_tolerance = 1e-12;
+  const auto& sphere = static_cast<const fcl::Sphered&>(*fcl_->probe->collisionGeometry());
   std::size_t index = 0;
   for (std::size_t f = 0; f < feet_.size(); ++f) {
     for (std::size_t p = 0; p < feet_[f].sole_points.size(); ++p, ++index) {
@@ -123,17 +145,12 @@ void ContactDetector::update(const std::vector<Eigen::Isometry3d>& foot_poses) {
           const double bound = distance_to_box(world, fcl_->bounds[s]);
           if (bound > 0.0 && bound - settings_.point_radius >= best) continue;
         }
-        fcl::DistanceResultd result;
-        fcl::distance(fcl_->probe.get(), solid.get(), request, result);
-        const double d = result.min_distance;   // sphere surface to the solid
+        Eigen::Vector3d out;
+        const double d = sphere_box_distance(sphere, fcl_->probe->getTransform(), *fcl_->boxes[s],
+                                             solid->getTransform(), fcl_->penetration, out);
         if (d < best) {
           best = d;
-          // Nearest points: [0] on the sphere, [1] on the terrain solid (world frame). The
-          // normal points out of the terrain, towards the point.
-          Eigen::Vector3d direction = world - result.nearest_points[1];
-          if (d < 0) direction = -direction;
-          const double length = direction.norm();
-          normal = length > 1e-9 ? Eigen::Vector3d(direction / length) : Eigen::Vector3d::UnitZ();
+          normal = out;   // out of the terrain, towards the point
         }
       }
       const double distance = best + settings_.point_radius;   // from the point itself

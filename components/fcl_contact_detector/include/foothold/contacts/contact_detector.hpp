@@ -3,7 +3,9 @@
 //
 // Each sole point is a tiny FCL sphere (radius `point_radius`) placed at the point; its signed
 // distance to every terrain solid (the ground as a thick slab, the scene's boxes) comes from
-// fcl::distance with signed distances and nearest points on. A point TOUCHES when its distance
+// FCL's exact sphere-box routines (fcl::detail::sphereBoxDistance, and sphereBoxIntersect for
+// the depth when the sphere penetrates; fcl::distance's EPA allocated at every penetrating
+// query). A point TOUCHES when its distance
 // drops to `touch_distance` or below, and stays touching until the distance exceeds
 // `release_distance` (hysteresis: a foot resting on the ground with a little compliance does
 // not chatter).
