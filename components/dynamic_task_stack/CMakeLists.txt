@@ -22,7 +22,8 @@ add_executable(foothold_task_stack_allocation_tests test/allocation_test.cpp)
 target_link_libraries(foothold_task_stack_allocation_tests PRIVATE foothold::task_stack foothold::robot_model
   GTest::gtest_main)
 target_compile_definitions(foothold_task_stack_allocation_tests PRIVATE FOOTHOLD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# (its operator new takes glibc's malloc, which free() matches: the mismatch warning is wrong here)
+target_include_directories(foothold_task_stack_allocation_tests PRIVATE ${PROJECT_SOURCE_DIR}/test)   # support/
+# (the counter's operator new takes glibc's malloc, which free() matches: the warning is wrong here)
 target_compile_options(foothold_task_stack_allocation_tests PRIVATE ${FOOTHOLD_WARNINGS} -Wno-mismatched-new-delete)
 gtest_discover_tests(foothold_task_stack_allocation_tests TEST_PREFIX "task_stack.")
 

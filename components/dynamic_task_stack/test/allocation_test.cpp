@@ -1,12 +1,9 @@
-// Heap allocations of the walking stack's tick (its own executable: malloc and operator new are
-// replaced to count; Eigen allocates with malloc). A tick whose problem layout (contact points,
+// Heap allocations of the walking stack's tick (its own executable: test/support's counter
+// replaces malloc and operator new; Eigen allocates with malloc). A tick whose problem layout (contact points,
 // levels, rows) is that of the tick before allocates nothing, with the HQP solve included.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 
 #include "foothold/hqp/cascade.hpp"
 #include "foothold/hqp/hcod.hpp"
@@ -15,37 +12,21 @@
 #include "foothold/stack/walking_stack.hpp"
 #include "standing.hpp"
 
-extern "C" void* __libc_malloc(std::size_t size);
-
-namespace {
-std::atomic<long> allocation_count{0};
-}  // namespace
-
-extern "C" void* malloc(std::size_t size) {
-  allocation_count.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* operator new(std::size_t size) {
-  allocation_count.fetch_add(1, std::memory_order_relaxed);
-  if (void* memory = __libc_malloc(size == 0 ? 1 : size)) return memory;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* memory) noexcept { std::free(memory); }
-void operator delete[](void* memory) noexcept { std::free(memory); }
-void operator delete(void* memory, std::size_t) noexcept { std::free(memory); }
-void operator delete[](void* memory, std::size_t) noexcept { std::free(memory); }
+#include "support/allocation_counter.hpp"   // counts operator new and malloc while enabled
 
 using namespace foothold;
 using namespace foothold::stack;
 
 namespace {
 
+// Count from the start: the tests compare the count before and after the ticks they measure.
+const bool counting_on = (foothold::test::count_allocations = true);
+
 void* volatile escape = nullptr;
 
 // A state that changes from tick to tick (the joints move a little), so that every value of
 // the problem is recomputed, not only copied.
-void move(test::Standing& s, int tick) {
+void move(stack::test::Standing& s, int tick) {
   const int nj = s.model.nj();
   for (int j = 0; j < nj; ++j) s.v[6 + j] = 0.01 * std::sin(0.01 * tick + j);
   s.q.tail(nj) += 0.001 * s.v.tail(nj);
@@ -73,19 +54,19 @@ std::vector<ObservedContact> corners(const WalkingStack& stack, std::initializer
 }  // namespace
 
 TEST(Allocation, CounterSeesEigenAndNew) {
-  long before = allocation_count.load();
+  long before = foothold::test::allocations.load();
   Eigen::VectorXd v = Eigen::VectorXd::Random(100);
   escape = v.data();
-  EXPECT_GE(allocation_count.load() - before, 1);
-  before = allocation_count.load();
+  EXPECT_GE(foothold::test::allocations.load() - before, 1);
+  before = foothold::test::allocations.load();
   auto* p = new int(3);
   escape = p;
   delete p;
-  EXPECT_GE(allocation_count.load() - before, 1);
+  EXPECT_GE(foothold::test::allocations.load() - before, 1);
 }
 
 TEST(Allocation, AStandingTickWithItsHqpSolveAllocatesNothing) {
-  test::Standing s;
+  stack::test::Standing s;
   WalkingStack stack(s.model, WalkingStackParameters{});
   const std::vector<ObservedContact> contacts = corners(stack, {0, 1});
   hqp::HcodSolver hcod;
@@ -96,14 +77,14 @@ TEST(Allocation, AStandingTickWithItsHqpSolveAllocatesNothing) {
     hcod.solve(stack.problem(), hcod_solution);
     cascade.solve(stack.problem(), cascade_solution);
   }
-  const long before = allocation_count.load();
+  const long before = foothold::test::allocations.load();
   for (int tick = 3; tick < 203; ++tick) {
     move(s, tick);
     stack.update(0.001 * tick, s.q, s.v, nullptr, &contacts);
     hcod.solve(stack.problem(), hcod_solution);
     cascade.solve(stack.problem(), cascade_solution);
   }
-  EXPECT_EQ(allocation_count.load() - before, 0) << "in 200 ticks";
+  EXPECT_EQ(foothold::test::allocations.load() - before, 0) << "in 200 ticks";
   EXPECT_EQ(stack.contact_points(), 8);
   EXPECT_EQ(hcod_solution.status, hqp::HqpStatus::optimal) << hcod_solution.message;
   EXPECT_EQ(cascade_solution.status, hqp::HqpStatus::optimal) << cascade_solution.message;
@@ -112,7 +93,7 @@ TEST(Allocation, AStandingTickWithItsHqpSolveAllocatesNothing) {
 TEST(Allocation, ASwingTickAllocatesNothing) {
   // Single support on the left foot while the right one swings through both phases of eq. 24
   // (no contact reported for it): the swing level's reference changes every tick.
-  test::Standing s;
+  stack::test::Standing s;
   WalkingStack stack(s.model, WalkingStackParameters{});
   const WalkingTarget target = right_step(stack, 0.15);
   const std::vector<ObservedContact> left = corners(stack, {1});
@@ -123,13 +104,13 @@ TEST(Allocation, ASwingTickAllocatesNothing) {
     hcod.solve(stack.problem(), solution);
   }
   ASSERT_EQ(stack.foot(0).mode, FootMode::swing);
-  const long before = allocation_count.load();
+  const long before = foothold::test::allocations.load();
   for (int tick = 3; tick < 650; ++tick) {
     move(s, tick);
     stack.update(0.001 * tick, s.q, s.v, &target, &left);
     hcod.solve(stack.problem(), solution);
   }
-  EXPECT_EQ(allocation_count.load() - before, 0) << "in 647 ticks";
+  EXPECT_EQ(foothold::test::allocations.load() - before, 0) << "in 647 ticks";
   EXPECT_EQ(stack.foot(0).mode, FootMode::swing);
   EXPECT_EQ(stack.contact_points(), 4);
 }
@@ -138,7 +119,7 @@ TEST(Allocation, ALandingTickAllocatesNothingOnceItsPointsAreKnown) {
   // The right foot comes down on one point, then on two (eq. 25, then eq. 26): at every tick
   // the stack classifies the points again and brings the selected extremes down. Only the
   // ticks where a point appears change the layout; the others allocate nothing.
-  test::Standing s;
+  stack::test::Standing s;
   WalkingStack stack(s.model, WalkingStackParameters{});
   const WalkingTarget target = right_step(stack, 0.0);
   hqp::HcodSolver hcod;
@@ -158,13 +139,13 @@ TEST(Allocation, ALandingTickAllocatesNothingOnceItsPointsAreKnown) {
       hcod.solve(stack.problem(), solution);
     }
     ASSERT_EQ(stack.foot(0).mode, FootMode::landing) << "phase " << phase;
-    const long before = allocation_count.load();
+    const long before = foothold::test::allocations.load();
     for (int k = 0; k < 100; ++k, ++tick) {
       move(s, tick);
       stack.update(0.001 * tick, s.q, s.v, &target, &contacts);
       hcod.solve(stack.problem(), solution);
     }
-    EXPECT_EQ(allocation_count.load() - before, 0) << "in 100 landing ticks, phase " << phase;
+    EXPECT_EQ(foothold::test::allocations.load() - before, 0) << "in 100 landing ticks, phase " << phase;
     EXPECT_EQ(stack.foot(0).mode, FootMode::landing);
     EXPECT_EQ(stack.foot(0).first_case, ContactCase::one_point);
     // It rotates about the one point, then about the two.
