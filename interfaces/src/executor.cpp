@@ -567,6 +567,14 @@ void Executor::apply_due_swap(std::uint64_t tick) {
   if (!pending_swap_ || pending_swap_->done) return;
   PendingSwap& swap = *pending_swap_;
   if (swap.at_tick > tick) return;
+  if (swap.at_tick != 0 && swap.at_tick < tick) {   // never late: refused (swap() re-checks too)
+    swap.reply.accepted(false);
+    swap.reply.message("swap refused: tick " + std::to_string(swap.at_tick) + " passed (now " +
+                       std::to_string(tick) + "); the old instance keeps running");
+    swap.done = true;
+    swap_done_.notify_all();
+    return;
+  }
   for (auto& slot : instances_) {
     if (slot->config->name != swap.component) continue;
     Instance& old_instance = *slot;
@@ -663,9 +671,18 @@ msg::ExecutorReply Executor::swap(const std::string& component, const std::strin
   pending_swap_ = std::make_unique<PendingSwap>();
   pending_swap_->component = component;
   pending_swap_->at_tick = at_tick;
-  scheduled_swap_tick_ = at_tick;
   pending_swap_->replacement = std::move(fresh);
   pending_swap_->reply = reply;
+  // Scheduled first, then the tick checked again (loading the plugin took time): the loop
+  // stores its tick before it looks for a due swap, so either it waits for this swap at
+  // at_tick, or this thread sees that at_tick has begun and refuses.
+  scheduled_swap_tick_ = at_tick;
+  if (at_tick != 0 && at_tick <= tick_.load()) {
+    pending_swap_.reset();
+    scheduled_swap_tick_ = 0;
+    return refuse("swap refused: tick " + std::to_string(at_tick) + " passed while the plugin was loaded (now " +
+                  std::to_string(tick_.load()) + "); the old instance keeps running");
+  }
   while (!pending_swap_->done) {
     if (!running_ && !service_running_) {
       pending_swap_.reset();

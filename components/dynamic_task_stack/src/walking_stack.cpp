@@ -122,8 +122,8 @@ WalkingStack::WalkingStack(const model::RobotModel& model, const WalkingStackPar
   level_pool_.reserve(8);
   force_cap_.reserve(8);
   for (auto& body : bodies_) body.points.reserve(4);
-  for (auto& points : reported_) points.reserve(32);
-  plane_.reserve(32);
+  for (auto& points : reported_) points.reserve(64);   // a detector set holds at most 32
+  plane_.reserve(64);
 }
 
 Eigen::Vector3d WalkingStack::sole_corner(int f, int i) const {

@@ -115,6 +115,9 @@ void ContactDetector::update(const std::vector<Eigen::Isometry3d>& foot_poses) {
   if (foot_poses.size() != feet_.size())
     throw std::invalid_argument("contact detector: " + std::to_string(foot_poses.size()) +
                                 " foot poses for " + std::to_string(feet_.size()) + " feet");
+  for (std::size_t f = 0; f < foot_poses.size(); ++f)
+    if (!foot_poses[f].matrix().allFinite())   // FCL's sphere-box routines assume finite input
+      throw std::invalid_argument("contact detector: non-finite pose of foot '" + feet_[f].body + "'");
   contacts_.clear();
   const auto& sphere = static_cast<const fcl::Sphered&>(*fcl_->probe->collisionGeometry());
   std::size_t index = 0;

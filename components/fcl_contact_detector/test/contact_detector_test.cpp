@@ -2,6 +2,8 @@
 // and half over a box edge, and the hysteresis.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <cmath>
 
 #include "foothold/contacts/contact_detector.hpp"
@@ -191,6 +193,17 @@ TEST(ContactDetector, BadSettingsAreRejected) {
   EXPECT_THROW(ContactDetector(flat_ground(), {Foot{"empty", {}}}), std::invalid_argument);
   ContactDetector detector(flat_ground(), {right_foot()});
   EXPECT_THROW(detector.update({}), std::invalid_argument);
+  // A non-finite foot pose (a NaN robot state) is refused, naming the foot, before any query.
+  Eigen::Isometry3d nan_pose = Eigen::Isometry3d::Identity();
+  nan_pose.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  try {
+    detector.update({nan_pose});
+    ADD_FAILURE() << "a NaN pose was queried";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("non-finite pose of foot '" + right_foot().body + "'"), std::string::npos)
+        << error.what();
+  }
+  EXPECT_TRUE(detector.contacts().empty());
 }
 
 namespace {

@@ -55,13 +55,15 @@ class PlantError : public std::runtime_error {
 enum class Integrator { semi_explicit_euler, runge_kutta_merson };
 
 struct PlantOptions {
-  std::vector<std::string> feet = {"RLEG_LINK5", "LLEG_LINK5"};  ///< links whose collision box is a sole
+  /// One or two links whose collision box is a sole (model::foot_sole: the second's box must
+  /// mirror the first's); empty: no sole contacts.
+  std::vector<std::string> feet = {"RLEG_LINK5", "LLEG_LINK5"};
   /// Contact points on the bottom face of each sole box: a grid of nx (along x) by ny points,
   /// corners included (3 x 2: the corners and the mid-points of the long edges). A denser grid
   /// lets obstacles smaller than the sole touch it somewhere other than its corners.
   int sole_grid_x = 3, sole_grid_y = 2;
   /// Sole box of the first foot in its frame (centre x y z, size x y z, m), mirrored in y for
-  /// the others; empty: each foot's URDF <collision> box (robots with mesh feet need this).
+  /// the second; empty: the feet's URDF <collision> boxes (robots with mesh feet need this).
   std::vector<double> sole_box;
   std::map<std::string, double> initial_joints;   ///< rad; joints not listed start at 0
   Eigen::Vector2d initial_base_xy = Eigen::Vector2d::Zero();   ///< m
