@@ -395,10 +395,11 @@ void WalkingStack::update_modes(double time, const WalkingTarget* target) {
 
 void WalkingStack::update(double time, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
                           const WalkingTarget* target, const std::vector<ObservedContact>* contacts) {
-  if (q.size() != model_.nq() || v.size() != model_.nv())   // the message only when it is thrown
-    require(false, "walking stack: q has " + std::to_string(q.size()) + " and v " + std::to_string(v.size()) +
-                       " entries, the model " + std::to_string(model_.nq()) + " and " + std::to_string(model_.nv()));
-  if (!q.allFinite() || !v.allFinite()) require(false, "walking stack: non-finite robot state");
+  if (q.size() != model_.nq() || v.size() != model_.nv())   // the message built only when thrown
+    throw std::invalid_argument("walking stack: q has " + std::to_string(q.size()) + " and v " +
+                                std::to_string(v.size()) + " entries, the model " + std::to_string(model_.nq()) +
+                                " and " + std::to_string(model_.nv()));
+  if (!q.allFinite() || !v.allFinite()) throw std::invalid_argument("walking stack: non-finite robot state");
   q_ = q;
   v_ = v;
   model::forward_kinematics(model_, data_, q_, v_);

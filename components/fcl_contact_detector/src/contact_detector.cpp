@@ -16,14 +16,15 @@ struct ContactDetector::Fcl {
   std::vector<fcl::ContactPointd> penetration;     // sphereBoxIntersect's output, reused
   fcl::CollisionObjectd* ground = nullptr;        // terrain[0] when the scene has a ground
   double ground_height = 0.0;
-  std::unique_ptr<fcl::CollisionObjectd> probe;   // the sphere moved to each sole point
+  std::unique_ptr<fcl::Sphered> probe;            // the sphere placed at each sole point
   std::vector<fcl::AABBd> bounds;                  // world AABB of each obstacle (static)
 };
 
 namespace {
 /// The ground plane as a slab 1 m thick and 4 m wide, its top face at the ground height,
-/// re-centred under each queried point: FCL's GJK distances lose accuracy on a huge box
-/// (5e-5 m errors on a 2 km slab), and a half-space is not a GJK shape.
+/// re-centred under each queried point, so that it is a box like the obstacles (chosen when
+/// the queries went through GJK, which lost accuracy on a huge box; the sphere-box routines
+/// used now are exact for any size).
 constexpr double kGroundThickness = 1.0;
 constexpr double kGroundWidth = 4.0;
 
@@ -93,8 +94,7 @@ ContactDetector::ContactDetector(const sim::Scene& scene, std::vector<Foot> feet
     solid->computeAABB();
     fcl_->bounds.push_back(solid->getAABB());
   }
-  fcl_->probe = std::make_unique<fcl::CollisionObjectd>(
-      std::make_shared<fcl::Sphered>(settings_.point_radius), fcl::Transform3d::Identity());
+  fcl_->probe = std::make_unique<fcl::Sphered>(settings_.point_radius);
   if (!(settings_.edge_depth >= 0.0 && settings_.edge_depth < 0.1))
     throw std::invalid_argument("contact detector: edge_depth must be in [0, 0.1) m");
   for (const auto& foot : feet_) {
@@ -119,21 +119,17 @@ void ContactDetector::update(const std::vector<Eigen::Isometry3d>& foot_poses) {
     if (!foot_poses[f].matrix().allFinite())   // FCL's sphere-box routines assume finite input
       throw std::invalid_argument("contact detector: non-finite pose of foot '" + feet_[f].body + "'");
   contacts_.clear();
-  const auto& sphere = static_cast<const fcl::Sphered&>(*fcl_->probe->collisionGeometry());
   std::size_t index = 0;
   for (std::size_t f = 0; f < feet_.size(); ++f) {
     for (std::size_t p = 0; p < feet_[f].sole_points.size(); ++p, ++index) {
       const Eigen::Vector3d world = foot_poses[f] * feet_[f].sole_points[p];
       fcl::Transform3d at = fcl::Transform3d::Identity();
       at.translation() = world;
-      fcl_->probe->setTransform(at);
-      fcl_->probe->computeAABB();
       if (fcl_->ground) {
         fcl::Transform3d under = fcl::Transform3d::Identity();
         under.translation() = Eigen::Vector3d(world.x(), world.y(),
                                               fcl_->ground_height - kGroundThickness / 2);
         fcl_->ground->setTransform(under);
-        fcl_->ground->computeAABB();
       }
       double best = 1e9;
       Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
@@ -149,7 +145,7 @@ void ContactDetector::update(const std::vector<Eigen::Isometry3d>& foot_poses) {
           if (bound > 0.0 && bound - settings_.point_radius >= best) continue;
         }
         Eigen::Vector3d out;
-        const double d = sphere_box_distance(sphere, fcl_->probe->getTransform(), *fcl_->boxes[s],
+        const double d = sphere_box_distance(*fcl_->probe, at, *fcl_->boxes[s],
                                              solid->getTransform(), fcl_->penetration, out);
         if (d < best) {
           best = d;
