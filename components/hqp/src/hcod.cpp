@@ -1101,6 +1101,9 @@ bool HcodSolver::search(const HqpProblem& problem, int num_levels,
       x_ = target;
       products(problem, p, x_, ax_);
       first = false;
+      if (!warm && settings_.crash_start && !activate_violated(problem, total, iterations)) {
+        goto limit;
+      }
     } else {
       // Step towards x*; the first satisfied inactive row it would violate
       // blocks it.
@@ -1250,6 +1253,50 @@ bool HcodSolver::search(const HqpProblem& problem, int num_levels,
     }
     return false;
   }
+}
+
+// Crash start of a cold search: every inequality row violated at the first iterate is
+// activated at its violated bound (one row update each, the stale levels refactorised once),
+// and x jumps to x* of that set. The search then goes on from there as from any active set;
+// one refactorisation replaces the one per row that adding them one step at a time costs
+// when each change of Z_k refactorises the levels below.
+bool HcodSolver::activate_violated(const HqpProblem& problem, int total, int& iterations) {
+  const int p = p_;
+  int stale = p;  // first level whose factors are out of date
+  int current = -1;
+  for (int g = 0; g < total; ++g) {
+    if (kind_[g] != kInequality || status_[g] != kInactive) continue;
+    const double tol = settings_.feasibility_tolerance * std::max(1.0, row_norm_(g));
+    std::uint8_t side = kInactive;
+    if (ax_(g) < lo_(g) - tol) {
+      side = kLower;
+    } else if (ax_(g) > up_(g) + tol) {
+      side = kUpper;
+    } else {
+      continue;
+    }
+    if (iterations >= settings_.max_iterations) return false;
+    const int k = level_of_[g];
+    if (k != current && stale <= k) {  // level k's updates need its factors up to date
+      for (int j = stale; j <= k; ++j) factorize_level(problem, j);
+      stale = k + 1;
+    }
+    current = k;
+    activate(g, side);
+    int first_stale = append_row(problem, g);
+    if (first_stale <= k) {  // no update applies: refactorise the level itself
+      factorize_level(problem, k);
+      first_stale = k + 1;
+    }
+    stale = std::min(stale, first_stale);
+    ++iterations;
+  }
+  if (current < 0) return true;
+  factorize(problem, stale);
+  solve_levels();
+  x_ = x_star_;
+  products(problem, p, x_, ax_);
+  return true;
 }
 
 void HcodSolver::set_warm_start(const HqpSolution& previous) {

@@ -263,6 +263,31 @@ TEST(Hcod, RandomBadlyScaledHierarchiesAgreeWithTheCascade) {
               stats.cascade_less_accurate, stats.iterations);
 }
 
+// The crash start only changes the path: with it (the default) and without it (rows enter one
+// per iteration), cold searches reach the same optimal violations.
+TEST(Hcod, CrashStartReachesTheSameOptimumAsOneRowAtATime) {
+  std::mt19937 rng(2025);
+  HcodSolver crash, one_at_a_time;
+  crash.settings().auto_warm_start = false;
+  one_at_a_time.settings().auto_warm_start = false;
+  one_at_a_time.settings().crash_start = false;
+  ASSERT_TRUE(crash.settings().crash_start);
+  HqpSolution a, b;
+  int differing_paths = 0;
+  for (int trial = 0; trial < 500; ++trial) {
+    const HqpProblem problem = test::random_hierarchy(rng, test::RandomHierarchyOptions{});
+    crash.solve(problem, a);
+    one_at_a_time.solve(problem, b);
+    ASSERT_EQ(a.status, HqpStatus::optimal) << "trial " << trial << ": " << a.message;
+    ASSERT_EQ(b.status, HqpStatus::optimal) << "trial " << trial << ": " << b.message;
+    ASSERT_EQ(compare_levels(a, b, 1e-8), "") << "trial " << trial;
+    ASSERT_EQ(test::check_lexicographic(problem, a, 1e-6), "") << "trial " << trial;
+    ASSERT_EQ(test::check_lexicographic(problem, b, 1e-6), "") << "trial " << trial;
+    if (a.iterations != b.iterations) ++differing_paths;
+  }
+  EXPECT_GT(differing_paths, 100);  // the crash start did change the searches
+}
+
 TEST(Hcod, WarmStartGivesSameAnswerInNoMoreIterations) {
   std::mt19937 rng(99);
   test::RandomHierarchyOptions options;
