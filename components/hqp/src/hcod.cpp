@@ -109,6 +109,7 @@ bool HcodSolver::prepare(const HqpProblem& problem, HqpSolution& solution) {
     ad_.resize(total);
     up_.resize(total);
     ref_.resize(n);
+    basis_work_.resize(n);
     damp_c_.resize(n);
     damp_y_.resize(max_m);
     damp_m_.resize(max_m, max_m);
@@ -182,6 +183,7 @@ int HcodSolver::append_row(const HqpProblem& problem, int global) {
   const int rank = level.rank;
   const int r = level.dim_in;
   if (!level.w_mode && rank != m - 1) return k;
+  form_y(k);
   const HqpLevel& data = problem.levels[k];
   const int i = local_of_[global];
   level.A_act.row(m - 1) = data.A.row(i);
@@ -244,6 +246,7 @@ int HcodSolver::remove_row(int k, int position) {
   const int m = level.num_active + 1;  // before the removal
   const int rank = level.rank;
   if (!level.w_mode && rank != m) return k;
+  form_y(k);
   int q = 0;
   while (level.perm[q] != position) ++q;
   if (level.w_mode) {
@@ -375,7 +378,11 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
   level.dim_in = r;
   level.rank = 0;
   auto Z = zsource->block(0, zcol, n, r);
-  level.Y.leftCols(r) = Z;
+  // The last level of an undamped search keeps Y_k = Z_{k-1} Q_k as Q_k's reflectors: its
+  // users are products with vectors (x*, the minimum-norm step, multipliers), and a row
+  // update forms it (form_y). Nothing below reads its Z_k.
+  level.y_formed = !(k == p_ - 1 && damped_ < 0);
+  if (level.y_formed) level.Y.leftCols(r) = Z;
   bool contiguous = true;  // active rows = a range of A's rows, in order
   for (int t = 0; t < m; ++t) {
     const int i = level.active[t];
@@ -452,10 +459,12 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
     return;
   }
   // Y = Z Q (first rank reflectors, blocked).
-  detail::apply_reflectors_on_the_right(
-      level.Y.leftCols(r), B, level.qr_tau.head(rank),
-      wy_v_.topLeftCorner(r, rank), wy_t_.topLeftCorner(rank, rank),
-      wy_zv_.topLeftCorner(n, rank), k == 0);
+  if (level.y_formed) {
+    detail::apply_reflectors_on_the_right(
+        level.Y.leftCols(r), B, level.qr_tau.head(rank),
+        wy_v_.topLeftCorner(r, rank), wy_t_.topLeftCorner(rank, rank),
+        wy_zv_.topLeftCorner(n, rank), k == 0);
+  }
   // L = R^T in pivoted row order (m x rank), then L = W [T; 0]; without
   // dependent rows (rank == m) L stays R^T, lower triangular (W = I).
   auto L = level.L.topLeftCorner(m, rank);
@@ -464,6 +473,69 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
   }
   if (rank == m) return;
   factor_w(level, m);
+}
+
+Eigen::Block<const Eigen::MatrixXd> HcodSolver::z_above(int k) const {
+  if (k == 0) return identity_.block(0, 0, n_, n_);
+  const Level& above = levels_[k - 1];
+  return levels_[k - 1].Y.block(0, above.rank, n_, above.dim_in - above.rank);
+}
+
+void HcodSolver::form_y(int k) {
+  Level& level = levels_[k];
+  if (level.y_formed) return;
+  const int r = level.dim_in, rank = level.rank;
+  level.Y.leftCols(r) = z_above(k);
+  if (rank > 0) {
+    detail::apply_reflectors_on_the_right(
+        level.Y.leftCols(r), level.qr.topLeftCorner(r, rank), level.qr_tau.head(rank),
+        wy_v_.topLeftCorner(r, rank), wy_t_.topLeftCorner(rank, rank),
+        wy_zv_.topLeftCorner(n_, rank), k == 0);
+  }
+  level.y_formed = true;
+}
+
+// v <- Q_k v (transpose: Q_k^T v), Q_k = H_0 .. H_{rank-1} the reflectors of level k's QR.
+void HcodSolver::apply_q(const Level& level, Eigen::Ref<Eigen::VectorXd> v, bool transpose) {
+  const int r = level.dim_in;
+  const auto B = level.qr.topLeftCorner(r, std::max(level.rank, 1));
+  for (int step = 0; step < level.rank; ++step) {
+    const int j = transpose ? step : level.rank - 1 - step;
+    v.tail(r - j).applyHouseholderOnTheLeft(B.col(j).tail(r - j - 1), level.qr_tau(j),
+                                            work_.data());
+  }
+}
+
+// out <- Y_k^T u (r entries), from the reflectors when Y_k is not formed.
+void HcodSolver::y_transpose_times(int k, const Eigen::VectorXd& u, Eigen::Ref<Eigen::VectorXd> out) {
+  const Level& level = levels_[k];
+  const int r = level.dim_in;
+  if (level.y_formed) {
+    out.noalias() = level.Y.leftCols(r).transpose() * u;
+    return;
+  }
+  if (k == 0) {
+    out = u;
+  } else {
+    out.noalias() = z_above(k).transpose() * u;
+  }
+  apply_q(level, out, true);
+}
+
+// x <- x + Y_k v (v: r entries, overwritten when Y_k is not formed).
+void HcodSolver::add_y_times(int k, Eigen::Ref<Eigen::VectorXd> v, Eigen::VectorXd& x) {
+  const Level& level = levels_[k];
+  const int r = level.dim_in;
+  if (level.y_formed) {
+    x.noalias() += level.Y.leftCols(r) * v;
+    return;
+  }
+  apply_q(level, v, false);
+  if (k == 0) {
+    x += v;
+  } else {
+    x.noalias() += z_above(k) * v;
+  }
 }
 
 void HcodSolver::factor_w(Level& level, int m) {
@@ -555,7 +627,14 @@ void HcodSolver::solve_levels() {
           .triangularView<Eigen::Upper>()
           .solveInPlace(y);
     }
-    level.x_star.noalias() += level.Y.leftCols(rank) * y;
+    if (level.y_formed) {
+      level.x_star.noalias() += level.Y.leftCols(rank) * y;
+    } else {
+      auto v = basis_work_.head(level.dim_in);
+      v.head(rank) = y;
+      v.tail(level.dim_in - rank).setZero();
+      add_y_times(k, v, level.x_star);
+    }
   }
   const Eigen::VectorXd& last = p == 0 ? x_ : levels_[p - 1].x_star;
   x_star_ = last;
@@ -565,11 +644,17 @@ void HcodSolver::solve_levels() {
     } else {
       const Level& level = levels_[p - 1];
       const int r = level.dim_in - level.rank;
-      if (r > 0) {
+      if (r > 0 && level.y_formed) {
         auto Z = level.Y.block(0, level.rank, n_, r);
         auto c = work_.head(r);
         c.noalias() = Z.transpose() * last;
         x_star_.noalias() -= Z * c;
+      } else if (r > 0) {  // x* - Y_k [0; Z_k^T x*]
+        auto c = basis_work_.head(level.dim_in);
+        y_transpose_times(p - 1, last, c);
+        c.head(level.rank).setZero();
+        c.tail(r) = -c.tail(r);
+        add_y_times(p - 1, c, x_star_);
       }
     }
   }
@@ -594,6 +679,7 @@ Eigen::VectorBlock<Eigen::VectorXd> HcodSolver::active_residual(const Level& lev
 // with A_p U = W [T; 0] (or L) and f the matching part of W^T e.
 void HcodSolver::damped_step(int k) {
   Level& level = levels_[k];
+  form_y(k);
   const Eigen::VectorXd& before = k == 0 ? x_ : levels_[k - 1].x_star;
   const int m = level.num_active;
   const int rank = level.rank;
@@ -709,7 +795,13 @@ int HcodSolver::multipliers(int j) {
     const int rank = level.rank;
     if (rank == 0) continue;
     auto t = work_.head(rank);
-    t.noalias() = level.Y.leftCols(rank).transpose() * g_;
+    if (level.y_formed) {
+      t.noalias() = level.Y.leftCols(rank).transpose() * g_;
+    } else {
+      auto c = basis_work_.head(level.dim_in);
+      y_transpose_times(k, g_, c);
+      t = c.head(rank);
+    }
     auto L = level.L.topLeftCorner(m, rank);
     auto mu = rhs_.head(m);
     if (!level.w_mode) {  // L^T mu = U^T g

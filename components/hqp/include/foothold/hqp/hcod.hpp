@@ -70,7 +70,8 @@ class HcodSolver final : public HqpSolver {
     std::vector<int> perm;       // pivoted position -> active position
     int dim_in = 0;              // columns of Z_{k-1}
     int rank = 0;
-    Eigen::MatrixXd Y;           // n x n: Z_{k-1} Q; [U_k | Z_k]
+    Eigen::MatrixXd Y;           // n x n: Z_{k-1} Q; [U_k | Z_k] (when y_formed)
+    bool y_formed = true;        // else Q_k only as the reflectors in qr (see form_y)
     // Without dependent rows (!w_mode): L = A_p U, lower triangular
     // (rank == m). Otherwise A_p U = W [T; 0], T in L's upper triangle.
     Eigen::MatrixXd L;           // m x m
@@ -121,6 +122,13 @@ class HcodSolver final : public HqpSolver {
   /// L (m x rank) = W [T; 0]: T in L's upper triangle, W as reflectors
   /// below it; form_w() makes W explicit (needed by row updates).
   void factor_w(Level& level, int m);
+  /// Z_{k-1}: the identity for k == 0, else the null-space columns of levels_[k-1].Y.
+  Eigen::Block<const Eigen::MatrixXd> z_above(int k) const;
+  /// Makes Y_k explicit when factorize_level left it as reflectors (row updates need it).
+  void form_y(int k);
+  void apply_q(const Level& level, Eigen::Ref<Eigen::VectorXd> v, bool transpose);
+  void y_transpose_times(int k, const Eigen::VectorXd& u, Eigen::Ref<Eigen::VectorXd> out);
+  void add_y_times(int k, Eigen::Ref<Eigen::VectorXd> v, Eigen::VectorXd& x);
   void form_w(Level& level, int m);
   /// f = first rank entries of W^T e (e may be overwritten); mu = W [t; 0].
   void w_transpose_times(const Level& level, int m,
@@ -159,6 +167,7 @@ class HcodSolver final : public HqpSolver {
   Eigen::VectorXd lo_, up_;  // effective bounds per global row
   Eigen::VectorXd ax_, ad_;  // A x_ and A d_ per global row
   Eigen::VectorXd ref_;      // damping reference of the damped level
+  Eigen::VectorXd basis_work_;  // n: coordinates in a level's Y basis
   Eigen::VectorXd damp_c_, damp_y_, damp_f_;
   Eigen::VectorXd act_work_;  // per active row of one level
   Eigen::MatrixXd damp_m_, damp_r_;
