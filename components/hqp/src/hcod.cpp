@@ -96,6 +96,7 @@ bool HcodSolver::prepare(const HqpProblem& problem, HqpSolution& solution) {
     status_.assign(total, kInactive);
     position_.assign(total, -1);
     row_norm_.resize(total);
+    crash_order_.reserve(total);
     identity_ = Eigen::MatrixXd::Identity(n, n);
     int max_m = 1;
     for (int k = 0; k < p; ++k) max_m = std::max(max_m, layout_[k]);
@@ -1347,34 +1348,41 @@ bool HcodSolver::search(const HqpProblem& problem, int num_levels,
   }
 }
 
-// Crash start of a cold search: every inequality row violated at the first iterate is
-// activated at its violated bound (one row update each, the stale levels refactorised once),
-// and x jumps to x* of that set. The search then goes on from there as from any active set;
-// one refactorisation replaces the one per row that adding them one step at a time costs
-// when each change of Z_k refactorises the levels below.
+// Crash start of a cold search: the inequality rows violated at the first iterate are
+// activated at their violated bound, level by level and the most violated (relative to
+// ||a_i||) first, while the level has freedom left (a row beyond it could only enter as a
+// dependent row); one row update each, the stale levels refactorised once, and x jumps to x*
+// of that set. The search then goes on from there as from any active set: one
+// refactorisation replaces the one per row that adding them one step at a time costs when
+// each change of Z_k refactorises the levels below.
 bool HcodSolver::activate_violated(const HqpProblem& problem, int total, int& iterations) {
   const int p = p_;
-  int stale = p;  // first level whose factors are out of date
-  int current = -1;
+  crash_order_.clear();
   for (int g = 0; g < total; ++g) {
     if (kind_[g] != kInequality || status_[g] != kInactive) continue;
     const double tol = settings_.feasibility_tolerance * std::max(1.0, row_norm_(g));
-    std::uint8_t side = kInactive;
-    if (ax_(g) < lo_(g) - tol) {
-      side = kLower;
-    } else if (ax_(g) > up_(g) + tol) {
-      side = kUpper;
-    } else {
-      continue;
+    const double violation = std::max(lo_(g) - ax_(g), ax_(g) - up_(g));
+    if (violation > tol) {
+      crash_order_.emplace_back(violation / std::max(row_norm_(g), 1e-300), g);
     }
-    if (iterations >= settings_.max_iterations) return false;
+  }
+  if (crash_order_.empty()) return true;
+  std::sort(crash_order_.begin(), crash_order_.end(), [this](const auto& a, const auto& b) {
+    const int ka = level_of_[a.second], kb = level_of_[b.second];
+    return ka != kb ? ka < kb : a.first > b.first;
+  });
+  int stale = p;  // first level whose factors are out of date
+  int current = -1;
+  for (const auto& [violation, g] : crash_order_) {
     const int k = level_of_[g];
     if (k != current && stale <= k) {  // level k's updates need its factors up to date
       for (int j = stale; j <= k; ++j) factorize_level(problem, j);
       stale = k + 1;
     }
     current = k;
-    activate(g, side);
+    if (levels_[k].rank >= levels_[k].dim_in) continue;  // no freedom left at level k
+    if (iterations >= settings_.max_iterations) return false;
+    activate(g, ax_(g) < lo_(g) ? kLower : kUpper);
     int first_stale = append_row(problem, g);
     if (first_stale <= k) {  // no update applies: refactorise the level itself
       factorize_level(problem, k);
@@ -1383,7 +1391,6 @@ bool HcodSolver::activate_violated(const HqpProblem& problem, int total, int& it
     stale = std::min(stale, first_stale);
     ++iterations;
   }
-  if (current < 0) return true;
   factorize(problem, stale);
   solve_levels();
   x_ = x_star_;

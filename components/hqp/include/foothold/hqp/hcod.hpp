@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "foothold/hqp/hqp_solver.hpp"
@@ -168,6 +169,7 @@ class HcodSolver final : public HqpSolver {
   Eigen::VectorXd ax_, ad_;  // A x_ and A d_ per global row
   Eigen::VectorXd ref_;      // damping reference of the damped level
   Eigen::VectorXd basis_work_;  // n: coordinates in a level's Y basis
+  std::vector<std::pair<double, int>> crash_order_;  // (relative violation, row), crash start
   Eigen::VectorXd damp_c_, damp_y_, damp_f_;
   Eigen::VectorXd act_work_;  // per active row of one level
   Eigen::MatrixXd damp_m_, damp_r_;
