@@ -184,7 +184,6 @@ int HcodSolver::append_row(const HqpProblem& problem, int global) {
   const int rank = level.rank;
   const int r = level.dim_in;
   if (!level.w_mode && rank != m - 1) return k;
-  form_y(k);
   const HqpLevel& data = problem.levels[k];
   const int i = local_of_[global];
   level.A_act.row(m - 1) = data.A.row(i);
@@ -192,7 +191,8 @@ int HcodSolver::append_row(const HqpProblem& problem, int global) {
   // c = Y^T a: components along U_k and Z_k.
   auto c = rhs_.head(r);
   if (r > 0) {
-    c.noalias() = level.Y.leftCols(r).transpose() * data.A.row(i).transpose();
+    basis_work_ = data.A.row(i).transpose();
+    y_transpose_times(k, basis_work_, c);
   }
   const double outside = rank < r ? c.tail(r - rank).norm() : 0.0;
   if (outside > settings_.rank_tolerance *
@@ -200,6 +200,7 @@ int HcodSolver::append_row(const HqpProblem& problem, int global) {
                              std::numeric_limits<double>::min())) {
     if (level.w_mode) return k;  // rank increase with a W factor: rebuild
     // One reflector on Z_k folds the new component onto column `rank`.
+    form_y(k);
     double tau, beta;
     c.tail(r - rank).makeHouseholderInPlace(tau, beta);
     level.Y.block(0, rank, n_, r - rank)
@@ -247,7 +248,6 @@ int HcodSolver::remove_row(int k, int position) {
   const int m = level.num_active + 1;  // before the removal
   const int rank = level.rank;
   if (!level.w_mode && rank != m) return k;
-  form_y(k);
   int q = 0;
   while (level.perm[q] != position) ++q;
   if (level.w_mode) {
@@ -304,6 +304,7 @@ int HcodSolver::remove_row(int k, int position) {
   drop_row(level.A_act, position, m, n_);
   for (int t = position; t + 1 < m; ++t) level.b_act(t) = level.b_act(t + 1);
   if (level.w_mode) return p_;  // U_k and Z_k unchanged
+  form_y(k);  // the rotations below act on U_k
   // Rows q.. now have one entry above the diagonal: Givens rotations of
   // columns (t, t + 1), applied to U as well, restore the lower triangle;
   // the last column of U then belongs to Z_k.
@@ -350,7 +351,8 @@ double HcodSolver::residual(int global) const {
 // Householder QR M^T P = Q [R; 0] reveals the rank (rows whose remaining
 // component is below rank_tolerance * ||a_i|| are dependent); then
 // R^T = W [T; 0] (Householder QR). Hence A_act [U_k Z_k] = P W [T 0; 0 0],
-// with Y_k = Z_{k-1} Q = [U_k | Z_k], Z_k the null space passed down.
+// with Y_k = Z_{k-1} Q = [U_k | Z_k], Z_k the null space passed down. Y_k is formed
+// except at the last level of an undamped search (see factorize_level, form_y).
 
 void HcodSolver::factorize(const HqpProblem& problem, int from) {
   const int p = p_;
@@ -498,8 +500,9 @@ void HcodSolver::form_y(int k) {
 
 // v <- Q_k v (transpose: Q_k^T v), Q_k = H_0 .. H_{rank-1} the reflectors of level k's QR.
 void HcodSolver::apply_q(const Level& level, Eigen::Ref<Eigen::VectorXd> v, bool transpose) {
+  if (level.rank == 0) return;
   const int r = level.dim_in;
-  const auto B = level.qr.topLeftCorner(r, std::max(level.rank, 1));
+  const auto B = level.qr.topLeftCorner(r, level.rank);
   for (int step = 0; step < level.rank; ++step) {
     const int j = transpose ? step : level.rank - 1 - step;
     v.tail(r - j).applyHouseholderOnTheLeft(B.col(j).tail(r - j - 1), level.qr_tau(j),
@@ -1381,7 +1384,10 @@ bool HcodSolver::activate_violated(const HqpProblem& problem, int total, int& it
     }
     current = k;
     if (levels_[k].rank >= levels_[k].dim_in) continue;  // no freedom left at level k
-    if (iterations >= settings_.max_iterations) return false;
+    if (iterations >= settings_.max_iterations) {
+      factorize(problem, stale);  // the report reads the factors of this active set
+      return false;
+    }
     activate(g, ax_(g) < lo_(g) ? kLower : kUpper);
     int first_stale = append_row(problem, g);
     if (first_stale <= k) {  // no update applies: refactorise the level itself
@@ -1393,8 +1399,11 @@ bool HcodSolver::activate_violated(const HqpProblem& problem, int total, int& it
   }
   factorize(problem, stale);
   solve_levels();
-  x_ = x_star_;
-  products(problem, p, x_, ax_);
+  // A non-finite x* stays out of x: the next iteration computes it again and reports it.
+  if (x_star_.allFinite()) {
+    x_ = x_star_;
+    products(problem, p, x_, ax_);
+  }
   return true;
 }
 

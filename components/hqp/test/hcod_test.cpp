@@ -288,6 +288,59 @@ TEST(Hcod, CrashStartReachesTheSameOptimumAsOneRowAtATime) {
   EXPECT_GT(differing_paths, 100);  // the crash start did change the searches
 }
 
+// An empty last level: the minimum-norm step goes through it (no rows, no reflectors).
+TEST(Hcod, AnEmptyLastLevelLeavesTheMinimumNormSolution) {
+  HqpProblem problem;
+  problem.num_variables = 3;
+  problem.levels.push_back(make_level(Eigen::RowVector3d{1, 1, 0}, values({2}), values({2}), "sum"));
+  problem.levels.push_back(
+      make_level(Eigen::MatrixXd(0, 3), Eigen::VectorXd(0), Eigen::VectorXd(0), "empty"));
+  HcodSolver solver;
+  HqpSolution solution;
+  solver.solve(problem, solution);
+  ASSERT_EQ(solution.status, HqpStatus::optimal) << solution.message;
+  EXPECT_NEAR(solution.x(0), 1.0, 1e-12);
+  EXPECT_NEAR(solution.x(1), 1.0, 1e-12);
+  EXPECT_NEAR(solution.x(2), 0.0, 1e-12);
+}
+
+// A search stopped by the iteration cap, also inside the crash start and the damped levels'
+// extra searches, still reports from factors of its active set (in a Debug build Eigen's size
+// checks catch stale ones): finite x, multipliers finite or NaN (eliminated rows), never Inf.
+TEST(Hcod, IterationCapAnywhereLeavesAConsistentReport) {
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  test::RandomHierarchyOptions options;
+  options.max_variables = 30;
+  int limited = 0;
+  for (int trial = 0; trial < 150; ++trial) {
+    HqpProblem problem = test::random_hierarchy(rng, options);
+    for (HqpLevel& level : problem.levels) {
+      if (uniform(rng) < 0.3) level.damping = 0.1;
+    }
+    for (const int cap : {1, 2, 3, 5, 8}) {
+      HcodSolver solver;
+      solver.settings().auto_warm_start = false;
+      solver.settings().max_iterations = cap;
+      HqpSolution solution;
+      solver.solve(problem, solution);
+      ASSERT_TRUE(solution.status == HqpStatus::optimal ||
+                  solution.status == HqpStatus::iteration_limit)
+          << "trial " << trial << " cap " << cap << ": " << solution.message;
+      ASSERT_TRUE(solution.x.allFinite()) << "trial " << trial << " cap " << cap;
+      for (const auto& level : solution.levels) {
+        ASSERT_FALSE(level.multipliers.array().isInf().any())
+            << "trial " << trial << " cap " << cap;
+      }
+      if (solution.status == HqpStatus::iteration_limit) {
+        ++limited;
+        EXPECT_LE(solution.iterations, cap) << "trial " << trial;
+      }
+    }
+  }
+  EXPECT_GT(limited, 300);
+}
+
 TEST(Hcod, WarmStartGivesSameAnswerInNoMoreIterations) {
   std::mt19937 rng(99);
   test::RandomHierarchyOptions options;

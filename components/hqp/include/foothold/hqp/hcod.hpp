@@ -30,9 +30,11 @@ struct HcodSettings {
   bool final_min_norm = true;
   /// Keep the final active set and start the next solve() from it.
   bool auto_warm_start = true;
-  /// Cold searches (no warm start) first activate every row violated at the first iterate,
-  /// all at once, instead of one per iteration (a crash start; ~20 % fewer operations over
-  /// random hierarchies, about half on a walking-sized one). The answer is the same.
+  /// Cold searches (no warm start) first activate the rows violated at the first iterate,
+  /// all at once, instead of one per iteration (a crash start; see README.md: ~21 % fewer
+  /// instructions over random hierarchies, 53 % on the walking-sized bench's cold solve).
+  /// Only the path changes: the optimal violations are the same (and x, when
+  /// final_min_norm makes it unique).
   bool crash_start = true;
 };
 
