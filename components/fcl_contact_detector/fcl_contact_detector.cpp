@@ -44,7 +44,6 @@ class FclContactDetector final : public Component {
     std::istringstream words(feet_);
     std::vector<std::string> names;
     for (std::string name; words >> name;) names.push_back(name);
-    if (names.empty() || names.size() > 2) throw std::invalid_argument("parameter 'feet': give one or two foot links");
     const model::SoleBox first = model::foot_sole(context.resolve_path(robot_), names, sole_box_);
     if (!first.axis_aligned())
       throw std::invalid_argument("the sole box of '" + names[0] + "' is rotated in the foot frame; the detector "
@@ -54,7 +53,6 @@ class FclContactDetector final : public Component {
     for (const std::string& name : names) {
       if (!model_->hasFrame(name))
         throw std::invalid_argument("parameter 'feet': no link '" + name + "' in " + robot_);
-      const model::SoleBox sole = feet.empty() ? first : first.mirrored();
       contacts::Foot foot{name, {}};
       // A grid over the sole's bottom face (2 x 2: its corners), x from the front, y from the
       // first foot's y_min side (mirrored on the second); the plant's `sole_grid` samples the
@@ -65,7 +63,7 @@ class FclContactDetector final : public Component {
       for (int i = 0; i < nx; ++i)
         for (int j = 0; j < ny; ++j)
           foot.sole_points.emplace_back(x_max - first.size.x() * i / (nx - 1),
-                                        mirror * (y_min + first.size.y() * j / (ny - 1)), sole.height());
+                                        mirror * (y_min + first.size.y() * j / (ny - 1)), first.height());
       feet.push_back(std::move(foot));
       frames_.push_back(model_->frameIndex(name));
     }

@@ -178,8 +178,8 @@ TEST(PlantStand, DroppedFromFiveCentimetresItRestsWithoutSlidingAndBalancesItsWe
 }
 
 TEST(PlantStand, TheWalkingControllersComponentsDoNotAllocateInUpdateWhileStanding) {
-  // walk_flat.xml without its walking script: the generator stands, the detector sees the 8
-  // sole corners... of a 5 x 3 grid, the stack builds its full standing problem every tick
+  // walk_flat.xml without its walking script: the generator stands, the detector samples the
+  // soles on their grids, the stack builds its full standing problem every tick
   // and HCOD solves it. After the first second (buffers sized, the robot settled), their
   // update() allocates nothing: operator new and malloc (Eigen) are both counted.
   std::string xml = read_text(test::source("deploy/walk_flat.xml"));
@@ -188,10 +188,9 @@ TEST(PlantStand, TheWalkingControllersComponentsDoNotAllocateInUpdateWhileStandi
           "<param name=\"schedule\" value=\"0 0 0 0\"/>");
   replace(xml, "<param name=\"output\" value=\"build/walk_flat\"/>", "<param name=\"output\" value=\"\"/>");
   std::map<std::string, long> per_component;
-  long counted_ticks = 0;
+  long counted_ticks = 0, ticks = 0;
   ExecutorOptions options = local_options();
   options.update_observer = [&](const std::string& component, bool before) {
-    static thread_local long ticks = 0;
     if (component == "plant" && before) ++ticks;
     if (component == "plant") return;   // Simbody's own temporaries: PlantStand above
     if (before) {

@@ -284,4 +284,8 @@ TEST(FootSole, ErrorsNameTheFileAndTheLink) {
   const std::string skewed = write_feet_urdf("feet_skewed", "0.01 0.02 -0.09");
   const std::string not_mirrored = message(skewed, {"right", "left"});
   EXPECT_NE(not_mirrored.find("not mirror images"), std::string::npos) << not_mirrored;
+  // The one check of the feet count, for the plant, the detector and the stack.
+  const std::string three = message(mirrored, {"right", "left", "right"});
+  EXPECT_NE(three.find("give one or two foot links, not 3"), std::string::npos) << three;
+  EXPECT_NE(message(mirrored, {}).find("not 0"), std::string::npos);
 }

@@ -287,10 +287,7 @@ void PlantCore::build_contact_points(const std::string& urdf_path) {
   };
   // One sole for every component (model::foot_sole): the first foot's, mirrored for the second.
   model::SoleBox first;
-  if (options_.feet.size() > 2)
-    throw PlantError("feet: " + std::to_string(options_.feet.size()) +
-                     " foot links; give one or two (the second foot's sole mirrors the first's)");
-  try {
+  try {   // also refuses more than two feet
     if (!options_.feet.empty()) first = model::foot_sole(urdf_path, options_.feet, options_.sole_box);
   } catch (const std::invalid_argument& error) {
     throw PlantError(error.what());
