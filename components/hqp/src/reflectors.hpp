@@ -29,7 +29,8 @@ void householder_step(MBlock&& M, Eigen::Index k, TauVector& tau, double* work) 
 /// by an in-place Householder QR). Uses the compact WY form
 /// H_0 .. H_{k-1} = I - V T V^T so that the work is two matrix products
 /// instead of k rank-one updates. V (r x k), T (k x k) and ZV (rows(Z) x k)
-/// are caller-provided storage; nothing is allocated.
+/// are caller-provided scratch storage (all three overwritten); nothing is
+/// allocated.
 /// With z_is_identity, Z must be the identity and Z V = V is not computed.
 /// The first skip_columns columns of the result are not formed (callers
 /// that drop them).
@@ -67,13 +68,19 @@ void apply_reflectors_on_the_right(ZBlock&& Z, const RBlock& reflectors,
   } else {
     ZV.noalias() = Z * V;
   }
-  // ZV <- ZV T (upper triangular), in place from the last column.
-  for (Eigen::Index j = k - 1; j >= 0; --j) {
-    ZV.col(j) *= T(j, j);
-    if (j > 0) ZV.col(j).noalias() += ZV.leftCols(j) * T.col(j).head(j);
+  // Z_kept -= ZV (V_kept T^T)^T, V_kept = the rows of V for the kept columns:
+  // V_kept T^T costs k^2 (r - skip) / 2, never more than ZV T (rows(Z) k^2 / 2).
+  // In place in V (ZV no longer reads it), column i from column i onwards,
+  // left to right: T^T is lower triangular.
+  auto V_kept = V.bottomRows(r - skip_columns);
+  for (Eigen::Index i = 0; i < k; ++i) {
+    V_kept.col(i) *= T(i, i);
+    if (i + 1 < k) {
+      V_kept.col(i).noalias() +=
+          V_kept.rightCols(k - i - 1) * T.row(i).tail(k - i - 1).transpose();
+    }
   }
-  Z.rightCols(r - skip_columns).noalias() -=
-      ZV * V.bottomRows(r - skip_columns).transpose();
+  Z.rightCols(r - skip_columns).noalias() -= ZV * V_kept.transpose();
 }
 
 /// After Householder step k of a column-pivoted QR of the first `rows` rows of M, the
