@@ -168,6 +168,11 @@ void CascadeHqpSolver::prepare(const HqpProblem& problem,
   wy_v_.resize(n, n);
   wy_t_.resize(n, n);
   wy_zv_.resize(n, n);
+  single_entry_column_.assign(std::max(max_level_rows, 1), -1);
+  factor_work_.resize(n, n);
+  pin_inverse_.resize(n, n);
+  x_trial_.resize(n);
+  level_pins_x_ = false;
   no_rows_.resize(0, 0);
   no_entries_.resize(0);
 
@@ -349,6 +354,21 @@ CascadeHqpSolver::FastLevel CascadeHqpSolver::solve_feasible_level(
   Eigen::VectorXd& multipliers = solution.levels[k].multipliers;
   std::vector<RowStatus>& next_warm = warm_[k];
   if (has_rows) {
+    // The QP below is min ||z||^2: when the step already keeps every
+    // candidate row inside its bounds, z = 0 is its solution, and the
+    // projection of the rows and the QP itself can be skipped.
+    bool rows_hold = true;
+    for (int g = 0; g < level_offset_[k + 1] && rows_hold; ++g) {
+      if (row_kind_[g] != RowKind::inequality || row_fixed_[g]) continue;
+      int j = 0;
+      while (level_offset_[j + 1] <= g) ++j;
+      const double value =
+          problem.levels[j].A.row(g - level_offset_[j]).dot(x_);
+      rows_hold = value >= lower_eff_(g) && value <= upper_eff_(g);
+    }
+    has_rows = !rows_hold;
+  }
+  if (has_rows) {
     // min 1/2 ||z||^2: the smallest step keeping every row in its bounds.
     const int rz = rank_;
     int num_rows = 0;
@@ -441,6 +461,7 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
   // The minimum-norm step over levels 0..k-1: the final level, or the
   // re-centring before a damped level k.
   const bool final_level = k == num_levels || recentre;
+  level_pins_x_ = false;
   const int r = rank_;
   const int first_own_row = level_offset_[k];
   Eigen::VectorXd* multipliers =
@@ -505,6 +526,17 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
       const HqpLevel& level = problem.levels[k];
       if (z_is_identity_) {
         AZ = level.A;
+      } else if (find_single_entry_rows(level.A)) {
+        // Selection-like rows (posture, joint-space tasks): a_i Z is one
+        // scaled row of Z, not an m x n x r product.
+        for (int i = 0; i < num_equalities; ++i) {
+          const int c = single_entry_column_[i];
+          if (c < 0) {
+            AZ.row(i).setZero();
+          } else {
+            AZ.row(i) = level.A(i, c) * Z.row(c);
+          }
+        }
       } else {
         AZ.noalias() = level.A * Z;
       }
@@ -540,6 +572,8 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
   } else {
     const auto AZ = AZ_.topLeftCorner(num_equalities, r);
     H.topLeftCorner(r, r).noalias() = AZ.transpose() * AZ;
+    level_pins_x_ =
+        equalities_pin_x(problem, k, num_equalities, H.topLeftCorner(r, r));
     // At least 1e-12 of the largest curvature, so that badly scaled rows do
     // not make the Hessian numerically singular.
     regularization = std::max(
@@ -552,8 +586,42 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
   }
   g_.head(r) = g_base_.head(r);
 
-  // Inequality rows: own rows with their slack, then the satisfied rows of
-  // higher levels (all levels for the final one).
+  // Proximal re-solves, min f + eps/2 ||z - z_prev||^2, remove the bias of
+  // the regularisation toward z = 0 along directions f does not fix.
+  const int proximal_passes =
+      !final_level && regularization > 0.0 ? settings_.proximal_iterations : 0;
+  auto step = step_.head(r);
+  // Without own inequality rows the level is a regularised least-squares
+  // problem: one Cholesky factor gives its minimiser for every proximal
+  // pass. When every pass keeps each higher inequality row inside its
+  // bounds, it is also the QP's solution (the QP is strictly convex: its
+  // unique optimum is the unconstrained one when that one is feasible), and
+  // the rows are never projected: the usual case on the walking stack,
+  // whose contact and joint-limit rows seldom bind at the lower levels.
+  bool solved = false;
+  bool factorized = false;
+  if (num_slacks == 0) {
+    auto L = factor_work_.topLeftCorner(r, r);
+    L = H;
+    const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> cholesky(L);
+    factorized = cholesky.info() == Eigen::Success;
+    if (factorized) {
+      step = -g_.head(r);
+      cholesky.solveInPlace(step);
+      solved = higher_rows_hold(problem, k, step);
+      for (int pass = 0; pass < proximal_passes; ++pass) {
+        step = regularization * step - g_base_.head(r);
+        cholesky.solveInPlace(step);
+        solved = solved && higher_rows_hold(problem, k, step);
+      }
+    }
+  }
+
+  // Otherwise a QP. Inequality rows: own rows with their slack, then the
+  // satisfied rows of higher levels (all levels for the final one),
+  // projected row by row: one matrix product for all of them was 4 % cheaper
+  // on the walking stack but its round-off turned one more problem of the
+  // badly scaled agreement test into a disagreement.
   int num_rows = 0;
   qp_.clear_warm_start();
   // The re-centring QP keeps no warm start of its own.
@@ -571,7 +639,7 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
     if (slack >= 0) C_in_(num_rows, r + slack) = -1.0;
     set_qp_row(num_rows++, g, level.A.row(i).dot(x_), warm);
   };
-  if (!final_level) {
+  if (!solved && !final_level) {
     const HqpLevel& level = problem.levels[k];
     int slack = 0;
     for (int i = 0; i < level.num_rows(); ++i) {
@@ -579,7 +647,7 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
       if (row_kind_[g] == RowKind::inequality) add_row(g, level, i, slack++);
     }
   }
-  for (int j = 0; j < k; ++j) {
+  for (int j = 0; j < k && !solved; ++j) {
     const HqpLevel& level = problem.levels[j];
     for (int i = 0; i < level.num_rows(); ++i) {
       const int g = level_offset_[j] + i;
@@ -600,26 +668,16 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
                             : ": QP failed (ill-conditioned sub-problem)");
     return false;
   };
-  // Proximal re-solves, min f + eps/2 ||z - z_prev||^2, remove the bias of
-  // the regularisation toward z = 0 along directions f does not fix.
-  const int proximal_passes =
-      !final_level && regularization > 0.0 ? settings_.proximal_iterations : 0;
-  auto step = step_.head(r);
-  if (num_rows == 0) {
-    // No inequality: a damped least-squares problem; one Cholesky factor
-    // serves every proximal pass.
-    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> cholesky(H);
-    if (cholesky.info() != Eigen::Success) {
+  if (solved) {
+    // step is the least-squares minimiser computed above.
+  } else if (num_rows == 0) {
+    // Every higher row is constant over the remaining freedom: the
+    // least-squares minimiser above is the answer.
+    if (!factorized) {
       solution.status = HqpStatus::numerical_failure;
       solution.message =
           level_label(problem, k) + ": singular normal equations";
       return false;
-    }
-    step = -g_.head(r);
-    cholesky.solveInPlace(step);
-    for (int pass = 0; pass < proximal_passes; ++pass) {
-      step = regularization * step - g_base_.head(r);
-      cholesky.solveInPlace(step);
     }
   } else {
     const auto solve_qp = [&]() {
@@ -678,6 +736,69 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
     }
   }
   return true;
+}
+
+bool CascadeHqpSolver::higher_rows_hold(const HqpProblem& problem, int k,
+                                        const Eigen::Ref<const Eigen::VectorXd>& step) {
+  if (z_is_identity_) {
+    x_trial_ = x_ + step;
+  } else {
+    x_trial_.noalias() = x_ + Z_.leftCols(rank_) * step;
+  }
+  for (int g = 0; g < level_offset_[k]; ++g) {
+    if (row_kind_[g] != RowKind::inequality || row_fixed_[g]) continue;
+    int j = 0;
+    while (level_offset_[j + 1] <= g) ++j;
+    const double value =
+        problem.levels[j].A.row(g - level_offset_[j]).dot(x_trial_);
+    if (!(value >= lower_eff_(g) && value <= upper_eff_(g))) return false;
+  }
+  return true;
+}
+
+bool CascadeHqpSolver::find_single_entry_rows(const Eigen::MatrixXd& A) {
+  const int m = static_cast<int>(A.rows());
+  std::fill(single_entry_column_.begin(), single_entry_column_.begin() + m,
+            -1);
+  // Column by column (contiguous reads); a dense A fails within its first
+  // two columns.
+  for (int c = 0; c < A.cols(); ++c) {
+    for (int i = 0; i < m; ++i) {
+      if (A(i, c) == 0.0) continue;
+      if (single_entry_column_[i] >= 0) return false;
+      single_entry_column_[i] = c;
+    }
+  }
+  return true;
+}
+
+bool CascadeHqpSolver::equalities_pin_x(
+    const HqpProblem& problem, int k, int num_equalities,
+    const Eigen::Ref<const Eigen::MatrixXd>& normal) {
+  const int r = rank_;
+  if (r == 0 || num_equalities < r) return false;
+  // sigma_min(AZ)^2 = lambda_min(L L^T) >= 1 / trace((L L^T)^-1)
+  // = 1 / ||L^-1||_F^2: a lower bound from an r x r Cholesky factor, far
+  // cheaper than the pivoted QR of the r x m block W it replaces.
+  auto L = factor_work_.topLeftCorner(r, r);
+  L = normal;
+  const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> cholesky(L);
+  if (cholesky.info() != Eigen::Success) return false;
+  auto inverse = pin_inverse_.topLeftCorner(r, r);
+  inverse.setIdentity();
+  L.triangularView<Eigen::Lower>().solveInPlace(inverse);
+  const double sigma_min2 = 1.0 / inverse.squaredNorm();
+  // fix_rows stops its QR at a remaining column norm <= threshold; it
+  // cannot stop before rank r while sigma_min > sqrt(m) threshold. The scale
+  // here bounds the one fix_rows uses (over a superset of its rows), and a
+  // factor 10 keeps the round-off of the bound out of the decision.
+  double scale = 1.0;
+  for (int g = level_offset_[k]; g < level_offset_[k + 1]; ++g) {
+    if (row_kind_[g] != RowKind::free) scale = std::max(scale, row_norm_(g));
+  }
+  const double threshold = settings_.rank_tolerance * scale;
+  const double m = problem.levels[k].num_rows();
+  return sigma_min2 > 100.0 * m * threshold * threshold;
 }
 
 void CascadeHqpSolver::level_values(const HqpProblem& problem, int k) {
@@ -741,6 +862,14 @@ void CascadeHqpSolver::fix_rows(const HqpProblem& problem, int k) {
   }
   const int num_fixed = num_reused + num_gathered;
   if (num_fixed == 0 || r == 0) return;
+  if (level_pins_x_) {
+    // The level's equality rows alone have rank r (equalities_pin_x): the
+    // QR below would find that rank and leave an empty null space.
+    level_pins_x_ = false;
+    rank_ = 0;
+    z_is_identity_ = false;
+    return;
+  }
 
   // Null space of B = A_fixed Z: Householder QR with column pivoting of
   // W = B^T (r x num_fixed), stopped when the largest remaining column is

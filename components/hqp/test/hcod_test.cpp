@@ -263,6 +263,52 @@ TEST(Hcod, RandomBadlyScaledHierarchiesAgreeWithTheCascade) {
               stats.cascade_less_accurate, stats.iterations);
 }
 
+// A posture-like last level, rows with one nonzero entry each (the cascade projects them by
+// gathering rows of its null-space basis): half of the trials select every variable once,
+// so that the level pins x down (the cascade then skips its rank-revealing QR); the other
+// half select a random subset with repetitions and a zero row, so that the level may leave
+// freedom to the final minimum-norm level. Both solvers must agree and pass the checker.
+TEST(Hcod, HierarchiesEndingInASelectionLevelAgreeWithTheCascade) {
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> scale(0.5, 2.0);
+  std::normal_distribution<double> normal;
+  CascadeHqpSolver cascade;
+  HcodSolver hcod;
+  HqpSolution reference, solution;
+  int trials = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    test::RandomHierarchyOptions options;
+    options.max_variables = 30;
+    options.max_levels = 4;
+    HqpProblem problem = test::random_hierarchy(rng, options);
+    const int n = problem.num_variables;
+    const bool selects_all = trial % 2 == 0;
+    const int rows = selects_all ? n : 1 + static_cast<int>(rng() % n);
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(rows, n);
+    for (int i = 0; i < rows; ++i) {
+      const int column = selects_all ? static_cast<int>((i * 7 + trial) % n)
+                                     : static_cast<int>(rng() % n);
+      if (selects_all || i + 1 < rows) A(i, column) = scale(rng);
+    }
+    Eigen::VectorXd target(rows);
+    for (int i = 0; i < rows; ++i) target(i) = normal(rng);
+    problem.levels.push_back(test::make_level(A, target, target, "posture"));
+    cascade.reset();
+    hcod.reset();
+    cascade.solve(problem, reference);
+    ASSERT_EQ(reference.status, HqpStatus::optimal) << "trial " << trial;
+    hcod.solve(problem, solution);
+    ASSERT_EQ(solution.status, HqpStatus::optimal) << "trial " << trial;
+    EXPECT_EQ(compare_levels(solution, reference, 1e-8), "") << "trial " << trial;
+    EXPECT_LE((solution.x - reference.x).norm(), 1e-6 * (1.0 + solution.x.norm()))
+        << "trial " << trial;
+    ASSERT_EQ(test::check_lexicographic(problem, reference, 1e-6), "")
+        << "trial " << trial;
+    ++trials;
+  }
+  EXPECT_EQ(trials, 300);
+}
+
 // The crash start only changes the path: with it (the default) and without it (rows enter one
 // per iteration), cold searches reach the same optimal violations.
 TEST(Hcod, CrashStartReachesTheSameOptimumAsOneRowAtATime) {

@@ -93,17 +93,30 @@ class CascadeHqpSolver final : public HqpSolver {
   /// Z <- Z H_0 .. H_{rank-1} (reflectors of pivoted_qr), then drops the
   /// first rank columns: the null space of the factorised rows.
   void eliminate_columns(int rank);
+  /// True when x + Z step keeps every unfixed inequality row of the levels
+  /// above k inside its (widened) bounds.
+  bool higher_rows_hold(const HqpProblem& problem, int k,
+                        const Eigen::Ref<const Eigen::VectorXd>& step);
+  /// True when every row of A has at most one nonzero entry; its column
+  /// (-1 for a zero row) is then in single_entry_column_.
+  bool find_single_entry_rows(const Eigen::MatrixXd& A);
+  /// True when the equality rows of level k alone leave no freedom: their
+  /// projection AZ (num_equalities x r) has full column rank with a margin
+  /// that the rank-revealing QR of fix_rows would also see. `normal` is
+  /// (AZ)^T AZ (r x r, before any regularisation).
+  bool equalities_pin_x(const HqpProblem& problem, int k, int num_equalities,
+                        const Eigen::Ref<const Eigen::MatrixXd>& normal);
   void fix_rows(const HqpProblem& problem, int k);
+  /// out = a Z (1 x r), skipping the product while Z is the identity.
+  void project_row(
+      const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& a,
+      Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> out) const;
   void report_level(const HqpProblem& problem, int k, HqpSolution& solution);
   /// row_value_ of level k's rows = A_k x (one matrix-vector product).
   void level_values(const HqpProblem& problem, int k);
   // Bounds, global row and warm start of QP inequality `row`, for the global row `g` whose
   // value at the current x is `value`.
   void set_qp_row(int row, int g, double value, const std::vector<RowStatus>& warm);
-  /// out = a Z (1 x r), skipping the product while Z is the identity.
-  void project_row(
-      const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& a,
-      Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> out) const;
 
   CascadeSettings settings_;
   DenseQpSolver qp_;
@@ -137,6 +150,12 @@ class CascadeHqpSolver final : public HqpSolver {
   Eigen::MatrixXd gather_;                 // n x rows: a_i^T as columns
   Eigen::MatrixXd wy_v_, wy_t_, wy_zv_;    // blocked reflector storage
   bool level_eliminated_ = false;  // solve_feasible_level fixed the rows
+  bool level_pins_x_ = false;      // equalities_pin_x held for the level
+  // Cholesky factors (equalities_pin_x, least-squares levels), the inverse
+  // of equalities_pin_x, the trial point of higher_rows_hold.
+  Eigen::MatrixXd factor_work_, pin_inverse_;
+  Eigen::VectorXd x_trial_;
+  std::vector<int> single_entry_column_;  // find_single_entry_rows() result
   int projected_equalities_ = 0;   // AZ_ rows valid for fix_rows
   bool x_is_min_norm_ = true;      // x = min-norm point of the levels so far
 
