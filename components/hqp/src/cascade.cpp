@@ -788,10 +788,15 @@ bool CascadeHqpSolver::equalities_pin_x(
   inverse.setIdentity();
   L.triangularView<Eigen::Lower>().solveInPlace(inverse);
   const double sigma_min2 = 1.0 / inverse.squaredNorm();
+  // Round-off: forming and factoring (A Z)^T A Z errs by ~r eps ||.||, so a
+  // rank-deficient A Z can leave a tiny positive bound. Far above that,
+  // at 1e-8 of the trace (the largest eigenvalue at most), the bound is
+  // the matrix's and not round-off's.
+  if (!(sigma_min2 > 1e-8 * normal.trace())) return false;
   // fix_rows stops its QR at a remaining column norm <= threshold; it
   // cannot stop before rank r while sigma_min > sqrt(m) threshold. The scale
-  // here bounds the one fix_rows uses (over a superset of its rows), and a
-  // factor 10 keeps the round-off of the bound out of the decision.
+  // here bounds the one fix_rows uses (over a superset of its rows); the
+  // factor 10 is a margin.
   double scale = 1.0;
   for (int g = level_offset_[k]; g < level_offset_[k + 1]; ++g) {
     if (row_kind_[g] != RowKind::free) scale = std::max(scale, row_norm_(g));

@@ -2,12 +2,15 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <cstdio>
 #include <sstream>
+#include <vector>
 
 #include "foothold/hqp/cascade.hpp"
 #include "test_support.hpp"
@@ -275,7 +278,6 @@ TEST(Hcod, HierarchiesEndingInASelectionLevelAgreeWithTheCascade) {
   CascadeHqpSolver cascade;
   HcodSolver hcod;
   HqpSolution reference, solution;
-  int trials = 0;
   for (int trial = 0; trial < 300; ++trial) {
     test::RandomHierarchyOptions options;
     options.max_variables = 30;
@@ -284,10 +286,12 @@ TEST(Hcod, HierarchiesEndingInASelectionLevelAgreeWithTheCascade) {
     const int n = problem.num_variables;
     const bool selects_all = trial % 2 == 0;
     const int rows = selects_all ? n : 1 + static_cast<int>(rng() % n);
+    std::vector<int> permutation(n);
+    for (int j = 0; j < n; ++j) permutation[j] = j;
+    std::shuffle(permutation.begin(), permutation.end(), rng);
     Eigen::MatrixXd A = Eigen::MatrixXd::Zero(rows, n);
     for (int i = 0; i < rows; ++i) {
-      const int column = selects_all ? static_cast<int>((i * 7 + trial) % n)
-                                     : static_cast<int>(rng() % n);
+      const int column = selects_all ? permutation[i] : static_cast<int>(rng() % n);
       if (selects_all || i + 1 < rows) A(i, column) = scale(rng);
     }
     Eigen::VectorXd target(rows);
@@ -304,9 +308,59 @@ TEST(Hcod, HierarchiesEndingInASelectionLevelAgreeWithTheCascade) {
         << "trial " << trial;
     ASSERT_EQ(test::check_lexicographic(problem, reference, 1e-6), "")
         << "trial " << trial;
-    ++trials;
   }
-  EXPECT_EQ(trials, 300);
+}
+
+// A last level with more rows than the freedom left but rank one short of it on that freedom
+// (rows = combinations of the higher level's rows and of r - 1 directions of its null space,
+// scaled by up to 10): the cascade must not take it for a level that pins x down (its rank
+// certificate would then leave the final minimum-norm level nothing to move). With the
+// certificate reduced to "the Cholesky factor exists", 84 of these checks fail. (Rows
+// nearly dependent at round-off level, where the certificate's trace test matters, are
+// not produced here.)
+TEST(Hcod, ALevelOneRankShortOfTheFreedomLeftIsNotTakenForFullRank) {
+  std::mt19937 rng(78);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> decades(-1.0, 1.0);
+  CascadeHqpSolver cascade;
+  HcodSolver hcod;
+  HqpSolution reference, solution;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = 6 + static_cast<int>(rng() % 10);
+    const int fixed = 1 + static_cast<int>(rng() % (n - 3));
+    const int freedom = n - fixed;
+    auto gaussian = [&](int rows, int cols) {
+      Eigen::MatrixXd m(rows, cols);
+      for (int i = 0; i < rows; ++i)
+        for (int j = 0; j < cols; ++j) m(i, j) = normal(rng);
+      return m;
+    };
+    const Eigen::MatrixXd A0 = gaussian(fixed, n);
+    // r - 1 directions of the null space of A0.
+    const Eigen::MatrixXd null_space =
+        Eigen::FullPivLU<Eigen::MatrixXd>(A0).kernel().leftCols(freedom - 1);
+    const int rows = freedom + 1 + static_cast<int>(rng() % 4);
+    Eigen::MatrixXd A1 = gaussian(rows, freedom - 1) * null_space.transpose() +
+                         gaussian(rows, fixed) * A0;
+    for (int i = 0; i < rows; ++i) A1.row(i) *= std::pow(10.0, decades(rng));
+    const Eigen::VectorXd b0 = gaussian(fixed, 1), b1 = gaussian(rows, 1);
+    HqpProblem problem;
+    problem.num_variables = n;
+    problem.levels.push_back(test::make_level(A0, b0, b0, "fixed"));
+    problem.levels.push_back(test::make_level(A1, b1, b1, "one rank short"));
+    cascade.reset();
+    hcod.reset();
+    cascade.solve(problem, reference);
+    ASSERT_EQ(reference.status, HqpStatus::optimal) << "trial " << trial;
+    hcod.solve(problem, solution);
+    ASSERT_EQ(solution.status, HqpStatus::optimal) << "trial " << trial;
+    EXPECT_EQ(compare_levels(solution, reference, 1e-6), "") << "trial " << trial;
+    // One direction is left to the minimum-norm level: x must have no component along it.
+    EXPECT_LE((solution.x - reference.x).norm(), 1e-6 * (1.0 + solution.x.norm()))
+        << "trial " << trial;
+    ASSERT_EQ(test::check_lexicographic(problem, reference, 1e-6), "")
+        << "trial " << trial;
+  }
 }
 
 // The crash start only changes the path: with it (the default) and without it (rows enter one
