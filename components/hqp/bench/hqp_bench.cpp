@@ -1,5 +1,8 @@
-// Timings of the dense QP and the cascade on problems sized like the
-// walking stack: a TSID-like single QP and a 5-level whole-body hierarchy.
+// Timings of the dense QP, the cascade and HCOD on problems sized like the
+// walking stack: a TSID-like single QP and a 5-level whole-body hierarchy,
+// cold and warm-started. Each figure is reported as the mean, median, stddev
+// and cv of 5 repetitions (the median is the one to quote: the machine is
+// shared and noisy).
 #include <benchmark/benchmark.h>
 
 #include <limits>
@@ -69,8 +72,10 @@ void BM_DenseQp_Tsid(benchmark::State& state, bool warm) {
   }
   state.counters["iterations"] = solver.iterations();
 }
-BENCHMARK_CAPTURE(BM_DenseQp_Tsid, cold, false)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_DenseQp_Tsid, warm, true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_DenseQp_Tsid, cold, false)->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(BM_DenseQp_Tsid, warm, true)->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
 
 HqpLevel level(const Eigen::MatrixXd& A, const Eigen::VectorXd& lower,
                const Eigen::VectorXd& upper, const char* name) {
@@ -153,13 +158,17 @@ void BM_Cascade(benchmark::State& state, HqpProblem (*make)(), bool warm) {
   state.counters["iterations"] = solution.iterations;
 }
 BENCHMARK_CAPTURE(BM_Cascade, tsid_level_cold, tsid_level, false)
-    ->Unit(benchmark::kMicrosecond);
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK_CAPTURE(BM_Cascade, tsid_level_warm, tsid_level, true)
-    ->Unit(benchmark::kMicrosecond);
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK_CAPTURE(BM_Cascade, walking_cold, walking_hierarchy, false)
-    ->Unit(benchmark::kMicrosecond);
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK_CAPTURE(BM_Cascade, walking_warm, walking_hierarchy, true)
-    ->Unit(benchmark::kMicrosecond);
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_Hcod(benchmark::State& state, HqpProblem (*make)(), bool warm) {
   const HqpProblem problem = make();
@@ -176,13 +185,17 @@ void BM_Hcod(benchmark::State& state, HqpProblem (*make)(), bool warm) {
   state.counters["iterations"] = solution.iterations;
 }
 BENCHMARK_CAPTURE(BM_Hcod, tsid_level_cold, tsid_level, false)
-    ->Unit(benchmark::kMicrosecond);
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK_CAPTURE(BM_Hcod, tsid_level_warm, tsid_level, true)
-    ->Unit(benchmark::kMicrosecond);
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK_CAPTURE(BM_Hcod, walking_cold, walking_hierarchy, false)
-    ->Unit(benchmark::kMicrosecond);
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK_CAPTURE(BM_Hcod, walking_warm, walking_hierarchy, true)
-    ->Unit(benchmark::kMicrosecond);
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
 
 }  // namespace
 
