@@ -104,6 +104,14 @@ TEST(Allocation, CascadeSolveDoesNotAllocateOnceSized) {
   options.max_variables = 60;
   for (int trial = 0; trial < 20; ++trial) {
     HqpProblem problem = test::random_hierarchy(rng, options);
+    if (trial % 4 >= 2) {
+      // A posture-like last level (one nonzero per row, full rank): the
+      // row gather, the rank certificate and the least-squares shortcut.
+      const int n = problem.num_variables;
+      const Eigen::VectorXd target = Eigen::VectorXd::LinSpaced(n, -1.0, 1.0);
+      problem.levels.push_back(test::make_level(
+          2.0 * Eigen::MatrixXd::Identity(n, n), target, target, "posture"));
+    }
     CascadeHqpSolver solver;
     solver.settings().auto_warm_start = trial % 2 == 0;
     HqpSolution solution;
