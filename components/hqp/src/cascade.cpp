@@ -357,16 +357,7 @@ CascadeHqpSolver::FastLevel CascadeHqpSolver::solve_feasible_level(
     // The QP below is min ||z||^2: when the step already keeps every
     // candidate row inside its bounds, z = 0 is its solution, and the
     // projection of the rows and the QP itself can be skipped.
-    bool rows_hold = true;
-    for (int g = 0; g < level_offset_[k + 1] && rows_hold; ++g) {
-      if (row_kind_[g] != RowKind::inequality || row_fixed_[g]) continue;
-      int j = 0;
-      while (level_offset_[j + 1] <= g) ++j;
-      const double value =
-          problem.levels[j].A.row(g - level_offset_[j]).dot(x_);
-      rows_hold = value >= lower_eff_(g) && value <= upper_eff_(g);
-    }
-    has_rows = !rows_hold;
+    has_rows = !inequality_rows_hold(problem, level_offset_[k + 1], x_);
   }
   if (has_rows) {
     // min 1/2 ||z||^2: the smallest step keeping every row in its bounds.
@@ -738,6 +729,18 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
   return true;
 }
 
+bool CascadeHqpSolver::inequality_rows_hold(const HqpProblem& problem, int end,
+                                            const Eigen::VectorXd& point) const {
+  for (int g = 0; g < end; ++g) {
+    if (row_kind_[g] != RowKind::inequality || row_fixed_[g]) continue;
+    int j = 0;
+    while (level_offset_[j + 1] <= g) ++j;
+    const double value = problem.levels[j].A.row(g - level_offset_[j]).dot(point);
+    if (!(value >= lower_eff_(g) && value <= upper_eff_(g))) return false;
+  }
+  return true;
+}
+
 bool CascadeHqpSolver::higher_rows_hold(const HqpProblem& problem, int k,
                                         const Eigen::Ref<const Eigen::VectorXd>& step) {
   if (z_is_identity_) {
@@ -745,15 +748,7 @@ bool CascadeHqpSolver::higher_rows_hold(const HqpProblem& problem, int k,
   } else {
     x_trial_.noalias() = x_ + Z_.leftCols(rank_) * step;
   }
-  for (int g = 0; g < level_offset_[k]; ++g) {
-    if (row_kind_[g] != RowKind::inequality || row_fixed_[g]) continue;
-    int j = 0;
-    while (level_offset_[j + 1] <= g) ++j;
-    const double value =
-        problem.levels[j].A.row(g - level_offset_[j]).dot(x_trial_);
-    if (!(value >= lower_eff_(g) && value <= upper_eff_(g))) return false;
-  }
-  return true;
+  return inequality_rows_hold(problem, level_offset_[k], x_trial_);
 }
 
 bool CascadeHqpSolver::find_single_entry_rows(const Eigen::MatrixXd& A) {

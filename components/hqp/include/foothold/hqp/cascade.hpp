@@ -93,6 +93,10 @@ class CascadeHqpSolver final : public HqpSolver {
   /// Z <- Z H_0 .. H_{rank-1} (reflectors of pivoted_qr), then drops the
   /// first rank columns: the null space of the factorised rows.
   void eliminate_columns(int rank);
+  /// True when `point` keeps every unfixed inequality row among the global
+  /// rows 0..end-1 inside its (widened) bounds.
+  bool inequality_rows_hold(const HqpProblem& problem, int end,
+                            const Eigen::VectorXd& point) const;
   /// True when x + Z step keeps every unfixed inequality row of the levels
   /// above k inside its (widened) bounds.
   bool higher_rows_hold(const HqpProblem& problem, int k,
