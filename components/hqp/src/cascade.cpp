@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "reflectors.hpp"
+#include "row_structure.hpp"
 
 namespace foothold::hqp {
 
@@ -517,7 +518,7 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
       const HqpLevel& level = problem.levels[k];
       if (z_is_identity_) {
         AZ = level.A;
-      } else if (find_single_entry_rows(level.A)) {
+      } else if (detail::single_entry_rows(level.A, single_entry_column_)) {
         // Selection-like rows (posture, joint-space tasks): a_i Z is one
         // scaled row of Z, not an m x n x r product.
         for (int i = 0; i < num_equalities; ++i) {
@@ -749,22 +750,6 @@ bool CascadeHqpSolver::higher_rows_hold(const HqpProblem& problem, int k,
     x_trial_.noalias() = x_ + Z_.leftCols(rank_) * step;
   }
   return inequality_rows_hold(problem, level_offset_[k], x_trial_);
-}
-
-bool CascadeHqpSolver::find_single_entry_rows(const Eigen::MatrixXd& A) {
-  const int m = static_cast<int>(A.rows());
-  std::fill(single_entry_column_.begin(), single_entry_column_.begin() + m,
-            -1);
-  // Column by column (contiguous reads); a dense A fails within its first
-  // two columns.
-  for (int c = 0; c < A.cols(); ++c) {
-    for (int i = 0; i < m; ++i) {
-      if (A(i, c) == 0.0) continue;
-      if (single_entry_column_[i] >= 0) return false;
-      single_entry_column_[i] = c;
-    }
-  }
-  return true;
 }
 
 bool CascadeHqpSolver::equalities_pin_x(

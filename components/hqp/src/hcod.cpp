@@ -9,6 +9,7 @@
 #include <string>
 
 #include "reflectors.hpp"
+#include "row_structure.hpp"
 
 namespace foothold::hqp {
 
@@ -120,6 +121,7 @@ bool HcodSolver::prepare(const HqpProblem& problem, HqpSolution& solution) {
     wy_zv_.resize(std::max(n, max_m), std::max(max_m, 1));
     damp_f_.resize(max_m);
     act_work_.resize(max_m);
+    single_entry_column_.assign(max_m, -1);
     damp_r_.resize(max_m + 1, max_m + 1);
     rhs_.resize(4 * max_m + n + 1);
     strong_.assign(total, 0);
@@ -409,6 +411,16 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
   auto B = level.qr.topLeftCorner(r, m);
   if (k == 0) {
     B = level.A_act.topRows(m).transpose();
+  } else if (detail::single_entry_rows(level.A_act.topRows(m), single_entry_column_)) {
+    // Selection-like rows: column t of B is one scaled row of Z.
+    for (int t = 0; t < m; ++t) {
+      const int c = single_entry_column_[t];
+      if (c < 0) {
+        B.col(t).setZero();
+      } else {
+        B.col(t) = level.A_act(t, c) * Z.row(c).transpose();
+      }
+    }
   } else {
     B.noalias() = Z.transpose() * level.A_act.topRows(m).transpose();
   }

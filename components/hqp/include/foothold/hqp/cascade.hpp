@@ -101,9 +101,6 @@ class CascadeHqpSolver final : public HqpSolver {
   /// above k inside its (widened) bounds.
   bool higher_rows_hold(const HqpProblem& problem, int k,
                         const Eigen::Ref<const Eigen::VectorXd>& step);
-  /// True when every row of A has at most one nonzero entry; its column
-  /// (-1 for a zero row) is then in single_entry_column_.
-  bool find_single_entry_rows(const Eigen::MatrixXd& A);
   /// True when the equality rows of level k alone leave no freedom: their
   /// projection AZ (num_equalities x r) has full column rank with a margin
   /// that the rank-revealing QR of fix_rows would also see. `normal` is
@@ -159,7 +156,7 @@ class CascadeHqpSolver final : public HqpSolver {
   // of equalities_pin_x, the trial point of higher_rows_hold.
   Eigen::MatrixXd factor_work_, pin_inverse_;
   Eigen::VectorXd x_trial_;
-  std::vector<int> single_entry_column_;  // find_single_entry_rows() result
+  std::vector<int> single_entry_column_;  // detail::single_entry_rows() result
   int projected_equalities_ = 0;   // AZ_ rows valid for fix_rows
   bool x_is_min_norm_ = true;      // x = min-norm point of the levels so far
 

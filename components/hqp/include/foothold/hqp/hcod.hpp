@@ -174,6 +174,7 @@ class HcodSolver final : public HqpSolver {
   std::vector<std::pair<double, int>> crash_order_;  // (relative violation, row), crash start
   Eigen::VectorXd damp_c_, damp_y_, damp_f_;
   Eigen::VectorXd act_work_;  // per active row of one level
+  std::vector<int> single_entry_column_;  // detail::single_entry_rows() result
   Eigen::MatrixXd damp_m_, damp_r_;
   std::vector<char> multipliers_done_;  // per level, reported already
   Eigen::MatrixXd fixed_, bound_;  // n x total rows, verify_multipliers
