@@ -10,6 +10,7 @@
 #include <random>
 #include <cstdio>
 #include <sstream>
+#include <string>
 #include <vector>
 
 #include "foothold/hqp/cascade.hpp"
@@ -266,18 +267,31 @@ TEST(Hcod, RandomBadlyScaledHierarchiesAgreeWithTheCascade) {
               stats.cascade_less_accurate, stats.iterations);
 }
 
+// Cold solves by both solvers: the same levels (to `tolerance`), the same x (unique with the
+// final minimum-norm level) and the cascade's solution certified lexicographic.
+void expect_same_unique_optimum(const HqpProblem& problem, double tolerance) {
+  CascadeHqpSolver cascade;
+  HcodSolver hcod;
+  HqpSolution reference, solution;
+  cascade.solve(problem, reference);
+  ASSERT_EQ(reference.status, HqpStatus::optimal);
+  hcod.solve(problem, solution);
+  ASSERT_EQ(solution.status, HqpStatus::optimal);
+  EXPECT_EQ(compare_levels(solution, reference, tolerance), "");
+  EXPECT_LE((solution.x - reference.x).norm(), 1e-6 * (1.0 + solution.x.norm()));
+  EXPECT_EQ(test::check_lexicographic(problem, reference, 1e-6), "");
+}
+
 // A posture-like last level, rows with one nonzero entry each (the cascade projects them by
 // gathering rows of its null-space basis): half of the trials select every variable once,
-// so that the level pins x down (the cascade then skips its rank-revealing QR); the other
+// so that the level pins x down (where the levels above took freedom, the cascade's rank
+// certificate lets it skip its rank-revealing QR); the other
 // half select a random subset with repetitions and a zero row, so that the level may leave
 // freedom to the final minimum-norm level. Both solvers must agree and pass the checker.
 TEST(Hcod, HierarchiesEndingInASelectionLevelAgreeWithTheCascade) {
   std::mt19937 rng(77);
   std::uniform_real_distribution<double> scale(0.5, 2.0);
   std::normal_distribution<double> normal;
-  CascadeHqpSolver cascade;
-  HcodSolver hcod;
-  HqpSolution reference, solution;
   for (int trial = 0; trial < 300; ++trial) {
     test::RandomHierarchyOptions options;
     options.max_variables = 30;
@@ -297,17 +311,8 @@ TEST(Hcod, HierarchiesEndingInASelectionLevelAgreeWithTheCascade) {
     Eigen::VectorXd target(rows);
     for (int i = 0; i < rows; ++i) target(i) = normal(rng);
     problem.levels.push_back(test::make_level(A, target, target, "posture"));
-    cascade.reset();
-    hcod.reset();
-    cascade.solve(problem, reference);
-    ASSERT_EQ(reference.status, HqpStatus::optimal) << "trial " << trial;
-    hcod.solve(problem, solution);
-    ASSERT_EQ(solution.status, HqpStatus::optimal) << "trial " << trial;
-    EXPECT_EQ(compare_levels(solution, reference, 1e-8), "") << "trial " << trial;
-    EXPECT_LE((solution.x - reference.x).norm(), 1e-6 * (1.0 + solution.x.norm()))
-        << "trial " << trial;
-    ASSERT_EQ(test::check_lexicographic(problem, reference, 1e-6), "")
-        << "trial " << trial;
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    expect_same_unique_optimum(problem, 1e-8);
   }
 }
 
@@ -322,9 +327,6 @@ TEST(Hcod, ALevelOneRankShortOfTheFreedomLeftIsNotTakenForFullRank) {
   std::mt19937 rng(78);
   std::normal_distribution<double> normal;
   std::uniform_real_distribution<double> decades(-1.0, 1.0);
-  CascadeHqpSolver cascade;
-  HcodSolver hcod;
-  HqpSolution reference, solution;
   for (int trial = 0; trial < 300; ++trial) {
     const int n = 6 + static_cast<int>(rng() % 10);
     const int fixed = 1 + static_cast<int>(rng() % (n - 3));
@@ -348,18 +350,9 @@ TEST(Hcod, ALevelOneRankShortOfTheFreedomLeftIsNotTakenForFullRank) {
     problem.num_variables = n;
     problem.levels.push_back(test::make_level(A0, b0, b0, "fixed"));
     problem.levels.push_back(test::make_level(A1, b1, b1, "one rank short"));
-    cascade.reset();
-    hcod.reset();
-    cascade.solve(problem, reference);
-    ASSERT_EQ(reference.status, HqpStatus::optimal) << "trial " << trial;
-    hcod.solve(problem, solution);
-    ASSERT_EQ(solution.status, HqpStatus::optimal) << "trial " << trial;
-    EXPECT_EQ(compare_levels(solution, reference, 1e-6), "") << "trial " << trial;
-    // One direction is left to the minimum-norm level: x must have no component along it.
-    EXPECT_LE((solution.x - reference.x).norm(), 1e-6 * (1.0 + solution.x.norm()))
-        << "trial " << trial;
-    ASSERT_EQ(test::check_lexicographic(problem, reference, 1e-6), "")
-        << "trial " << trial;
+    // One direction is left to the minimum-norm level: the same x means it was used.
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    expect_same_unique_optimum(problem, 1e-6);
   }
 }
 
