@@ -335,6 +335,14 @@ void HcodSolver::products(const HqpProblem& problem, int num_levels,
   }
 }
 
+std::uint8_t HcodSolver::beyond_other_bound(int global) const {
+  const double tol = settings_.feasibility_tolerance * std::max(1.0, row_norm_(global));
+  const double value = ax_(global);
+  if (status_[global] == kLower && value > up_(global) + tol) return kUpper;
+  if (status_[global] == kUpper && value < lo_(global) - tol) return kLower;
+  return kInactive;
+}
+
 double HcodSolver::residual(int global) const {
   const double value = ax_(global);
   switch (status_[global]) {
@@ -743,7 +751,7 @@ int HcodSolver::gradient(int j,
   worst_value = 0.0;
   if (j < p) {
     const Level& level = levels_[j];
-    double scale = 0.0;
+    double scale = 0.0, largest_norm = 0.0;
     const int m = level.num_active;
     auto residuals = rhs_.head(m);
     for (int t = 0; t < m; ++t) {
@@ -751,6 +759,7 @@ int HcodSolver::gradient(int j,
       const double r = residual(global);
       residuals(t) = r;
       scale += std::abs(r) * row_norm_(global);
+      largest_norm = std::max(largest_norm, row_norm_(global));
     }
     if (m > 0) {
       g_.noalias() = level.A_act.topRows(m).transpose() * residuals;
@@ -758,8 +767,10 @@ int HcodSolver::gradient(int j,
       g_.setZero();
     }
     if (j == damped_) g_.noalias() += damping_ * (x_ - ref_);
-    // An own row's multiplier is -r_i: compared in gradient units with the
-    // level's least-squares noise, like the higher rows' multipliers.
+    // An own row's multiplier is -r_i. Its noise is the level's least-squares noise,
+    // threshold / ||a_max|| in value units for every row: a row of small norm held inside
+    // its bound is released like any other (compared with its own norm, it stayed held,
+    // fixing the lower levels' values of a row they could move).
     const double threshold =
         settings_.multiplier_tolerance * std::max(1.0, scale);
     for (int t = 0; t < level.num_active; ++t) {
@@ -769,7 +780,7 @@ int HcodSolver::gradient(int j,
       const double tol =
           settings_.feasibility_tolerance * std::max(1.0, row_norm_(global));
       const double wrong = status_[global] == kLower ? r : -r;
-      if (wrong > tol && wrong * row_norm_(global) > threshold &&
+      if (wrong > tol && wrong * largest_norm > threshold &&
           wrong * row_norm_(global) > worst_value) {
         worst_value = wrong * row_norm_(global);
         worst = global;
@@ -1007,6 +1018,26 @@ void HcodSolver::mark_strong(int j,
         strong_[global] = 1;
         strong_level_[global] = j;
       }
+    }
+  }
+  // Level j's own rows held beyond their bound by less than the feasibility tolerance but
+  // by more than the round-off of their value (and above the level's gradient noise): level
+  // j's optimum violates them, so the lower levels keep their values, as for rows violated
+  // beyond the tolerance. Released for a lower level's multiplier instead, level j pulls
+  // them back at once (a step of 0), and the search went round until the iteration limit
+  // or stopped with the wrong sign.
+  if (j >= p_) return;
+  const Level& level = levels_[j];
+  const double x_scale = std::max(1.0, x_.norm());
+  for (int a = 0; a < level.num_active; ++a) {
+    const int global = level.offset + level.active[a];
+    if (kind_[global] != kInequality || strong_[global]) continue;
+    const double r = residual(global);
+    const bool outside = status_[global] == kLower ? r < 0.0 : r > 0.0;
+    const double round_off = settings_.multiplier_tolerance * row_norm_(global) * x_scale;
+    if (outside && std::abs(r) > round_off && std::abs(r) * row_norm_(global) > threshold) {
+      strong_[global] = 1;
+      strong_level_[global] = j;
     }
   }
 }
@@ -1343,8 +1374,23 @@ bool HcodSolver::search(const HqpProblem& problem, int num_levels,
         continue;
       }
       if (iterations >= settings_.max_iterations) goto limit;
-      // Anti-cycling (see the blocking step): remember the removed row.
       const int position = position_[remove];
+      // An own-level row held at one bound whose value lies beyond the other bound (a
+      // narrow two-sided row of an infeasible level): its least-squares target switches
+      // sides, the factors (same row) stay. Removing it instead, the step ignores it (it is
+      // violated) and it re-enters at the other side one iteration later; such pairs of
+      // changes among several rows cycled (5 of 20000 random hierarchies with rows scaled
+      // by 10^+-2 hit the iteration limit).
+      if (const std::uint8_t other = beyond_other_bound(remove); other != kInactive) {
+        status_[remove] = other;
+        levels_[level_of_[remove]].b_act(position) =
+            other == kUpper ? up_(remove) : lo_(remove);
+        last_removed_ = -1;
+        dirty = p;  // the active rows are the same
+        ++iterations;
+        continue;
+      }
+      // Anti-cycling (see the blocking step): remember the removed row.
       deactivate(remove);
       last_removed_ = remove;
       dirty = remove_row(level_of_[remove], position);

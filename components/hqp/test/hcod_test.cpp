@@ -267,6 +267,41 @@ TEST(Hcod, RandomBadlyScaledHierarchiesAgreeWithTheCascade) {
               stats.cascade_less_accurate, stats.iterations);
 }
 
+// The problems of a stress run (rows scaled by 10^+-2 and 10^+-1, random_hierarchy seeds
+// 1000-1019, 1000 trials each) on which the search once failed: it went round until the
+// iteration limit (own rows of an infeasible level flipping between their bounds through a
+// removal and a re-entry), or stopped with a row held inside its bounds (a row of small
+// norm, its residual compared in gradient units) or with a wrong-signed multiplier (a row
+// held beyond its bound by less than the tolerance, released for a lower level and pulled
+// back at once). Every one must now be optimal and pass the checker.
+TEST(Hcod, BadlyScaledProblemsThatOnceCycledOrStoppedWrongAreSolved) {
+  struct Case {
+    std::uint32_t seed;
+    int trial;
+    double decades;
+  };
+  const Case cases[] = {{1000, 471, 2.0}, {1000, 900, 2.0}, {1005, 482, 2.0}, {1005, 544, 2.0},
+                        {1007, 222, 2.0}, {1007, 603, 2.0}, {1008, 669, 2.0}, {1016, 408, 2.0},
+                        {1004, 973, 1.0}, {1005, 544, 1.0}, {1008, 669, 1.0}, {1010, 364, 1.0}};
+  for (const Case& c : cases) {
+    std::mt19937 rng(c.seed);
+    test::RandomHierarchyOptions options;
+    options.row_scale_decades = c.decades;
+    HqpProblem problem;
+    for (int trial = 0; trial <= c.trial; ++trial) problem = test::random_hierarchy(rng, options);
+    HcodSolver hcod;
+    HqpSolution solution;
+    hcod.solve(problem, solution);
+    const std::string label = "seed " + std::to_string(c.seed) + " trial " +
+                              std::to_string(c.trial) + " (10^+-" +
+                              std::to_string(static_cast<int>(c.decades)) + ")";
+    EXPECT_EQ(solution.status, HqpStatus::optimal) << label << ": " << solution.message;
+    if (solution.status == HqpStatus::optimal) {
+      EXPECT_EQ(test::check_lexicographic(problem, solution, 1e-6), "") << label;
+    }
+  }
+}
+
 // Cold solves by both solvers: the same levels (to `tolerance`), the same x (unique with the
 // final minimum-norm level) and the cascade's solution certified lexicographic.
 void expect_same_unique_optimum(const HqpProblem& problem, double tolerance) {

@@ -150,6 +150,8 @@ class HcodSolver final : public HqpSolver {
                 const Eigen::VectorXd& v, Eigen::VectorXd& out);
   /// a_i x - bound of an active row (from ax_, kept equal to A x_).
   double residual(int global) const;
+  // For a row held at one bound: the other bound's side when its value lies beyond it.
+  std::uint8_t beyond_other_bound(int global) const;
 
   HcodSettings settings_;
   int n_ = 0;
