@@ -10,7 +10,8 @@ foreach(kind IN ITEMS constant_effort bad_abi no_symbol)
     LIBRARY_OUTPUT_DIRECTORY ${FOOTHOLD_TEST_PLUGIN_DIR} CXX_VISIBILITY_PRESET hidden)
 endforeach()
 
-add_executable(foothold_framework_tests deployment_test.cpp executor_test.cpp plugin_test.cpp)
+add_executable(foothold_framework_tests deployment_test.cpp dds_node_test.cpp executor_test.cpp
+  plugin_test.cpp)
 target_link_libraries(foothold_framework_tests PRIVATE foothold::runtime GTest::gtest_main)
 target_compile_options(foothold_framework_tests PRIVATE ${FOOTHOLD_WARNINGS} -Wno-mismatched-new-delete)
 target_compile_definitions(foothold_framework_tests PRIVATE

@@ -190,16 +190,34 @@ fdds::Topic& DdsNode::topic(const std::string& name, const std::string& type_nam
 }
 
 namespace {
+// A lockstep data-flow reader asks for the samples its writer wrote before the reader knew
+// it. The two sides of a cross-process edge are matched separately: the writer's process
+// may see the match, pass wait_for_peers() and write tick 0 before the reader's process has
+// matched the writer, and a VOLATILE reader (Fast DDS's reader default) then drops that
+// sample for good, so that both processes waited for each other until the lockstep timeout
+// (4 of 40 back-to-back runs of system.one_vs_three_processes; 0 of 100 with this). The
+// writer is TRANSIENT_LOCAL
+// (Fast DDS's writer default, set here so that the pairing does not rest on a default) and
+// keeps its KEEP_ALL history until every reader acknowledged it. Readers of topics written
+// outside the deployment keep VOLATILE, which any writer offers.
+bool keeps_samples_for_late_readers(const QosSettings& settings) {
+  return settings.kind == QosKind::control && settings.mode == RunMode::lockstep &&
+         !settings.foreign_writer;
+}
 fdds::DataWriterQos writer_qos(const QosSettings& settings) {
   fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
   apply_common(settings, qos.reliability(), qos.history(), qos.resource_limits(),
                qos.liveliness(), qos.deadline());
+  if (keeps_samples_for_late_readers(settings))
+    qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
   return qos;
 }
 fdds::DataReaderQos reader_qos(const QosSettings& settings) {
   fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
   apply_common(settings, qos.reliability(), qos.history(), qos.resource_limits(),
                qos.liveliness(), qos.deadline());
+  if (keeps_samples_for_late_readers(settings))
+    qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
   return qos;
 }
 }  // namespace
