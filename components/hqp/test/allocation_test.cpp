@@ -97,7 +97,8 @@ TEST(Allocation, DenseQpSolveDoesNotAllocateOnceSized) {
 }
 
 // Once a problem layout has been seen, re-solving it (cold or warm, with
-// other values) does not allocate.
+// other values) does not allocate; a third of the trials damp a level (the
+// damped searches and steps).
 TEST(Allocation, CascadeSolveDoesNotAllocateOnceSized) {
   std::mt19937 rng(12);
   test::RandomHierarchyOptions options;
@@ -112,6 +113,7 @@ TEST(Allocation, CascadeSolveDoesNotAllocateOnceSized) {
       problem.levels.push_back(test::make_level(
           2.0 * Eigen::MatrixXd::Identity(n, n), target, target, "posture"));
     }
+    if (trial % 3 == 1) problem.levels[trial % problem.levels.size()].damping = 0.5;
     CascadeHqpSolver solver;
     solver.settings().auto_warm_start = trial % 2 == 0;
     HqpSolution solution;
@@ -128,13 +130,14 @@ TEST(Allocation, CascadeSolveDoesNotAllocateOnceSized) {
   }
 }
 
-// Same for the HCOD solver, cold and warm.
+// Same for the HCOD solver, cold and warm; here too a third of the trials damp a level.
 TEST(Allocation, HcodSolveDoesNotAllocateOnceSized) {
   std::mt19937 rng(12);
   test::RandomHierarchyOptions options;
   options.max_variables = 60;
   for (int trial = 0; trial < 20; ++trial) {
     HqpProblem problem = test::random_hierarchy(rng, options);
+    if (trial % 3 == 1) problem.levels[trial % problem.levels.size()].damping = 0.5;
     HcodSolver solver;
     solver.settings().auto_warm_start = trial % 2 == 0;
     HqpSolution solution;
