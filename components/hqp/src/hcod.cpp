@@ -1379,8 +1379,8 @@ bool HcodSolver::search(const HqpProblem& problem, int num_levels,
       // narrow two-sided row of an infeasible level): its least-squares target switches
       // sides, the factors (same row) stay. Removing it instead, the step ignores it (it is
       // violated) and it re-enters at the other side one iteration later; such pairs of
-      // changes among several rows cycled (5 of 20000 random hierarchies with rows scaled
-      // by 10^+-2 hit the iteration limit).
+      // changes among several rows cycled (of 20000 random hierarchies, 3 with rows scaled
+      // by 10^+-2 and 4 by 10^+-1 hit the iteration limit).
       if (const std::uint8_t other = beyond_other_bound(remove); other != kInactive) {
         status_[remove] = other;
         levels_[level_of_[remove]].b_act(position) =
