@@ -519,16 +519,8 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
       if (z_is_identity_) {
         AZ = level.A;
       } else if (detail::single_entry_rows(level.A, single_entry_column_)) {
-        // Selection-like rows (posture, joint-space tasks): a_i Z is one
-        // scaled row of Z, not an m x n x r product.
-        for (int i = 0; i < num_equalities; ++i) {
-          const int c = single_entry_column_[i];
-          if (c < 0) {
-            AZ.row(i).setZero();
-          } else {
-            AZ.row(i) = level.A(i, c) * Z.row(c);
-          }
-        }
+        // Selection-like rows (posture, joint-space tasks).
+        detail::gather_single_entry_rows(level.A, single_entry_column_, Z, AZ);
       } else {
         AZ.noalias() = level.A * Z;
       }
@@ -732,12 +724,14 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
 
 bool CascadeHqpSolver::inequality_rows_hold(const HqpProblem& problem, int end,
                                             const Eigen::VectorXd& point) const {
-  for (int g = 0; g < end; ++g) {
-    if (row_kind_[g] != RowKind::inequality || row_fixed_[g]) continue;
-    int j = 0;
-    while (level_offset_[j + 1] <= g) ++j;
-    const double value = problem.levels[j].A.row(g - level_offset_[j]).dot(point);
-    if (!(value >= lower_eff_(g) && value <= upper_eff_(g))) return false;
+  for (int j = 0; level_offset_[j] < end; ++j) {
+    const HqpLevel& level = problem.levels[j];
+    for (int i = 0; i < level.num_rows() && level_offset_[j] + i < end; ++i) {
+      const int g = level_offset_[j] + i;
+      if (row_kind_[g] != RowKind::inequality || row_fixed_[g]) continue;
+      const double value = level.A.row(i).dot(point);
+      if (!(value >= lower_eff_(g) && value <= upper_eff_(g))) return false;
+    }
   }
   return true;
 }

@@ -421,14 +421,8 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
     B = level.A_act.topRows(m).transpose();
   } else if (detail::single_entry_rows(level.A_act.topRows(m), single_entry_column_)) {
     // Selection-like rows: column t of B is one scaled row of Z.
-    for (int t = 0; t < m; ++t) {
-      const int c = single_entry_column_[t];
-      if (c < 0) {
-        B.col(t).setZero();
-      } else {
-        B.col(t) = level.A_act(t, c) * Z.row(c).transpose();
-      }
-    }
+    detail::gather_single_entry_rows(level.A_act.topRows(m), single_entry_column_, Z,
+                                     B.transpose());
   } else {
     B.noalias() = Z.transpose() * level.A_act.topRows(m).transpose();
   }

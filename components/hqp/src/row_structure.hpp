@@ -27,4 +27,20 @@ bool single_entry_rows(const Matrix& A, std::vector<int>& column) {
   return true;
 }
 
+/// out = A Z for rows found single-entry by single_entry_rows (`column` its result): row i
+/// is A(i, column[i]) Z.row(column[i]), the product's exact value, without the m x n x r
+/// product. `out` is m x cols(Z) (a transposed view for callers that store (A Z)^T).
+template <typename MatrixA, typename ZBlock, typename Out>
+void gather_single_entry_rows(const MatrixA& A, const std::vector<int>& column, const ZBlock& Z,
+                              Out&& out) {
+  for (Eigen::Index i = 0; i < A.rows(); ++i) {
+    const int c = column[static_cast<std::size_t>(i)];
+    if (c < 0) {
+      out.row(i).setZero();
+    } else {
+      out.row(i) = A(i, c) * Z.row(c);
+    }
+  }
+}
+
 }  // namespace foothold::hqp::detail
