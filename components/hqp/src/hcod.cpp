@@ -123,6 +123,7 @@ bool HcodSolver::prepare(const HqpProblem& problem, HqpSolution& solution) {
     act_work_.resize(max_m);
     single_entry_column_.assign(max_m, -1);
     damp_r_.resize(max_m + 1, max_m + 1);
+    deflate_pivot_.assign(max_m, 0);
     rhs_.resize(4 * max_m + n + 1);
     strong_.assign(total, 0);
     locked_.assign(total, 0);
@@ -200,16 +201,33 @@ int HcodSolver::append_row(const HqpProblem& problem, int global) {
   if (outside > settings_.rank_tolerance *
                     std::max(row_norm_(global),
                              std::numeric_limits<double>::min())) {
-    if (level.w_mode) return k;  // rank increase with a W factor: rebuild
     // One reflector on Z_k folds the new component onto column `rank`.
     form_y(k);
     double tau, beta;
     c.tail(r - rank).makeHouseholderInPlace(tau, beta);
     level.Y.block(0, rank, n_, r - rank)
         .applyHouseholderOnTheRight(c.tail(r - rank - 1), tau, work_.data());
-    level.L.row(rank).head(rank) = c.head(rank).transpose();
-    level.L(rank, rank) = beta;
-    level.perm[rank] = m - 1;
+    if (!level.w_mode) {
+      level.L.row(rank).head(rank) = c.head(rank).transpose();
+      level.L(rank, rank) = beta;
+      level.perm[rank] = m - 1;
+      level.rank = rank + 1;
+      return k + 1;  // Z_k changed
+    }
+    // With dependent rows (a degenerate vertex, e.g. a friction pyramid's apex): the old rows
+    // have no component along the new column u of U, so A_p [U u] stacks W [T 0; 0 0] over
+    // the new row l = (c_U, beta). W <- diag(W, 1); Givens rotations of l against the rows
+    // of [T 0] leave l = (0, .., 0, beta'), which becomes row `rank` of the new [T'; 0] (a
+    // swap of W's columns: that row of the old stack was zero, old m - 1 > rank).
+    if (!level.w_explicit) form_w(level, m - 1);
+    level.L.col(rank).head(rank).setZero();
+    auto l = c.head(rank + 1);
+    l(rank) = beta;
+    rotate_into_w_factor(level, m, l);
+    level.L.row(rank).head(rank).setZero();
+    level.L(rank, rank) = l(rank);
+    level.W.col(rank).head(m).swap(level.W.col(m - 1).head(m));
+    level.perm[m - 1] = m - 1;
     level.rank = rank + 1;
     return k + 1;  // Z_k changed
   }
@@ -221,28 +239,32 @@ int HcodSolver::append_row(const HqpProblem& problem, int global) {
     factor_w(level, m - 1);
   }
   if (!level.w_explicit) form_w(level, m - 1);
-  // W <- diag(W, 1); Givens rotations of l against the rows of T restore
-  // [T; 0] (the new row becomes zero).
+  // The new row becomes zero: [T; 0] is restored.
+  rotate_into_w_factor(level, m, c.head(rank));
+  level.perm[m - 1] = m - 1;
+  return p_;  // the lower levels' factors are unchanged
+}
+
+void HcodSolver::rotate_into_w_factor(Level& level, int m, Eigen::Ref<Eigen::VectorXd> l) {
+  const int rank = level.rank;
+  const int cols = static_cast<int>(l.size());
   auto W = level.W.topLeftCorner(m, m);
   W.row(m - 1).setZero();
   W.col(m - 1).setZero();
   W(m - 1, m - 1) = 1.0;
-  auto T = level.L.topLeftCorner(rank, rank);
-  auto l = c.head(rank);
+  auto T = level.L.topLeftCorner(rank, cols);
   for (int j = 0; j < rank; ++j) {
     const double a = T(j, j), b = l(j);
     if (b == 0.0) continue;
     const double h = std::hypot(a, b);
     const double cs = a / h, sn = b / h;
-    for (int col = j; col < rank; ++col) {
+    for (int col = j; col < cols; ++col) {
       const double top = T(j, col), bottom = l(col);
       T(j, col) = cs * top + sn * bottom;
       l(col) = cs * bottom - sn * top;
     }
     rotate(&W(0, j), &W(0, m - 1), m, cs, sn);
   }
-  level.perm[m - 1] = m - 1;
-  return p_;  // the lower levels' factors are unchanged
 }
 
 int HcodSolver::remove_row(int k, int position) {
@@ -252,6 +274,7 @@ int HcodSolver::remove_row(int k, int position) {
   if (!level.w_mode && rank != m) return k;
   int q = 0;
   while (level.perm[q] != position) ++q;
+  bool rank_drops = false;
   if (level.w_mode) {
     // Rank kept (the remaining rows still span U) unless the removed row
     // was needed: rotate row q of W onto e_0 by Givens rotations of its
@@ -288,7 +311,7 @@ int HcodSolver::remove_row(int k, int position) {
       scale = std::max(scale, std::abs(R(j + 1, j)));
       smallest = std::min(smallest, std::abs(R(j + 1, j)));
     }
-    if (rank > 0 && !(smallest > 1e-6 * scale)) return k;
+    rank_drops = rank > 0 && !(smallest > 1e-6 * scale);
     for (int j = 0; j < rank; ++j) {
       level.L.row(j).segment(j, rank - j) = R.row(j + 1).segment(j, rank - j);
     }
@@ -305,7 +328,7 @@ int HcodSolver::remove_row(int k, int position) {
   }
   drop_row(level.A_act, position, m, n_);
   for (int t = position; t + 1 < m; ++t) level.b_act(t) = level.b_act(t + 1);
-  if (level.w_mode) return p_;  // U_k and Z_k unchanged
+  if (level.w_mode) return rank_drops ? deflate_rank(k) : p_;  // else U_k, Z_k unchanged
   form_y(k);  // the rotations below act on U_k
   // Rows q.. now have one entry above the diagonal: Givens rotations of
   // columns (t, t + 1), applied to U as well, restore the lower triangle;
@@ -322,6 +345,59 @@ int HcodSolver::remove_row(int k, int position) {
     rotate(level.Y.col(t).data(), level.Y.col(t + 1).data(), n_, cs, sn);
   }
   level.rank = m - 1;
+  return k + 1;  // Z_k gained a column
+}
+
+int HcodSolver::deflate_rank(int k) {
+  Level& level = levels_[k];
+  const int m = level.num_active;
+  const int rank = level.rank;
+  // T' (rank x rank, upper triangular, singular) = S^T; S P = Q_c R_c with column pivoting,
+  // so T' Q_c = P R_c^T: its last column R_c(rank-1, rank-1) e_last is the lost direction.
+  auto S = damp_m_.topLeftCorner(rank, rank);
+  S = level.L.topLeftCorner(rank, rank).triangularView<Eigen::Upper>().transpose();
+  auto tau = damp_y_.head(rank);
+  for (int j = 0; j < rank; ++j) {
+    int best = j;
+    double best_norm = -1.0;
+    for (int c = j; c < rank; ++c) {
+      const double norm = S.col(c).tail(rank - j).squaredNorm();
+      if (norm > best_norm) best_norm = norm, best = c;
+    }
+    S.col(j).swap(S.col(best));
+    deflate_pivot_[j] = best;
+    detail::householder_step(S, j, tau, work_.data());
+  }
+  double min_norm = kInfinity;
+  for (int t = 0; t < m; ++t) {
+    min_norm = std::min(min_norm, row_norm_(level.offset + level.active[t]));
+  }
+  if (!(std::abs(S(rank - 1, rank - 1)) <= settings_.rank_tolerance * min_norm)) return k;
+  // U <- U Q_c (Y formed: its first rank columns); the last one then belongs to Z_k.
+  form_y(k);
+  for (int j = 0; j < rank; ++j) {
+    level.Y.middleCols(j, rank - j)
+        .applyHouseholderOnTheRight(S.col(j).tail(rank - j - 1), tau(j), work_.data());
+  }
+  // N = P R_c^T without its last column (rank x rank-1): row perm(j) is column j of R_c
+  // (the swaps applied in reverse give the permutation).
+  auto N = damp_r_.topLeftCorner(rank, rank - 1);
+  for (int j = 0; j < rank; ++j) {
+    for (int c = 0; c + 1 < rank; ++c) N(j, c) = c <= j ? S(c, j) : 0.0;
+  }
+  for (int j = rank - 1; j >= 0; --j) N.row(j).swap(N.row(deflate_pivot_[j]));
+  // N = Q_n [T_new; 0], W <- W diag(Q_n, I).
+  auto tau_n = damp_f_.head(std::max(rank - 1, 1));
+  for (int j = 0; j + 1 < rank; ++j) detail::householder_step(N, j, tau_n, work_.data());
+  auto W = level.W.topLeftCorner(m, m);
+  for (int j = 0; j + 1 < rank; ++j) {
+    W.middleCols(j, rank - j)
+        .applyHouseholderOnTheRight(N.col(j).tail(rank - j - 1), tau_n(j), work_.data());
+  }
+  for (int j = 0; j + 1 < rank; ++j) {
+    level.L.row(j).segment(j, rank - 1 - j) = N.row(j).segment(j, rank - 1 - j);
+  }
+  level.rank = rank - 1;
   return k + 1;  // Z_k gained a column
 }
 

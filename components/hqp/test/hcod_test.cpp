@@ -351,6 +351,71 @@ TEST(Hcod, HierarchiesEndingInASelectionLevelAgreeWithTheCascade) {
   }
 }
 
+// Contact-like hierarchies, the walking stack's structure: dynamics equalities on u and the
+// point forces, then per point a normal force in [0, cap] and the four faces of its friction
+// pyramid (5 rows on 3 variables: at the apex, f = 0, two of them are dependent), then
+// tasks and a posture on u. Points that carry no force sit at that degenerate vertex, so
+// the contact level's factors have dependent rows while rows come and go (the updates with
+// a W factor: a row that raises the rank, a removal that lowers it). Cold, then warm on
+// the problem drifted as from one tick to the next, HCOD must agree with the cascade and
+// pass the checker.
+TEST(Hcod, ContactPyramidsAtTheirApexAgreeWithTheCascade) {
+  std::mt19937 rng(79);
+  std::normal_distribution<double> normal;
+  auto gaussian = [&](int rows, int cols) {
+    Eigen::MatrixXd m(rows, cols);
+    for (int i = 0; i < rows; ++i)
+      for (int j = 0; j < cols; ++j) m(i, j) = normal(rng);
+    return m;
+  };
+  HcodSolver hcod;  // one solver: each trial's second solve is warm
+  for (int trial = 0; trial < 200; ++trial) {
+    const int nu = 8 + static_cast<int>(rng() % 8), points = 2 + static_cast<int>(rng() % 5);
+    const int n = nu + 3 * points;
+    const double mu = 0.6, cap = trial % 3 == 0 ? 0.5 : kInfinity;
+    const Eigen::MatrixXd D = gaussian(6, n), task = gaussian(4, nu);
+    const Eigen::VectorXd d = 3.0 * gaussian(6, 1), target = gaussian(4, 1),
+                          posture = gaussian(nu, 1);
+    for (int tick = 0; tick < 2; ++tick) {
+      const double drift = tick == 0 ? 0.0 : 1e-3;
+      HqpProblem problem;
+      problem.num_variables = n;
+      const Eigen::MatrixXd Dt = D + drift * gaussian(6, n);
+      problem.levels.push_back(make_level(Dt, d, d, "dynamics"));
+      Eigen::MatrixXd C = Eigen::MatrixXd::Zero(5 * points, n);
+      Eigen::VectorXd lower(5 * points), upper(5 * points);
+      for (int k = 0; k < points; ++k) {
+        const int f = nu + 3 * k, r = 5 * k;
+        C(r, f + 2) = 1.0;  // normal force
+        lower(r) = 0.0;
+        upper(r) = cap;
+        for (int face = 0; face < 4; ++face) {  // +-f_t - mu f_n <= 0
+          C(r + 1 + face, f + face / 2) = face % 2 == 0 ? 1.0 : -1.0;
+          C(r + 1 + face, f + 2) = -mu;
+          lower(r + 1 + face) = -kInfinity;
+          upper(r + 1 + face) = 0.0;
+        }
+      }
+      problem.levels.push_back(make_level(C, lower, upper, "contacts"));
+      Eigen::MatrixXd T = Eigen::MatrixXd::Zero(4, n);
+      T.leftCols(nu) = task + drift * gaussian(4, nu);
+      problem.levels.push_back(make_level(T, target, target, "tasks"));
+      Eigen::MatrixXd P = Eigen::MatrixXd::Zero(nu, n);
+      P.leftCols(nu).setIdentity();
+      problem.levels.push_back(make_level(P, posture, posture, "posture"));
+      SCOPED_TRACE("trial " + std::to_string(trial) + " tick " + std::to_string(tick));
+      CascadeHqpSolver cascade;
+      HqpSolution reference, solution;
+      cascade.solve(problem, reference);
+      ASSERT_EQ(reference.status, HqpStatus::optimal);
+      hcod.solve(problem, solution);
+      ASSERT_EQ(solution.status, HqpStatus::optimal) << solution.message;
+      EXPECT_EQ(compare_levels(solution, reference, 1e-8), "");
+      EXPECT_EQ(test::check_lexicographic(problem, solution, 1e-6), "");
+    }
+  }
+}
+
 // A last level with more rows than the freedom left but rank one short of it on that freedom
 // (rows = combinations of the higher level's rows and of r - 1 directions of its null space,
 // scaled by up to 10): the cascade must not take it for a level that pins x down (its rank

@@ -122,6 +122,17 @@ class HcodSolver final : public HqpSolver {
   /// the next one when Z_k changed, p_ when nothing else changed.
   int append_row(const HqpProblem& problem, int global);
   int remove_row(int k, int position);
+  /// After a removal from level k with dependent rows left the rank-1 directions of U
+  /// spanned (T singular): moves the lost direction of U into Z_k and refactors the
+  /// level's small T and W (a pivoted QR of T^T, a QR of the rest) instead of rebuilding
+  /// the level. Returns k + 1, or k (rebuild) when the lost direction is not below the
+  /// rank tolerance.
+  int deflate_rank(int k);
+  /// Level k (W explicit, m rows with the new last one at pivoted position m - 1, whose row
+  /// of A_p U is l; l's entries past `rank` multiply columns the old rows do not reach):
+  /// W <- diag(W, 1), then Givens rotations of l against the rows of T (l.size() columns)
+  /// zero l's first rank entries, W's columns following.
+  void rotate_into_w_factor(Level& level, int m, Eigen::Ref<Eigen::VectorXd> l);
   /// L (m x rank) = W [T; 0]: T in L's upper triangle, W as reflectors
   /// below it; form_w() makes W explicit (needed by row updates).
   void factor_w(Level& level, int m);
@@ -177,7 +188,8 @@ class HcodSolver final : public HqpSolver {
   Eigen::VectorXd damp_c_, damp_y_, damp_f_;
   Eigen::VectorXd act_work_;  // per active row of one level
   std::vector<int> single_entry_column_;  // detail::single_entry_rows() result
-  Eigen::MatrixXd damp_m_, damp_r_;
+  Eigen::MatrixXd damp_m_, damp_r_;  // also deflate_rank's scratch (no damping step then)
+  std::vector<int> deflate_pivot_;
   std::vector<char> multipliers_done_;  // per level, reported already
   Eigen::MatrixXd fixed_, bound_;  // n x total rows, verify_multipliers
   Eigen::VectorXd fixed_tau_, bound_tau_, lambda_;
