@@ -60,12 +60,7 @@ TEST(Allocation, CounterSeesEigenAndNew) {
 TEST(Allocation, DenseQpSolveDoesNotAllocateOnceSized) {
   std::mt19937 rng(1);
   std::normal_distribution<double> normal;
-  auto gaussian = [&](int rows, int cols) {
-    Eigen::MatrixXd m(rows, cols);
-    for (int i = 0; i < rows; ++i)
-      for (int j = 0; j < cols; ++j) m(i, j) = normal(rng);
-    return m;
-  };
+  auto gaussian = [&](int rows, int cols) { return test::gaussian(rng, normal, rows, cols); };
   const int n = 60, n_eq = 36, n_in = 40;
   DenseQpSolver solver(n, n_eq, n_in);
   for (int trial = 0; trial < 5; ++trial) {

@@ -33,12 +33,7 @@ Qp random_qp(std::mt19937& rng, int n, int n_eq, int n_in,
              bool redundant_equalities = true) {
   std::normal_distribution<double> normal;
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
-  auto gaussian = [&](int rows, int cols) {
-    Eigen::MatrixXd m(rows, cols);
-    for (int i = 0; i < rows; ++i)
-      for (int j = 0; j < cols; ++j) m(i, j) = normal(rng);
-    return m;
-  };
+  auto gaussian = [&](int rows, int cols) { return test::gaussian(rng, normal, rows, cols); };
   Qp qp;
   const Eigen::MatrixXd M = gaussian(n, n);
   qp.H = M.transpose() * M + 0.1 * Eigen::MatrixXd::Identity(n, n);

@@ -362,12 +362,7 @@ TEST(Hcod, HierarchiesEndingInASelectionLevelAgreeWithTheCascade) {
 TEST(Hcod, ContactPyramidsAtTheirApexAgreeWithTheCascade) {
   std::mt19937 rng(79);
   std::normal_distribution<double> normal;
-  auto gaussian = [&](int rows, int cols) {
-    Eigen::MatrixXd m(rows, cols);
-    for (int i = 0; i < rows; ++i)
-      for (int j = 0; j < cols; ++j) m(i, j) = normal(rng);
-    return m;
-  };
+  auto gaussian = [&](int rows, int cols) { return test::gaussian(rng, normal, rows, cols); };
   HcodSolver hcod;  // one solver: each trial's second solve is warm
   for (int trial = 0; trial < 200; ++trial) {
     const int nu = 8 + static_cast<int>(rng() % 8), points = 2 + static_cast<int>(rng() % 5);
@@ -431,12 +426,7 @@ TEST(Hcod, ALevelOneRankShortOfTheFreedomLeftIsNotTakenForFullRank) {
     const int n = 6 + static_cast<int>(rng() % 10);
     const int fixed = 1 + static_cast<int>(rng() % (n - 3));
     const int freedom = n - fixed;
-    auto gaussian = [&](int rows, int cols) {
-      Eigen::MatrixXd m(rows, cols);
-      for (int i = 0; i < rows; ++i)
-        for (int j = 0; j < cols; ++j) m(i, j) = normal(rng);
-      return m;
-    };
+    auto gaussian = [&](int rows, int cols) { return test::gaussian(rng, normal, rows, cols); };
     const Eigen::MatrixXd A0 = gaussian(fixed, n);
     // r - 1 directions of the null space of A0.
     const Eigen::MatrixXd null_space =

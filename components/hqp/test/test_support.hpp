@@ -53,6 +53,16 @@ inline HqpLevel make_level(const Eigen::MatrixXd& A, const Eigen::VectorXd& lowe
   return level;
 }
 
+/// A rows x cols matrix of draws from `normal`, row by row (the order the tests' seeds
+/// were chosen with).
+inline Eigen::MatrixXd gaussian(std::mt19937& rng, std::normal_distribution<double>& normal,
+                                int rows, int cols) {
+  Eigen::MatrixXd m(rows, cols);
+  for (int i = 0; i < rows; ++i)
+    for (int j = 0; j < cols; ++j) m(i, j) = normal(rng);
+  return m;
+}
+
 /// A vector from a list of numbers.
 inline Eigen::VectorXd values(std::initializer_list<double> list) {
   Eigen::VectorXd v(static_cast<Eigen::Index>(list.size()));
