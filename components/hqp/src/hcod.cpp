@@ -302,7 +302,8 @@ int HcodSolver::remove_row(int k, int position) {
     }
     const auto R = Rt.transpose();
     // T' = rows 1..rank of R; a diagonal entry this small against the
-    // rows' norms means the rank drops: rebuild instead.
+    // rows' norms means the rank drops: deflate_rank then moves the lost
+    // direction into Z_k (or rebuilds the level).
     double scale = 0.0, smallest = kInfinity;
     for (int t = 0; t + 1 < m; ++t) {
       scale = std::max(scale, row_norm_(level.offset + level.active[t]));

@@ -122,7 +122,7 @@ class HcodSolver final : public HqpSolver {
   /// the next one when Z_k changed, p_ when nothing else changed.
   int append_row(const HqpProblem& problem, int global);
   int remove_row(int k, int position);
-  /// After a removal from level k with dependent rows left the rank-1 directions of U
+  /// After a removal from level k (with dependent rows) left only rank - 1 directions of U
   /// spanned (T singular): moves the lost direction of U into Z_k and refactors the
   /// level's small T and W (a pivoted QR of T^T, a QR of the rest) instead of rebuilding
   /// the level. Returns k + 1, or k (rebuild) when the lost direction is not below the
