@@ -30,6 +30,8 @@ target_include_directories(foothold_hqp PUBLIC
 target_link_libraries(foothold_hqp PUBLIC Eigen3::Eigen)
 target_compile_features(foothold_hqp PUBLIC cxx_std_17)
 target_compile_options(foothold_hqp PRIVATE ${_foothold_hqp_warnings})
+# Vectorised reductions in the reflector kernels (reflectors.hpp): `omp simd` only, no runtime.
+target_compile_options(foothold_hqp PRIVATE -fopenmp-simd)
 # Linked into plugins (shared objects).
 set_target_properties(foothold_hqp PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

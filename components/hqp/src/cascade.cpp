@@ -136,7 +136,6 @@ void CascadeHqpSolver::prepare(const HqpProblem& problem,
   projected_equalities_ = 0;
   x_is_min_norm_ = true;  // x = 0
   row_work_.resize(n);
-  column_work_.resize(std::max(max_level_rows, 1));
   rank_ = n;
 
   const int max_qp_variables = n + max_level_inequalities;
@@ -237,7 +236,7 @@ int CascadeHqpSolver::pivoted_qr(int m, double threshold) {
       std::swap(partial2(rank), partial2(pivot));
       std::swap(exact2(rank), exact2(pivot));
     }
-    detail::householder_step(W, rank, eq_tau_, column_work_.data());
+    detail::householder_step(W, rank, eq_tau_);
     detail::downdate_column_norms(W, rank, r, m, partial2, exact2);
   }
   return rank;

@@ -367,7 +367,7 @@ int HcodSolver::deflate_rank(int k) {
     }
     S.col(j).swap(S.col(best));
     deflate_pivot_[j] = best;
-    detail::householder_step(S, j, tau, work_.data());
+    detail::householder_step(S, j, tau);
   }
   double min_norm = kInfinity;
   for (int t = 0; t < m; ++t) {
@@ -389,7 +389,7 @@ int HcodSolver::deflate_rank(int k) {
   for (int j = rank - 1; j >= 0; --j) N.row(j).swap(N.row(deflate_pivot_[j]));
   // N = Q_n [T_new; 0], W <- W diag(Q_n, I).
   auto tau_n = damp_f_.head(std::max(rank - 1, 1));
-  for (int j = 0; j + 1 < rank; ++j) detail::householder_step(N, j, tau_n, work_.data());
+  for (int j = 0; j + 1 < rank; ++j) detail::householder_step(N, j, tau_n);
   auto W = level.W.topLeftCorner(m, m);
   for (int j = 0; j + 1 < rank; ++j) {
     W.middleCols(j, rank - j)
@@ -536,15 +536,8 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
       std::swap(partial2(j), partial2(best));
       std::swap(exact2(j), exact2(best));
     }
-    double beta;
-    B.col(j).tail(r - j).makeHouseholderInPlace(level.qr_tau(j), beta);
-    B(j, j) = beta;
-    if (j + 1 < m) {
-      B.block(j, j + 1, r - j, m - j - 1)
-          .applyHouseholderOnTheLeft(B.col(j).tail(r - j - 1),
-                                     level.qr_tau(j), work_.data());
-      detail::downdate_column_norms(B, j, r, m, partial2, exact2);
-    }
+    detail::householder_step(B, j, level.qr_tau);
+    if (j + 1 < m) detail::downdate_column_norms(B, j, r, m, partial2, exact2);
     ++rank;
   }
   level.rank = rank;
@@ -636,16 +629,7 @@ void HcodSolver::add_y_times(int k, Eigen::Ref<Eigen::VectorXd> v, Eigen::Vector
 void HcodSolver::factor_w(Level& level, int m) {
   const int rank = level.rank;
   auto L = level.L.topLeftCorner(m, rank);
-  for (int j = 0; j < rank; ++j) {
-    double beta;
-    L.col(j).tail(m - j).makeHouseholderInPlace(level.L_tau(j), beta);
-    L(j, j) = beta;
-    if (j + 1 < rank) {
-      L.block(j, j + 1, m - j, rank - j - 1)
-          .applyHouseholderOnTheLeft(L.col(j).tail(m - j - 1), level.L_tau(j),
-                                     work_.data());
-    }
-  }
+  for (int j = 0; j < rank; ++j) detail::householder_step(L, j, level.L_tau);
   level.w_mode = true;
   level.w_explicit = false;
 }
@@ -1046,7 +1030,7 @@ int HcodSolver::verify_multipliers(int j) {
       std::swap(lambda_(rb), lambda_(best));
       std::swap(bound_perm_[rb], bound_perm_[best]);
     }
-    detail::householder_step(B2, rb, bound_tau_, work_.data());
+    detail::householder_step(B2, rb, bound_tau_);
     g2.tail(rows - rb).applyHouseholderOnTheLeft(
         B2.col(rb).tail(rows - rb - 1), bound_tau_(rb), work_.data());
     ++rb;

@@ -8,19 +8,132 @@
 
 namespace foothold::hqp::detail {
 
+/// Applies H_k = I - tau v v^T, v = [1; M(k+1:rows, k)] (the reflector that step k of an
+/// in-place Householder QR left in column k), to rows k..rows-1 of M's columns first..last-1.
+/// Four columns per pass: v is loaded once for four dot products, then once for four axpys,
+/// over contiguous memory. At these sizes (tens of rows) Eigen's applyHouseholderOnTheLeft
+/// costs several times more instructions: its matrix-vector and outer products pay their
+/// dispatch, alignment peeling and blocking on every step. M must be column-major with unit
+/// inner stride. (`omp simd` needs -fopenmp-simd: vectorised reductions, no OpenMP runtime.)
+template <typename MBlock>
+void apply_reflector_to_columns(MBlock& M, Eigen::Index k, Eigen::Index rows,
+                                Eigen::Index first, Eigen::Index last, double tau) {
+  if (tau == 0.0 || first >= last) return;
+  const Eigen::Index length = rows - k - 1;
+  const double* __restrict v = &M.coeffRef(k + 1, k);
+  const Eigen::Index stride = M.outerStride();
+  Eigen::Index c = first;
+  for (; c + 4 <= last; c += 4) {
+    double* __restrict c0 = &M.coeffRef(k, c);
+    double* __restrict c1 = c0 + stride;
+    double* __restrict c2 = c1 + stride;
+    double* __restrict c3 = c2 + stride;
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+#pragma omp simd reduction(+ : s0, s1, s2, s3)
+    for (Eigen::Index i = 0; i < length; ++i) {
+      s0 += c0[i + 1] * v[i];
+      s1 += c1[i + 1] * v[i];
+      s2 += c2[i + 1] * v[i];
+      s3 += c3[i + 1] * v[i];
+    }
+    s0 = tau * (c0[0] + s0);
+    s1 = tau * (c1[0] + s1);
+    s2 = tau * (c2[0] + s2);
+    s3 = tau * (c3[0] + s3);
+    c0[0] -= s0;
+    c1[0] -= s1;
+    c2[0] -= s2;
+    c3[0] -= s3;
+#pragma omp simd
+    for (Eigen::Index i = 0; i < length; ++i) {
+      c0[i + 1] -= s0 * v[i];
+      c1[i + 1] -= s1 * v[i];
+      c2[i + 1] -= s2 * v[i];
+      c3[i + 1] -= s3 * v[i];
+    }
+  }
+  for (; c < last; ++c) {
+    double* __restrict column = &M.coeffRef(k, c);
+    double s = 0.0;
+#pragma omp simd reduction(+ : s)
+    for (Eigen::Index i = 0; i < length; ++i) s += column[i + 1] * v[i];
+    s = tau * (column[0] + s);
+    column[0] -= s;
+#pragma omp simd
+    for (Eigen::Index i = 0; i < length; ++i) column[i + 1] -= s * v[i];
+  }
+}
+
 /// Step `k` of an in-place Householder QR of M (rows x cols, the pivot column already swapped
 /// into column k): makes the reflector of M(k:, k), leaves R(k, k) on the diagonal and its
 /// essential part below it in tau(k) form, and applies it to the columns right of k.
-/// `work` holds at least cols - k - 1 doubles.
 template <typename MBlock, typename TauVector>
-void householder_step(MBlock&& M, Eigen::Index k, TauVector& tau, double* work) {
+void householder_step(MBlock&& M, Eigen::Index k, TauVector& tau) {
   const Eigen::Index rows = M.rows(), cols = M.cols();
   double beta;
   M.col(k).tail(rows - k).makeHouseholderInPlace(tau(k), beta);
   M(k, k) = beta;
-  if (k + 1 < cols)
-    M.block(k, k + 1, rows - k, cols - k - 1)
-        .applyHouseholderOnTheLeft(M.col(k).tail(rows - k - 1), tau(k), work);
+  apply_reflector_to_columns(M, k, rows, k + 1, cols, tau(k));
+}
+
+/// Z <- Z H_0 H_1 ... H_{k-1}, the reflectors as in apply_reflectors_on_the_right below, one
+/// at a time: w = Z(:, j:) v_j, then Z(:, j:) -= tau_j w v_j^T, both as axpys over Z's contiguous
+/// columns, four columns per pass (no reductions, so they vectorise as written). About
+/// 2 rows(Z) sum_j (r - j) multiply-adds, a little more than the blocked form, but without
+/// the small-matrix products' per-call cost. `w` holds rows(Z) doubles.
+template <typename ZBlock, typename RBlock, typename TauVector>
+void apply_reflectors_on_the_right_unblocked(ZBlock&& Z, const RBlock& reflectors,
+                                             const TauVector& tau, Eigen::Index k,
+                                             double* __restrict w) {
+  const Eigen::Index n = Z.rows(), r = Z.cols();
+  const Eigen::Index stride = Z.outerStride();
+  for (Eigen::Index j = 0; j < k; ++j) {
+    const double t = tau(j);
+    if (t == 0.0) continue;
+    const double* v = &reflectors.coeffRef(j, j);  // v(0) is implicit 1
+    double* __restrict z0 = &Z.coeffRef(0, j);
+    for (Eigen::Index i = 0; i < n; ++i) w[i] = z0[i];
+    Eigen::Index c = j + 1;
+    for (; c + 4 <= r; c += 4) {
+      const double* __restrict a = z0 + (c - j) * stride;
+      const double* __restrict b = a + stride;
+      const double* __restrict d = b + stride;
+      const double* __restrict e = d + stride;
+      const double va = v[c - j], vb = v[c - j + 1], vd = v[c - j + 2], ve = v[c - j + 3];
+#pragma omp simd
+      for (Eigen::Index i = 0; i < n; ++i) w[i] += va * a[i] + vb * b[i] + vd * d[i] + ve * e[i];
+    }
+    for (; c < r; ++c) {
+      const double* __restrict a = z0 + (c - j) * stride;
+      const double va = v[c - j];
+#pragma omp simd
+      for (Eigen::Index i = 0; i < n; ++i) w[i] += va * a[i];
+    }
+#pragma omp simd
+    for (Eigen::Index i = 0; i < n; ++i) z0[i] -= t * w[i];
+    c = j + 1;
+    for (; c + 4 <= r; c += 4) {
+      double* __restrict a = z0 + (c - j) * stride;
+      double* __restrict b = a + stride;
+      double* __restrict d = b + stride;
+      double* __restrict e = d + stride;
+      const double ta = t * v[c - j], tb = t * v[c - j + 1], td = t * v[c - j + 2],
+                   te = t * v[c - j + 3];
+#pragma omp simd
+      for (Eigen::Index i = 0; i < n; ++i) {
+        a[i] -= ta * w[i];
+        b[i] -= tb * w[i];
+        d[i] -= td * w[i];
+        e[i] -= te * w[i];
+      }
+    }
+    for (; c < r; ++c) {
+      double* __restrict a = z0 + (c - j) * stride;
+      const double ta = t * v[c - j];
+#pragma omp simd
+      for (Eigen::Index i = 0; i < n; ++i) a[i] -= ta * w[i];
+    }
+  }
 }
 
 /// Z <- Z H_0 H_1 ... H_{k-1}, H_j = I - tau_j v_j v_j^T acting on
@@ -34,6 +147,9 @@ void householder_step(MBlock&& M, Eigen::Index k, TauVector& tau, double* work) 
 /// With z_is_identity, Z must be the identity and Z V = V is not computed.
 /// The first skip_columns columns of the result are not formed (callers
 /// that drop them).
+/// A dense Z without skipped columns goes through the unblocked kernel above: at these sizes
+/// (tens of columns) it costs fewer instructions than the two small matrix products
+/// (hqp README, "Performance"); the identity keeps the blocked form, where Z V = V is free.
 template <typename ZBlock, typename RBlock, typename TauVector>
 void apply_reflectors_on_the_right(ZBlock&& Z, const RBlock& reflectors,
                                    const TauVector& tau,
@@ -45,6 +161,10 @@ void apply_reflectors_on_the_right(ZBlock&& Z, const RBlock& reflectors,
   const Eigen::Index r = Z.cols();
   const Eigen::Index k = V.cols();
   if (k == 0) return;
+  if (!z_is_identity && skip_columns == 0) {
+    apply_reflectors_on_the_right_unblocked(Z, reflectors, tau, k, ZV.data());
+    return;
+  }
   for (Eigen::Index j = 0; j < k; ++j) {
     V.col(j).head(j).setZero();
     V(j, j) = 1.0;

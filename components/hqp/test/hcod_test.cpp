@@ -30,11 +30,36 @@ using test::values;
 // `cascade_less_accurate`: at the first level that differs the HCOD is
 // better (lower) by at most `slack`, and the remaining levels (a slightly
 // different problem then) still agree to `slack`.
-std::string compare_levels(const HqpSolution& a, const HqpSolution& b,
-                           double tolerance, double slack = 0.0,
-                           int* cascade_less_accurate = nullptr) {
+// With the problem given, "better" is also read row by row: a level's optimal violation
+// vector is unique, and a satisfied row that the cascade violates by eps changes the
+// level's norm by only eps^2 / (2 norm), invisible in the norms (seed 2024, trial 248: two
+// level-1 rows at 1.1e-8 and 4.5e-8, level 3 then 4.5e-8 lower). The HCOD is better there
+// when no row of the level is more violated by it than by the cascade and one row is less,
+// both beyond 1e-12 * max(1, |a_i| |x|) (a row value's round-off is a few eps |a_i| |x|).
+double row_violation(const HqpLevel& level, int i, const Eigen::VectorXd& x) {
+  const double value = level.A.row(i).dot(x);
+  return std::max({level.lower(i) - value, value - level.upper(i), 0.0});
+}
+
+bool fewer_row_violations(const HqpLevel& level, const Eigen::VectorXd& xa,
+                          const Eigen::VectorXd& xb) {
+  bool less = false;
+  for (int i = 0; i < level.A.rows(); ++i) {
+    const double margin =
+        1e-12 * std::max(1.0, level.A.row(i).norm() * std::max(xa.norm(), xb.norm()));
+    const double va = row_violation(level, i, xa), vb = row_violation(level, i, xb);
+    if (va > vb + margin) return false;
+    less = less || va < vb - margin;
+  }
+  return less;
+}
+
+// The norm comparison; from level `rows_better` on (the first level that the row test found
+// better, -1: none) the levels may differ by `slack` as after a better norm.
+std::string compare_norms(const HqpSolution& a, const HqpSolution& b, double tolerance,
+                          double slack, int rows_better, bool& relaxed) {
   if (a.levels.size() != b.levels.size()) return "level counts differ";
-  bool relaxed = false;
+  relaxed = false;
   for (std::size_t k = 0; k < a.levels.size(); ++k) {
     const double va = a.levels[k].violation_norm;
     const double vb = b.levels[k].violation_norm;
@@ -43,7 +68,7 @@ std::string compare_levels(const HqpSolution& a, const HqpSolution& b,
     bool ok = diff <= tolerance * scale;
     // Strictly better than the cascade beyond its round-off (>= 1e-9) on a
     // higher level: the lower levels solve a slightly different problem.
-    const bool better = va < vb && diff > 1e-9 * scale;
+    const bool better = (va < vb && diff > 1e-9 * scale) || static_cast<int>(k) == rows_better;
     if (!relaxed && better && diff <= slack * scale) {
       relaxed = true;  // the HCOD is lexicographically better here
       ok = true;
@@ -63,8 +88,26 @@ std::string compare_levels(const HqpSolution& a, const HqpSolution& b,
       return out.str();
     }
   }
-  if (relaxed && cascade_less_accurate) ++*cascade_less_accurate;
   return {};
+}
+
+std::string compare_levels(const HqpSolution& a, const HqpSolution& b,
+                           double tolerance, double slack = 0.0,
+                           int* cascade_less_accurate = nullptr,
+                           const HqpProblem* problem = nullptr) {
+  bool relaxed = false;
+  std::string result = compare_norms(a, b, tolerance, slack, -1, relaxed);
+  if (!result.empty() && problem) {
+    for (std::size_t k = 0; k < problem->levels.size(); ++k) {
+      if (!fewer_row_violations(problem->levels[k], a.x, b.x)) continue;
+      if (compare_norms(a, b, tolerance, slack, static_cast<int>(k), relaxed).empty()) {
+        result.clear();
+      }
+      break;
+    }
+  }
+  if (result.empty() && relaxed && cascade_less_accurate) ++*cascade_less_accurate;
+  return result;
 }
 
 // Damping as in the cascade (Cascade.DampingShortensTheStepButKeepsHigher
@@ -198,7 +241,7 @@ void run_agreement(std::uint32_t seed, const test::RandomHierarchyOptions& o,
     ASSERT_EQ(solution.status, HqpStatus::optimal)
         << "seed " << seed << " trial " << trial << ": " << solution.message;
     const std::string comparison = compare_levels(
-        solution, reference, tolerance, slack, &stats.cascade_less_accurate);
+        solution, reference, tolerance, slack, &stats.cascade_less_accurate, &problem);
     if (stats.count_disagreements && !comparison.empty()) {
       ++stats.disagreements;
       std::printf("seed %u trial %d: %s\n", seed, trial, comparison.c_str());

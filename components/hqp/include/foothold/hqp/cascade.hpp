@@ -142,7 +142,7 @@ class CascadeHqpSolver final : public HqpSolver {
       step_;
   int qp_max_variables_ = -1, qp_max_inequalities_ = -1;
   Eigen::MatrixXd fixed_columns_;  // (a_i Z)^T of the rows fixed at a level
-  Eigen::VectorXd row_work_, column_work_;
+  Eigen::VectorXd row_work_;
   // solve_feasible_level(): QR taus, right-hand sides, pivots, backup.
   Eigen::VectorXd eq_tau_, eq_rhs_, x_backup_;
   Eigen::VectorXd qr_norm2_, qr_exact2_;  // pivoted_qr(): column norms^2
