@@ -78,7 +78,7 @@ void householder_step(MBlock&& M, Eigen::Index k, TauVector& tau) {
 
 /// Z <- Z H_0 H_1 ... H_{k-1}, the reflectors as in apply_reflectors_on_the_right below, one
 /// at a time: w = Z(:, j:) v_j, then Z(:, j:) -= tau_j w v_j^T, both as axpys over Z's contiguous
-/// columns, four columns per pass (no reductions, so they vectorise as written). About
+/// columns, four columns per pass (no reductions: `omp simd` only asserts no aliasing). About
 /// 2 rows(Z) sum_j (r - j) multiply-adds, a little more than the blocked form, but without
 /// the small-matrix products' per-call cost. `w` holds rows(Z) doubles.
 template <typename ZBlock, typename RBlock, typename TauVector>
@@ -148,8 +148,9 @@ void apply_reflectors_on_the_right_unblocked(ZBlock&& Z, const RBlock& reflector
 /// The first skip_columns columns of the result are not formed (callers
 /// that drop them).
 /// A dense Z without skipped columns goes through the unblocked kernel above: at these sizes
-/// (tens of columns) it costs fewer instructions than the two small matrix products
-/// (hqp README, "Performance"); the identity keeps the blocked form, where Z V = V is free.
+/// (tens of columns) it costs fewer instructions than the two small matrix products (README,
+/// "Round 5"); the identity keeps the blocked form, where Z V = V is free and Eigen's product
+/// of the rest beat an axpy kernel (1.21 M against 1.195 M per warm walking-sized solve).
 template <typename ZBlock, typename RBlock, typename TauVector>
 void apply_reflectors_on_the_right(ZBlock&& Z, const RBlock& reflectors,
                                    const TauVector& tau,
