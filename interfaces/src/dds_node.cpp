@@ -197,8 +197,9 @@ namespace {
 // sample for good, so that both processes waited for each other until the lockstep timeout
 // (4 of 40 back-to-back runs of system.one_vs_three_processes; 0 of 100 with this). The
 // writer is TRANSIENT_LOCAL (Fast DDS's writer default, set here so that the pairing does
-// not rest on a default) and keeps its KEEP_ALL history until every reader acknowledged it. Readers of topics written
-// outside the deployment keep VOLATILE, which any writer offers.
+// not rest on a default) and keeps its KEEP_ALL history until every reader acknowledged
+// it. Readers of topics written outside the deployment keep VOLATILE, which any writer
+// offers.
 bool keeps_samples_for_late_readers(const QosSettings& settings) {
   return settings.kind == QosKind::control && settings.mode == RunMode::lockstep &&
          !settings.foreign_writer;
