@@ -376,8 +376,10 @@ int HcodSolver::deflate_rank(int k) {
   if (!(std::abs(S(rank - 1, rank - 1)) <= settings_.rank_tolerance * min_norm)) return k;
   // U <- U Q_c (Y formed: its first rank columns); the last one then belongs to Z_k.
   form_y(k);
-  detail::apply_reflectors_on_the_right_unblocked(level.Y.leftCols(rank), S, tau, rank,
-                                                  wy_zv_.data());
+  for (int j = 0; j < rank; ++j) {
+    level.Y.middleCols(j, rank - j)
+        .applyHouseholderOnTheRight(S.col(j).tail(rank - j - 1), tau(j), work_.data());
+  }
   // N = P R_c^T without its last column (rank x rank-1): row perm(j) is column j of R_c
   // (the swaps applied in reverse give the permutation).
   auto N = damp_r_.topLeftCorner(rank, rank - 1);
@@ -388,8 +390,11 @@ int HcodSolver::deflate_rank(int k) {
   // N = Q_n [T_new; 0], W <- W diag(Q_n, I).
   auto tau_n = damp_f_.head(std::max(rank - 1, 1));
   for (int j = 0; j + 1 < rank; ++j) detail::householder_step(N, j, tau_n);
-  detail::apply_reflectors_on_the_right_unblocked(level.W.topLeftCorner(m, rank), N, tau_n,
-                                                  rank - 1, wy_zv_.data());
+  auto W = level.W.topLeftCorner(m, m);
+  for (int j = 0; j + 1 < rank; ++j) {
+    W.middleCols(j, rank - j)
+        .applyHouseholderOnTheRight(N.col(j).tail(rank - j - 1), tau_n(j), work_.data());
+  }
   for (int j = 0; j + 1 < rank; ++j) {
     level.L.row(j).segment(j, rank - 1 - j) = N.row(j).segment(j, rank - 1 - j);
   }
