@@ -23,7 +23,8 @@ add_library(foothold_hqp STATIC
   src/problem.cpp
   src/dense_qp.cpp
   src/cascade.cpp
-  src/hcod.cpp)
+  src/hcod.cpp
+  src/reflectors.cpp)
 add_library(foothold::hqp ALIAS foothold_hqp)
 target_include_directories(foothold_hqp PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

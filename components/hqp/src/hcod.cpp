@@ -79,6 +79,7 @@ bool HcodSolver::prepare(const HqpProblem& problem, HqpSolution& solution) {
       level.qr_tau.resize(m);
       level.perm.assign(m, 0);
       level.Y.resize(n, n);
+      level.coupling.resize(n, m);
       level.L.resize(m, m);
       level.L_tau.resize(m);
       level.x_star.resize(n);
@@ -112,6 +113,9 @@ bool HcodSolver::prepare(const HqpProblem& problem, HqpSolution& solution) {
     up_.resize(total);
     ref_.resize(n);
     basis_work_.resize(n);
+    y_work_.resize(n);
+    w_stacked_.resize(n);
+    z_work_.resize(n, n);
     damp_c_.resize(n);
     damp_y_.resize(max_m);
     damp_m_.resize(max_m, max_m);
@@ -187,6 +191,7 @@ int HcodSolver::append_row(const HqpProblem& problem, int global) {
   const int rank = level.rank;
   const int r = level.dim_in;
   if (!level.w_mode && rank != m - 1) return k;
+  level.coupled = false;  // its columns are the old active rows
   const HqpLevel& data = problem.levels[k];
   const int i = local_of_[global];
   level.A_act.row(m - 1) = data.A.row(i);
@@ -272,6 +277,7 @@ int HcodSolver::remove_row(int k, int position) {
   const int m = level.num_active + 1;  // before the removal
   const int rank = level.rank;
   if (!level.w_mode && rank != m) return k;
+  level.coupled = false;  // its columns are the old active rows
   int q = 0;
   while (level.perm[q] != position) ++q;
   bool rank_drops = false;
@@ -447,6 +453,14 @@ void HcodSolver::factorize(const HqpProblem& problem, int from) {
 }
 
 void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
+  decompose_level(problem, k);
+  // After an active-set change more updates are likely, and each forms the Y's above its
+  // level: formed now, products with them cost less than through the reflectors. Nothing
+  // reads the last level's Z_k in an undamped search.
+  if (!lazy_y_ && !(k == p_ - 1 && damped_ < 0)) form_y(k);
+}
+
+void HcodSolver::decompose_level(const HqpProblem& problem, int k) {
   Level& level = levels_[k];
   const HqpLevel& data = problem.levels[k];
   const int n = n_;
@@ -467,12 +481,11 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
   }
   level.dim_in = r;
   level.rank = 0;
-  auto Z = zsource->block(0, zcol, n, r);
-  // The last level of an undamped search keeps Y_k = Z_{k-1} Q_k as Q_k's reflectors: its
-  // users are products with vectors (x*, the minimum-norm step, multipliers), and a row
-  // update forms it (form_y). Nothing below reads its Z_k.
-  level.y_formed = !(k == p_ - 1 && damped_ < 0);
-  if (level.y_formed) level.Y.leftCols(r) = Z;
+  level.coupled = k == 0;  // level 0 has no higher levels
+  level.z_explicit = false;
+  // Y_k = Z_{k-1} Q_k is kept as Q_k's reflectors (see "Lazy Y" in README.md): a warm solve
+  // whose active set stays needs only products with vectors; a row update forms it (form_y).
+  level.y_formed = false;
   bool contiguous = true;  // active rows = a range of A's rows, in order
   for (int t = 0; t < m; ++t) {
     const int i = level.active[t];
@@ -494,14 +507,51 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
   }
   // B = M^T = Z^T A_act^T (r x m).
   auto B = level.qr.topLeftCorner(r, m);
+  const auto A = level.A_act.topRows(m);
   if (k == 0) {
-    B = level.A_act.topRows(m).transpose();
-  } else if (detail::single_entry_rows(level.A_act.topRows(m), single_entry_column_)) {
-    // Selection-like rows: column t of B is one scaled row of Z.
-    detail::gather_single_entry_rows(level.A_act.topRows(m), single_entry_column_, Z,
-                                     B.transpose());
+    B = A.transpose();
+  } else if (levels_[k - 1].y_formed || r < m) {
+    // Z explicit: Y_{k-1}'s columns, or formed here (into level k's unused Y) when that costs
+    // less than taking the m rows through the reflectors (r < m: e.g. a posture level).
+    const bool formed = levels_[k - 1].y_formed;
+    if (!formed) {
+      z_columns(k, level.Y.leftCols(r));
+      level.z_explicit = true;
+    }
+    const Eigen::MatrixXd& zstore = formed ? *zsource : level.Y;
+    const auto Z = zstore.block(0, formed ? zcol : 0, n, r);
+    if (detail::single_entry_rows(A, single_entry_column_)) {
+      // Selection-like rows: column t of B is one scaled row of Z.
+      detail::gather_single_entry_rows(A, single_entry_column_, Z, B.transpose());
+    } else {
+      B.noalias() = Z.transpose() * A.transpose();
+    }
   } else {
-    B.noalias() = Z.transpose() * level.A_act.topRows(m).transpose();
+    // The rows through the higher levels' reflectors: (Y_{k-1}^T a)'s last r entries.
+    auto C = level.qr.leftCols(m);  // n x m, stacked coordinates (apply_q_rows)
+    const int start = reflector_start(k - 1);
+    if (start == 0) {
+      C = A.transpose();
+    } else {
+      C.bottomRows(levels_[start].dim_in).noalias() =
+          basis_above(start).transpose() * A.transpose();
+    }
+    for (int i = start; i < k; ++i) {
+      apply_q_rows(levels_[i], &C.coeffRef(n - levels_[i].dim_in, 0), C.outerStride(), m,
+                   true);
+    }
+    // The first n - r rows are U_{<k}^T A_act^T (multipliers() reads them); B = the last r
+    // rows, moved up (column-major: each column's copy moves towards its start, which
+    // std::copy allows).
+    if (start == 0) {
+      level.coupling.topLeftCorner(n - r, m) = C.topRows(n - r);
+      level.coupled = true;
+    }
+    if (r < n) {
+      for (int c = 0; c < m; ++c) {
+        std::copy(&C.coeffRef(n - r, c), &C.coeffRef(n - r, c) + r, &C.coeffRef(0, c));
+      }
+    }
   }
   const double tol = settings_.rank_tolerance;
   int rank = 0;
@@ -545,13 +595,6 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
     factor_w(level, m);
     return;
   }
-  // Y = Z Q (first rank reflectors, blocked).
-  if (level.y_formed) {
-    detail::apply_reflectors_on_the_right(
-        level.Y.leftCols(r), B, level.qr_tau.head(rank),
-        wy_v_.topLeftCorner(r, rank), wy_t_.topLeftCorner(rank, rank),
-        wy_zv_.topLeftCorner(n, rank), k == 0);
-  }
   // L = R^T in pivoted row order (m x rank), then L = W [T; 0]; without
   // dependent rows (rank == m) L stays R^T, lower triangular (W = I).
   auto L = level.L.topLeftCorner(m, rank);
@@ -571,6 +614,8 @@ Eigen::Block<const Eigen::MatrixXd> HcodSolver::z_above(int k) const {
 void HcodSolver::form_y(int k) {
   Level& level = levels_[k];
   if (level.y_formed) return;
+  if (k > 0) form_y(k - 1);  // z_above(k) reads Y_{k-1}
+  level.z_explicit = false;
   const int r = level.dim_in, rank = level.rank;
   level.Y.leftCols(r) = z_above(k);
   if (rank > 0) {
@@ -582,19 +627,54 @@ void HcodSolver::form_y(int k) {
   level.y_formed = true;
 }
 
-// v <- Q_k v (transpose: Q_k^T v), Q_k = H_0 .. H_{rank-1} the reflectors of level k's QR.
-void HcodSolver::apply_q(const Level& level, Eigen::Ref<Eigen::VectorXd> v, bool transpose) {
-  if (level.rank == 0) return;
+int HcodSolver::formed_prefix(int k) const {
+  while (k >= 0 && !levels_[k].y_formed) --k;
+  return k;
+}
+
+int HcodSolver::reflector_start(int k) const {
+  for (int i = k; i >= 0; --i) {
+    if (levels_[i].y_formed) return i + 1;
+    if (levels_[i].z_explicit) return i;
+  }
+  return 0;
+}
+
+Eigen::Block<const Eigen::MatrixXd> HcodSolver::basis_above(int start) const {
+  const Level& level = levels_[start];
+  if (level.z_explicit && !level.y_formed) return level.Y.block(0, 0, n_, level.dim_in);
+  return z_above(start);
+}
+
+// Q_k (transpose: Q_k^T), Q_k = H_0 .. H_{rank-1} the reflectors of level k's QR, applied
+// to `cols` columns of dim_in rows, the first at `top`, the next ones `stride` apart.
+void HcodSolver::apply_q_rows(const Level& level, double* top, Eigen::Index stride,
+                              Eigen::Index cols, bool transpose) {
   const int r = level.dim_in;
-  const auto B = level.qr.topLeftCorner(r, level.rank);
   for (int step = 0; step < level.rank; ++step) {
     const int j = transpose ? step : level.rank - 1 - step;
-    v.tail(r - j).applyHouseholderOnTheLeft(B.col(j).tail(r - j - 1), level.qr_tau(j),
-                                            work_.data());
+    detail::apply_householder_to_columns(&level.qr.coeffRef(j + 1, j), r - j - 1,
+                                         level.qr_tau(j), top + j, stride, cols);
   }
 }
 
-// out <- Y_k^T u (r entries), from the reflectors when Y_k is not formed.
+void HcodSolver::z_columns(int k, Eigen::Ref<Eigen::MatrixXd> Z) {
+  const int n = n_, r = levels_[k].dim_in;
+  const int start = reflector_start(k - 1);
+  // [0; I] in level k-1's coordinates, taken up through the reflectors of levels k-1..start
+  // (stacked coordinates: rows above a level's input stay zero), then through the explicit
+  // basis above `start`, if any.
+  auto S = start == 0 ? Eigen::Ref<Eigen::MatrixXd>(Z)
+                      : Eigen::Ref<Eigen::MatrixXd>(z_work_.leftCols(r));
+  S.setZero();
+  S.bottomRows(r).setIdentity();
+  for (int i = k - 1; i >= start; --i) {
+    apply_q_rows(levels_[i], &S.coeffRef(n - levels_[i].dim_in, 0), S.outerStride(), r, false);
+  }
+  if (start > 0) Z.noalias() = basis_above(start) * S.bottomRows(levels_[start].dim_in);
+}
+
+// out <- Y_k^T u (r entries), through the reflectors of the levels below the explicit basis.
 void HcodSolver::y_transpose_times(int k, const Eigen::VectorXd& u, Eigen::Ref<Eigen::VectorXd> out) {
   const Level& level = levels_[k];
   const int r = level.dim_in;
@@ -602,15 +682,20 @@ void HcodSolver::y_transpose_times(int k, const Eigen::VectorXd& u, Eigen::Ref<E
     out.noalias() = level.Y.leftCols(r).transpose() * u;
     return;
   }
-  if (k == 0) {
-    out = u;
+  const int start = reflector_start(k);
+  auto v = y_work_.head(n_);  // stacked coordinates: level i's are the last dim_in entries
+  if (start == 0) {
+    v = u;
   } else {
-    out.noalias() = z_above(k).transpose() * u;
+    v.tail(levels_[start].dim_in).noalias() = basis_above(start).transpose() * u;
   }
-  apply_q(level, out, true);
+  for (int i = start; i <= k; ++i) {
+    apply_q_rows(levels_[i], v.data() + n_ - levels_[i].dim_in, n_, 1, true);
+  }
+  out = v.tail(r);
 }
 
-// x <- x + Y_k v (v: r entries, overwritten when Y_k is not formed).
+// x <- x + Y_k v (v: r entries).
 void HcodSolver::add_y_times(int k, Eigen::Ref<Eigen::VectorXd> v, Eigen::VectorXd& x) {
   const Level& level = levels_[k];
   const int r = level.dim_in;
@@ -618,12 +703,36 @@ void HcodSolver::add_y_times(int k, Eigen::Ref<Eigen::VectorXd> v, Eigen::Vector
     x.noalias() += level.Y.leftCols(r) * v;
     return;
   }
-  apply_q(level, v, false);
-  if (k == 0) {
-    x += v;
-  } else {
-    x.noalias() += z_above(k) * v;
+  const int start = reflector_start(k);
+  auto w = y_work_.head(n_);
+  w.head(n_ - r).setZero();
+  w.tail(r) = v;
+  for (int i = k; i >= start; --i) {
+    apply_q_rows(levels_[i], w.data() + n_ - levels_[i].dim_in, n_, 1, false);
   }
+  if (start == 0) {
+    x += w;
+  } else {
+    x.noalias() += basis_above(start) * w.tail(levels_[start].dim_in);
+  }
+}
+
+// x <- x + Q w: w (stacked coordinates, zero outside the segments of levels from..k) is
+// taken up through the reflectors of levels k..0, or to an explicit Z (then zeroed).
+void HcodSolver::add_stacked(int from, int k, Eigen::Ref<Eigen::VectorXd> w,
+                             Eigen::VectorXd& x) {
+  for (int i = k; i >= 0; --i) {
+    const Level& level = levels_[i];
+    auto tail = w.tail(level.dim_in);
+    apply_q_rows(level, tail.data(), n_, 1, false);
+    if (level.z_explicit) {
+      x.noalias() += level.Y.leftCols(level.dim_in) * tail;
+      tail.setZero();
+      if (i <= from) return;  // nothing above: the levels from..k are all below level i's input
+    }
+  }
+  x += w;
+  w.setZero();
 }
 
 void HcodSolver::factor_w(Level& level, int m) {
@@ -683,6 +792,10 @@ void HcodSolver::w_times(const Level& level, int m,
 // projection of x onto the range of the active rows).
 void HcodSolver::solve_levels() {
   const int p = p_;
+  if (damped_ < 0 && p > 0 && formed_prefix(p - 1) < 0) {
+    solve_levels_stacked();
+    return;
+  }
   for (int k = 0; k < p; ++k) {
     Level& level = levels_[k];
     const Eigen::VectorXd& before = k == 0 ? x_ : levels_[k - 1].x_star;
@@ -715,27 +828,73 @@ void HcodSolver::solve_levels() {
       add_y_times(k, v, level.x_star);
     }
   }
-  const Eigen::VectorXd& last = p == 0 ? x_ : levels_[p - 1].x_star;
-  x_star_ = last;
-  if (min_norm_) {
-    if (p == 0) {
-      x_star_.setZero();
-    } else {
-      const Level& level = levels_[p - 1];
-      const int r = level.dim_in - level.rank;
-      if (r > 0 && level.y_formed) {
-        auto Z = level.Y.block(0, level.rank, n_, r);
-        auto c = work_.head(r);
-        c.noalias() = Z.transpose() * last;
-        x_star_.noalias() -= Z * c;
-      } else if (r > 0) {  // x* - Y_k [0; Z_k^T x*]
-        auto c = basis_work_.head(level.dim_in);
-        y_transpose_times(p - 1, last, c);
-        c.head(level.rank).setZero();
-        c.tail(r) = -c.tail(r);
-        add_y_times(p - 1, c, x_star_);
-      }
+  x_star_ = p == 0 ? x_ : levels_[p - 1].x_star;
+  project_min_norm();
+}
+
+// With every Y as reflectors (a warm start's first factorisation): x* = x + Q w, w the levels'
+// corrections in stacked coordinates (level k's y in the first rank entries of its input).
+// Level k's residual needs A_k Q w = coupling^T w over the entries above its input (its
+// active rows have no component beyond U_k); a level without a coupling block first takes
+// the pending w into x* (add_stacked).
+void HcodSolver::solve_levels_stacked() {
+  const int p = p_;
+  auto w = w_stacked_.head(n_);
+  w.setZero();
+  x_star_ = x_;
+  int pending = -1;  // first level with a segment in w
+  for (int k = 0; k < p; ++k) {
+    const Level& level = levels_[k];
+    const int m = level.num_active;
+    const int rank = level.rank;
+    if (rank == 0) continue;
+    if (pending >= 0 && !level.coupled) {
+      add_stacked(pending, k - 1, w, x_star_);
+      pending = -1;
     }
+    auto e = active_residual(level, x_star_);
+    const int above = n_ - level.dim_in;
+    if (pending >= 0) {
+      auto c = act_work_.head(m);  // active order
+      c.noalias() = level.coupling.topLeftCorner(above, m).transpose() * w.head(above);
+      for (int i = 0; i < m; ++i) e(i) -= c(level.perm[i]);
+    }
+    auto L = level.L.topLeftCorner(m, rank);
+    auto y = w.segment(above, rank);
+    if (!level.w_mode) {  // A_p U = L lower triangular
+      y = e;
+      L.triangularView<Eigen::Lower>().solveInPlace(y);
+    } else {  // A_p U = W [T; 0]
+      w_transpose_times(level, m, e, y);
+      L.topLeftCorner(rank, rank).triangularView<Eigen::Upper>().solveInPlace(y);
+    }
+    if (pending < 0) pending = k;
+  }
+  if (pending >= 0) add_stacked(pending, p - 1, w, x_star_);
+  project_min_norm();
+}
+
+// x* <- x* - Z Z^T x* (Z the last level's null space), when the search asks for min ||x||.
+void HcodSolver::project_min_norm() {
+  const int p = p_;
+  if (!min_norm_) return;
+  if (p == 0) {
+    x_star_.setZero();
+    return;
+  }
+  const Level& level = levels_[p - 1];
+  const int r = level.dim_in - level.rank;
+  if (r > 0 && level.y_formed) {
+    auto Z = level.Y.block(0, level.rank, n_, r);
+    auto c = work_.head(r);
+    c.noalias() = Z.transpose() * x_star_;
+    x_star_.noalias() -= Z * c;
+  } else if (r > 0) {  // x* - Y_k [0; Z_k^T x*]
+    auto c = basis_work_.head(level.dim_in);
+    y_transpose_times(p - 1, x_star_, c);
+    c.head(level.rank).setZero();
+    c.tail(r) = -c.tail(r);
+    add_y_times(p - 1, c, x_star_);
   }
 }
 
@@ -870,19 +1029,27 @@ int HcodSolver::multipliers(int j) {
   for (int k = lowest - 1; k >= 0; --k) {
     levels_[k].lambda.head(levels_[k].num_active).setZero();
   }
+  // Through unformed Y's: y_work_ holds g_ in the stacked coordinates of the levels above
+  // (see y_transpose_times) while `fresh`.
+  bool fresh = false;
   for (int k = std::min(j, p) - 1; k >= lowest; --k) {
     Level& level = levels_[k];
     const int m = level.num_active;
     level.lambda.head(m).setZero();
     const int rank = level.rank;
-    if (rank == 0) continue;
+    if (rank == 0) {
+      fresh = false;
+      continue;
+    }
     auto t = work_.head(rank);
     if (level.y_formed) {
       t.noalias() = level.Y.leftCols(rank).transpose() * g_;
     } else {
-      auto c = basis_work_.head(level.dim_in);
-      y_transpose_times(k, g_, c);
-      t = c.head(rank);
+      if (!fresh) {
+        auto c = basis_work_.head(level.dim_in);
+        y_transpose_times(k, g_, c);
+      }
+      t = y_work_.segment(n_ - level.dim_in, rank);
     }
     auto L = level.L.topLeftCorner(m, rank);
     auto mu = rhs_.head(m);
@@ -898,6 +1065,15 @@ int HcodSolver::multipliers(int j) {
     }
     for (int i = 0; i < m; ++i) level.lambda(level.perm[i]) = mu(i);
     g_.noalias() -= level.A_act.topRows(m).transpose() * level.lambda.head(m);
+    // The levels above read g_'s stacked coordinates above level k's input only, where the
+    // change is the coupling block times lambda: no new pass through the reflectors. (The
+    // rows' components along U_k and Z_k are orthogonal to the higher U's.)
+    fresh = !level.y_formed && level.coupled && reflector_start(k) == 0;
+    if (fresh) {
+      const int above = n_ - level.dim_in;
+      y_work_.head(above).noalias() -=
+          level.coupling.topLeftCorner(above, m) * level.lambda.head(m);
+    }
     // Sign check for the inequality rows held at (not beyond) their bound.
     for (int a = 0; a < m; ++a) {
       const int global = level.offset + level.active[a];
@@ -1281,6 +1457,8 @@ bool HcodSolver::search(const HqpProblem& problem, int num_levels,
   bool first = true;
   const double ftol = settings_.feasibility_tolerance;
   for (;;) {
+    // Lazy only where the active set is expected to stay: a warm start's first factorisation.
+    lazy_y_ = first && warm;
     factorize(problem, dirty);
     dirty = p;
     if (first) x_.setZero();
@@ -1483,6 +1661,7 @@ bool HcodSolver::activate_violated(const HqpProblem& problem, int total, int& it
     }
   }
   if (crash_order_.empty()) return true;
+  lazy_y_ = false;
   std::sort(crash_order_.begin(), crash_order_.end(), [this](const auto& a, const auto& b) {
     const int ka = level_of_[a.second], kb = level_of_[b.second];
     return ka != kb ? ka < kb : a.first > b.first;

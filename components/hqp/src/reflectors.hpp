@@ -8,60 +8,25 @@
 
 namespace foothold::hqp::detail {
 
-/// Applies H_k = I - tau v v^T, v = [1; M(k+1:rows, k)] (the reflector that step k of an
-/// in-place Householder QR left in column k), to rows k..rows-1 of M's columns first..last-1.
+/// Applies H = I - tau v v^T, v = [1; v_essential] (length + 1 entries), to `count` columns
+/// of length + 1 contiguous entries, the first at `column`, the next ones `stride` apart.
 /// Four columns per pass: v is loaded once for four dot products, then once for four axpys,
 /// over contiguous memory. At these sizes (tens of rows) Eigen's applyHouseholderOnTheLeft
 /// costs several times more instructions: its matrix-vector and outer products pay their
-/// dispatch, alignment peeling and blocking on every step. M must be column-major with unit
-/// inner stride. (`omp simd` needs -fopenmp-simd: vectorised reductions, no OpenMP runtime.)
+/// dispatch, alignment peeling and blocking on every step. Defined in reflectors.cpp, with an
+/// AVX2/FMA clone chosen at load time where the CPU has them.
+void apply_householder_to_columns(const double* v_essential, Eigen::Index length, double tau,
+                                  double* column, Eigen::Index stride, Eigen::Index count);
+
+/// Applies H_k = I - tau v v^T, v = [1; M(k+1:rows, k)] (the reflector that step k of an
+/// in-place Householder QR left in column k), to rows k..rows-1 of M's columns first..last-1.
+/// M must be column-major with unit inner stride.
 template <typename MBlock>
 void apply_reflector_to_columns(MBlock& M, Eigen::Index k, Eigen::Index rows,
                                 Eigen::Index first, Eigen::Index last, double tau) {
-  if (tau == 0.0 || first >= last) return;
-  const Eigen::Index length = rows - k - 1;
-  const double* __restrict v = &M.coeffRef(k + 1, k);
-  const Eigen::Index stride = M.outerStride();
-  Eigen::Index c = first;
-  for (; c + 4 <= last; c += 4) {
-    double* __restrict c0 = &M.coeffRef(k, c);
-    double* __restrict c1 = c0 + stride;
-    double* __restrict c2 = c1 + stride;
-    double* __restrict c3 = c2 + stride;
-    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-#pragma omp simd reduction(+ : s0, s1, s2, s3)
-    for (Eigen::Index i = 0; i < length; ++i) {
-      s0 += c0[i + 1] * v[i];
-      s1 += c1[i + 1] * v[i];
-      s2 += c2[i + 1] * v[i];
-      s3 += c3[i + 1] * v[i];
-    }
-    s0 = tau * (c0[0] + s0);
-    s1 = tau * (c1[0] + s1);
-    s2 = tau * (c2[0] + s2);
-    s3 = tau * (c3[0] + s3);
-    c0[0] -= s0;
-    c1[0] -= s1;
-    c2[0] -= s2;
-    c3[0] -= s3;
-#pragma omp simd
-    for (Eigen::Index i = 0; i < length; ++i) {
-      c0[i + 1] -= s0 * v[i];
-      c1[i + 1] -= s1 * v[i];
-      c2[i + 1] -= s2 * v[i];
-      c3[i + 1] -= s3 * v[i];
-    }
-  }
-  for (; c < last; ++c) {
-    double* __restrict column = &M.coeffRef(k, c);
-    double s = 0.0;
-#pragma omp simd reduction(+ : s)
-    for (Eigen::Index i = 0; i < length; ++i) s += column[i + 1] * v[i];
-    s = tau * (column[0] + s);
-    column[0] -= s;
-#pragma omp simd
-    for (Eigen::Index i = 0; i < length; ++i) column[i + 1] -= s * v[i];
-  }
+  if (first >= last) return;
+  apply_householder_to_columns(&M.coeffRef(k + 1, k), rows - k - 1, tau, &M.coeffRef(k, first),
+                               M.outerStride(), last - first);
 }
 
 /// Step `k` of an in-place Householder QR of M (rows x cols, the pivot column already swapped

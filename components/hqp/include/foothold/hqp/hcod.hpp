@@ -75,6 +75,13 @@ class HcodSolver final : public HqpSolver {
     int rank = 0;
     Eigen::MatrixXd Y;           // n x n: Z_{k-1} Q; [U_k | Z_k] (when y_formed)
     bool y_formed = true;        // else Q_k only as the reflectors in qr (see form_y)
+    // U_{<k}^T A_act^T (n - dim_in rows, stacked coordinates; see decompose_level), valid
+    // while `coupled`: computed when all the higher Y's were unformed, until a row update.
+    Eigen::MatrixXd coupling;
+    bool coupled = false;
+    // Y unformed, but Y.leftCols(dim_in) holds Z_{k-1} (see decompose_level: a level with
+    // more active rows than freedom left, e.g. a posture level).
+    bool z_explicit = false;
     // Without dependent rows (!w_mode): L = A_p U, lower triangular
     // (rank == m). Otherwise A_p U = W [T; 0], T in L's upper triangle.
     Eigen::MatrixXd L;           // m x m
@@ -102,7 +109,10 @@ class HcodSolver final : public HqpSolver {
   void report_multipliers(const HqpProblem& problem, int j,
                           HqpSolution& solution, bool compute = true);
   void factorize(const HqpProblem& problem, int from);
+  /// decompose_level, then form_y unless lazy_y_ (or the last level of an undamped search).
   void factorize_level(const HqpProblem& problem, int k);
+  /// Level k's QR and L (or W [T; 0]) factors; Y_k stays as Q_k's reflectors.
+  void decompose_level(const HqpProblem& problem, int k);
   void solve_levels();
   /// Exact check of level j's sign-constrained multipliers, used when the
   /// HCOD ones have a wrong sign (they are not unique when the fixed rows
@@ -138,9 +148,23 @@ class HcodSolver final : public HqpSolver {
   void factor_w(Level& level, int m);
   /// Z_{k-1}: the identity for k == 0, else the null-space columns of levels_[k-1].Y.
   Eigen::Block<const Eigen::MatrixXd> z_above(int k) const;
-  /// Makes Y_k explicit when factorize_level left it as reflectors (row updates need it).
+  /// Makes Y_k explicit (and the levels' above it) when factorize_level left it as
+  /// reflectors (row updates need it). The formed levels are always a prefix 0..j.
   void form_y(int k);
-  void apply_q(const Level& level, Eigen::Ref<Eigen::VectorXd> v, bool transpose);
+  /// The deepest level <= k whose Y is explicit, or -1.
+  int formed_prefix(int k) const;
+  /// The first level whose reflectors a product with (unformed) Y_k goes through: after the
+  /// deepest formed Y or at the deepest explicit Z (basis_above), else 0 (the identity).
+  int reflector_start(int k) const;
+  /// The explicit basis (n x dim_in) of level `start`'s input coordinates, start > 0.
+  Eigen::Block<const Eigen::MatrixXd> basis_above(int start) const;
+  void add_stacked(int from, int k, Eigen::Ref<Eigen::VectorXd> w, Eigen::VectorXd& x);
+  void solve_levels_stacked();
+  void project_min_norm();
+  void apply_q_rows(const Level& level, double* top, Eigen::Index stride, Eigen::Index cols,
+                    bool transpose);
+  /// Z (n x dim_in of level k) <- Z_{k-1}, with Y_{k-1} not formed.
+  void z_columns(int k, Eigen::Ref<Eigen::MatrixXd> Z);
   void y_transpose_times(int k, const Eigen::VectorXd& u, Eigen::Ref<Eigen::VectorXd> out);
   void add_y_times(int k, Eigen::Ref<Eigen::VectorXd> v, Eigen::VectorXd& x);
   void form_w(Level& level, int m);
@@ -184,6 +208,9 @@ class HcodSolver final : public HqpSolver {
   Eigen::VectorXd ax_, ad_;  // A x_ and A d_ per global row
   Eigen::VectorXd ref_;      // damping reference of the damped level
   Eigen::VectorXd basis_work_;  // n: coordinates in a level's Y basis
+  bool lazy_y_ = true;          // factorize leaves Y_k as reflectors (first factorisation)
+  Eigen::VectorXd y_work_, w_stacked_;      // n: products through unformed Y (stacked coordinates)
+  Eigen::MatrixXd z_work_;      // n x n: z_columns below a formed prefix
   std::vector<std::pair<double, int>> crash_order_;  // (relative violation, row), crash start
   Eigen::VectorXd damp_c_, damp_y_, damp_f_;
   Eigen::VectorXd act_work_;  // per active row of one level
