@@ -165,9 +165,7 @@ void CascadeHqpSolver::prepare(const HqpProblem& problem,
   x_backup_.resize(n);
   z_backup_.resize(n, n);
   gather_.resize(n, std::max({max_level_rows, total_inequalities, 1}));
-  wy_v_.resize(n, n);
-  wy_t_.resize(n, n);
-  wy_zv_.resize(n, n);
+  reflector_work_.resize(n);
   single_entry_column_.assign(std::max(max_level_rows, 1), -1);
   factor_work_.resize(n, n);
   pin_inverse_.resize(n, n);
@@ -251,10 +249,8 @@ void CascadeHqpSolver::eliminate_columns(int rank) {
     return;
   }
   detail::apply_reflectors_on_the_right(
-      Z_.leftCols(r), fixed_columns_.topLeftCorner(r, rank),
-      eq_tau_.head(rank), wy_v_.topLeftCorner(r, rank),
-      wy_t_.topLeftCorner(rank, rank), wy_zv_.topLeftCorner(Z_.rows(), rank),
-      z_is_identity_, /*skip_columns=*/rank);
+      Z_.leftCols(r), fixed_columns_.topLeftCorner(r, rank), eq_tau_.head(rank),
+      reflector_work_.data());  // (the first `rank` columns, dropped below, formed too)
   // Columns rank..r-1 move to the front (ascending copy is alias-safe).
   for (int c = 0; c < r - rank; ++c) Z_.col(c) = Z_.col(c + rank);
   rank_ = r - rank;

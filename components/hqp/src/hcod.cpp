@@ -120,9 +120,8 @@ bool HcodSolver::prepare(const HqpProblem& problem, HqpSolution& solution) {
     damp_y_.resize(max_m);
     damp_m_.resize(max_m, max_m);
     multipliers_done_.assign(p, 0);
-    wy_v_.resize(std::max(n, max_m), std::max(max_m, 1));
-    wy_t_.resize(std::max(max_m, 1), std::max(max_m, 1));
-    wy_zv_.resize(std::max(n, max_m), std::max(max_m, 1));
+    reflector_work_.resize(std::max(n, max_m));
+    damp_t_.resize(max_m, max_m);
     damp_f_.resize(max_m);
     act_work_.resize(max_m);
     single_entry_column_.assign(max_m, -1);
@@ -621,8 +620,7 @@ void HcodSolver::form_y(int k) {
   if (rank > 0) {
     detail::apply_reflectors_on_the_right(
         level.Y.leftCols(r), level.qr.topLeftCorner(r, rank), level.qr_tau.head(rank),
-        wy_v_.topLeftCorner(r, rank), wy_t_.topLeftCorner(rank, rank),
-        wy_zv_.topLeftCorner(n_, rank), k == 0);
+        reflector_work_.data());
   }
   level.y_formed = true;
 }
@@ -748,9 +746,7 @@ void HcodSolver::form_w(Level& level, int m) {
   auto W = level.W.topLeftCorner(m, m);
   W.setIdentity();
   detail::apply_reflectors_on_the_right(
-      W, level.L.topLeftCorner(m, rank), level.L_tau.head(rank),
-      wy_v_.topLeftCorner(m, rank), wy_t_.topLeftCorner(rank, rank),
-      wy_zv_.topLeftCorner(m, rank), true);
+      W, level.L.topLeftCorner(m, rank), level.L_tau.head(rank), reflector_work_.data());
   level.w_explicit = true;
 }
 
@@ -935,7 +931,7 @@ void HcodSolver::damped_step(int k) {
   auto y = damp_y_.head(rank);
   // T (rank x rank, lower L when rank == m) copied without the reflectors
   // stored beside it.
-  auto T = wy_t_.topLeftCorner(rank, rank);
+  auto T = damp_t_.topLeftCorner(rank, rank);
   auto f = damp_f_.head(rank);
   if (!level.w_mode) {
     T = L.triangularView<Eigen::Lower>();
@@ -1030,8 +1026,17 @@ int HcodSolver::multipliers(int j) {
     levels_[k].lambda.head(levels_[k].num_active).setZero();
   }
   // Through unformed Y's: y_work_ holds g_ in the stacked coordinates of the levels above
-  // (see y_transpose_times) while `fresh`.
+  // (see y_transpose_times) while `fresh`. Level j's own gradient A_act^T r starts there as
+  // its coupling block times r (gradient() left r in rhs_).
   bool fresh = false;
+  if (j < p && j != damped_ && levels_[j].coupled && !levels_[j].y_formed &&
+      reflector_start(j) == 0) {
+    const Level& level = levels_[j];
+    const int above = n_ - level.dim_in;
+    y_work_.head(above).noalias() =
+        level.coupling.topLeftCorner(above, level.num_active) * rhs_.head(level.num_active);
+    fresh = true;
+  }
   for (int k = std::min(j, p) - 1; k >= lowest; --k) {
     Level& level = levels_[k];
     const int m = level.num_active;

@@ -58,4 +58,58 @@ void apply_householder_to_columns(const double* __restrict v, Eigen::Index lengt
   }
 }
 
+FOOTHOLD_HQP_KERNEL
+void apply_reflectors_on_the_right_unblocked(double* Z, Eigen::Index n, Eigen::Index r,
+                                             Eigen::Index stride, const double* reflectors,
+                                             Eigen::Index reflector_stride, const double* tau,
+                                             Eigen::Index k, double* __restrict w) {
+  for (Eigen::Index j = 0; j < k; ++j) {
+    const double t = tau[j];
+    if (t == 0.0) continue;
+    const double* v = reflectors + j * reflector_stride + j;  // v[0] is implicit 1
+    double* __restrict z0 = Z + j * stride;
+    for (Eigen::Index i = 0; i < n; ++i) w[i] = z0[i];
+    Eigen::Index c = j + 1;
+    for (; c + 4 <= r; c += 4) {
+      const double* __restrict a = z0 + (c - j) * stride;
+      const double* __restrict b = a + stride;
+      const double* __restrict d = b + stride;
+      const double* __restrict e = d + stride;
+      const double va = v[c - j], vb = v[c - j + 1], vd = v[c - j + 2], ve = v[c - j + 3];
+#pragma omp simd
+      for (Eigen::Index i = 0; i < n; ++i) w[i] += va * a[i] + vb * b[i] + vd * d[i] + ve * e[i];
+    }
+    for (; c < r; ++c) {
+      const double* __restrict a = z0 + (c - j) * stride;
+      const double va = v[c - j];
+#pragma omp simd
+      for (Eigen::Index i = 0; i < n; ++i) w[i] += va * a[i];
+    }
+#pragma omp simd
+    for (Eigen::Index i = 0; i < n; ++i) z0[i] -= t * w[i];
+    c = j + 1;
+    for (; c + 4 <= r; c += 4) {
+      double* __restrict a = z0 + (c - j) * stride;
+      double* __restrict b = a + stride;
+      double* __restrict d = b + stride;
+      double* __restrict e = d + stride;
+      const double ta = t * v[c - j], tb = t * v[c - j + 1], td = t * v[c - j + 2],
+                   te = t * v[c - j + 3];
+#pragma omp simd
+      for (Eigen::Index i = 0; i < n; ++i) {
+        a[i] -= ta * w[i];
+        b[i] -= tb * w[i];
+        d[i] -= td * w[i];
+        e[i] -= te * w[i];
+      }
+    }
+    for (; c < r; ++c) {
+      double* __restrict a = z0 + (c - j) * stride;
+      const double ta = t * v[c - j];
+#pragma omp simd
+      for (Eigen::Index i = 0; i < n; ++i) a[i] -= ta * w[i];
+    }
+  }
+}
+
 }  // namespace foothold::hqp::detail

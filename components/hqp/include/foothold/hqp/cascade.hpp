@@ -149,7 +149,7 @@ class CascadeHqpSolver final : public HqpSolver {
   std::vector<int> eq_perm_;
   Eigen::MatrixXd z_backup_;
   Eigen::MatrixXd gather_;                 // n x rows: a_i^T as columns
-  Eigen::MatrixXd wy_v_, wy_t_, wy_zv_;    // blocked reflector storage
+  Eigen::VectorXd reflector_work_;         // n: apply_reflectors_on_the_right
   bool level_eliminated_ = false;  // solve_feasible_level fixed the rows
   bool level_pins_x_ = false;      // equalities_pin_x held for the level
   // Cholesky factors (equalities_pin_x, least-squares levels), the inverse

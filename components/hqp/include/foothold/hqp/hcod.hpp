@@ -198,7 +198,7 @@ class HcodSolver final : public HqpSolver {
   Eigen::VectorXd row_norm_;
   Eigen::MatrixXd identity_;
   Eigen::VectorXd x_, x_star_, d_, g_, work_, rhs_;
-  Eigen::MatrixXd wy_v_, wy_t_, wy_zv_;  // blocked reflector storage
+  Eigen::VectorXd reflector_work_;  // apply_reflectors_on_the_right
   // The search in progress: levels, final min-norm level, damped level.
   int p_ = 0;
   bool min_norm_ = true;
@@ -216,6 +216,7 @@ class HcodSolver final : public HqpSolver {
   Eigen::VectorXd act_work_;  // per active row of one level
   std::vector<int> single_entry_column_;  // detail::single_entry_rows() result
   Eigen::MatrixXd damp_m_, damp_r_;  // also deflate_rank's scratch (no damping step then)
+  Eigen::MatrixXd damp_t_;           // damped_step's T
   std::vector<int> deflate_pivot_;
   std::vector<char> multipliers_done_;  // per level, reported already
   Eigen::MatrixXd fixed_, bound_;  // n x total rows, verify_multipliers
