@@ -567,10 +567,33 @@ TEST(Hcod, IterationCapAnywhereLeavesAConsistentReport) {
   EXPECT_GT(limited, 300);
 }
 
+// The multipliers of two solves that end on the same active set: the same rows fixed (NaN)
+// and the same values. A warm solve of an unchanged problem computes them through the
+// reflectors and coupling blocks of its lazy factorisation, the cold one through formed Y's,
+// so this checks the lazy products (the lexicographic checker accepts any valid multipliers).
+std::string compare_multipliers(const HqpSolution& a, const HqpSolution& b) {
+  for (std::size_t k = 0; k < a.levels.size(); ++k) {
+    const Eigen::VectorXd& x = a.levels[k].multipliers;
+    const Eigen::VectorXd& y = b.levels[k].multipliers;
+    const double scale = 1.0 + y.unaryExpr([](double v) { return std::isnan(v) ? 0.0 : v; })
+                                   .lpNorm<Eigen::Infinity>();
+    for (Eigen::Index i = 0; i < y.size(); ++i) {
+      if (std::isnan(x(i)) != std::isnan(y(i)) ||
+          (!std::isnan(y(i)) && std::abs(x(i) - y(i)) > 1e-7 * scale)) {
+        std::ostringstream out;
+        out << "level " << k << " row " << i << ": " << x(i) << " vs " << y(i);
+        return out.str();
+      }
+    }
+  }
+  return "";
+}
+
 TEST(Hcod, WarmStartGivesSameAnswerInNoMoreIterations) {
   std::mt19937 rng(99);
   test::RandomHierarchyOptions options;
   options.max_variables = 40;
+  int multipliers_compared = 0;
   for (int trial = 0; trial < 200; ++trial) {
     const HqpProblem problem = test::random_hierarchy(rng, options);
     HcodSolver solver;
@@ -582,6 +605,10 @@ TEST(Hcod, WarmStartGivesSameAnswerInNoMoreIterations) {
     const double scale = 1.0 + cold.x.norm();
     EXPECT_LT((warm.x - cold.x).norm(), 1e-7 * scale) << "trial " << trial;
     EXPECT_LE(warm.iterations, cold.iterations) << "trial " << trial;
+    if (warm.iterations == 0) {  // the same active set
+      EXPECT_EQ(compare_multipliers(warm, cold), "") << "trial " << trial;
+      ++multipliers_compared;
+    }
     HcodSolver fresh;
     fresh.set_warm_start(cold);  // seeded from a solution's active sets
     fresh.solve(problem, seeded);
@@ -591,6 +618,7 @@ TEST(Hcod, WarmStartGivesSameAnswerInNoMoreIterations) {
     EXPECT_EQ(compare_levels(seeded, cold, 1e-8), "") << "trial " << trial;
     EXPECT_EQ(test::check_lexicographic(problem, seeded, 1e-6), "");
   }
+  EXPECT_GT(multipliers_compared, 150);
 }
 
 TEST(Hcod, StaleWarmStartOnDriftingProblemsStaysOptimal) {
