@@ -45,9 +45,10 @@ void householder_step(MBlock&& M, Eigen::Index k, TauVector& tau) {
 /// at a time: w = Z(:, j:) v_j, then Z(:, j:) -= tau_j w v_j^T, both as axpys over Z's contiguous
 /// columns, four columns per pass (no reductions: `omp simd` only asserts no aliasing). About
 /// 2 rows(Z) sum_j (r - j) multiply-adds, a little more than the compact WY form's two matrix
-/// products, but without their per-call cost at these sizes. Z is n x r (column-major, columns `stride`
-/// apart); reflector j's essential part starts at reflectors + j * reflector_stride + j + 1;
-/// `w` holds n doubles. Defined in reflectors.cpp, with an AVX2/FMA clone.
+/// products, but without their per-call cost at these sizes. Z is n x r (column-major,
+/// columns `stride` apart); reflector j's essential part starts at
+/// reflectors + j * reflector_stride + j + 1; `w` holds n doubles. Defined in reflectors.cpp,
+/// with an AVX2/FMA clone.
 void apply_reflectors_on_the_right_unblocked(double* Z, Eigen::Index n, Eigen::Index r,
                                              Eigen::Index stride, const double* reflectors,
                                              Eigen::Index reflector_stride, const double* tau,

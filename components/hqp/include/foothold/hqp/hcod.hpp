@@ -148,7 +148,7 @@ class HcodSolver final : public HqpSolver {
   void factor_w(Level& level, int m);
   /// Z_{k-1}: the identity for k == 0, else the null-space columns of levels_[k-1].Y.
   Eigen::Block<const Eigen::MatrixXd> z_above(int k) const;
-  /// Makes Y_k explicit (and the levels' above it) when factorize_level left it as
+  /// Makes Y_k explicit (and those of the levels above it) when factorize_level left it as
   /// reflectors (row updates need it). The formed levels are always a prefix 0..j.
   void form_y(int k);
   /// The deepest level <= k whose Y is explicit, or -1.
@@ -210,7 +210,7 @@ class HcodSolver final : public HqpSolver {
   Eigen::VectorXd basis_work_;  // n: coordinates in a level's Y basis
   bool lazy_y_ = true;          // factorize leaves Y_k as reflectors (first factorisation)
   Eigen::VectorXd y_work_, w_stacked_;      // n: products through unformed Y (stacked coordinates)
-  Eigen::MatrixXd z_work_;      // n x n: z_columns below a formed prefix
+  Eigen::MatrixXd z_work_;      // n x n: z_columns when it starts from an explicit basis
   std::vector<std::pair<double, int>> crash_order_;  // (relative violation, row), crash start
   Eigen::VectorXd damp_c_, damp_y_, damp_f_;
   Eigen::VectorXd act_work_;  // per active row of one level
