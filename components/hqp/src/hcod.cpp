@@ -16,6 +16,9 @@ namespace foothold::hqp {
 namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
+// Dual start: a held row's multiplier moving slower than this (relative to the entering row,
+// in units of ||a_i||) does not limit the step.
+constexpr double kRateTolerance = 1e-12;
 
 std::string level_label(const HqpProblem& problem, int k) {
   std::ostringstream out;
@@ -99,6 +102,14 @@ bool HcodSolver::prepare(const HqpProblem& problem, HqpSolution& solution) {
     position_.assign(total, -1);
     row_norm_.resize(total);
     crash_order_.reserve(total);
+    dual_kappa_.resize(total);
+    dual_rows_.resize(total, n);
+    dual_rows_index_.assign(total, 0);
+    dual_rows_end_.assign(p, 0);
+    dual_r_.resize(total);
+    dual_a_.resize(n);
+    dual_c_.resize(n);
+    dual_z_.resize(n);
     identity_ = Eigen::MatrixXd::Identity(n, n);
     int max_m = 1;
     for (int k = 0; k < p; ++k) max_m = std::max(max_m, layout_[k]);
@@ -183,7 +194,8 @@ void HcodSolver::deactivate(int global) {
 // triangular with A_p U = L). The levels below depend on Z_k and are
 // refactorised by the caller.
 
-int HcodSolver::append_row(const HqpProblem& problem, int global) {
+int HcodSolver::append_row(const HqpProblem& problem, int global,
+                           const Eigen::VectorXd* known_c) {
   const int k = level_of_[global];
   Level& level = levels_[k];
   const int m = level.num_active;  // the new row is active position m - 1
@@ -197,7 +209,9 @@ int HcodSolver::append_row(const HqpProblem& problem, int global) {
   level.b_act(m - 1) = status_[global] == kUpper ? up_(global) : lo_(global);
   // c = Y^T a: components along U_k and Z_k.
   auto c = rhs_.head(r);
-  if (r > 0) {
+  if (known_c != nullptr) {
+    c = known_c->head(r);
+  } else if (r > 0) {
     basis_work_ = data.A.row(i).transpose();
     y_transpose_times(k, basis_work_, c);
   }
@@ -1056,19 +1070,7 @@ int HcodSolver::multipliers(int j) {
       }
       t = y_work_.segment(n_ - level.dim_in, rank);
     }
-    auto L = level.L.topLeftCorner(m, rank);
-    auto mu = rhs_.head(m);
-    if (!level.w_mode) {  // L^T mu = U^T g
-      L.triangularView<Eigen::Lower>().transpose().solveInPlace(t);
-      mu = t;
-    } else {  // mu = W [T^-T U^T g; 0]
-      L.topLeftCorner(rank, rank)
-          .triangularView<Eigen::Upper>()
-          .transpose()
-          .solveInPlace(t);
-      w_times(level, m, t, mu);
-    }
-    for (int i = 0; i < m; ++i) level.lambda(level.perm[i]) = mu(i);
+    lambda_from(level, t);
     g_.noalias() -= level.A_act.topRows(m).transpose() * level.lambda.head(m);
     // The levels above read g_'s stacked coordinates above level k's input only, where the
     // change is the coupling block times lambda: no new pass through the reflectors. (The
@@ -1098,6 +1100,21 @@ int HcodSolver::multipliers(int j) {
     }
   }
   return worst;
+}
+
+void HcodSolver::lambda_from(Level& level, Eigen::Ref<Eigen::VectorXd> t) {
+  const int m = level.num_active;
+  const int rank = level.rank;
+  auto L = level.L.topLeftCorner(m, rank);
+  auto mu = rhs_.head(m);
+  if (!level.w_mode) {  // L^T mu = U^T g
+    L.triangularView<Eigen::Lower>().transpose().solveInPlace(t);
+    mu = t;
+  } else {  // mu = W [T^-T U^T g; 0]
+    L.topLeftCorner(rank, rank).triangularView<Eigen::Upper>().transpose().solveInPlace(t);
+    w_times(level, m, t, mu);
+  }
+  for (int i = 0; i < m; ++i) level.lambda(level.perm[i]) = mu(i);
 }
 
 int HcodSolver::verify_multipliers(int j) {
@@ -1369,6 +1386,7 @@ void HcodSolver::solve(const HqpProblem& problem, HqpSolution& solution) {
   solution.message.clear();
   std::fill(multipliers_done_.begin(), multipliers_done_.end(), 0);
   int iterations = 0;
+  dual_iterations_ = 0;
   bool ok = true;
   // Damped level k (see README): reference = minimum-norm solution of
   // levels 0..k-1, then levels 0..k with k damped; the lower levels keep
@@ -1478,6 +1496,9 @@ bool HcodSolver::search(const HqpProblem& problem, int num_levels,
       x_ = target;
       products(problem, p, x_, ax_);
       first = false;
+      if (!warm && damped_ < 0 && settings_.dual_start && !dual_start(problem, iterations)) {
+        goto limit;
+      }
       if (!warm && settings_.crash_start && !activate_violated(problem, total, iterations)) {
         goto limit;
       }
@@ -1702,6 +1723,198 @@ bool HcodSolver::activate_violated(const HqpProblem& problem, int total, int& it
     products(problem, p, x_, ax_);
   }
   return true;
+}
+
+// Dual start of a cold undamped search: min 1/2 ||x||^2 with the rows of levels 0..k as hard
+// constraints, for k = 0, 1, .. while they are feasible together, by the dual active-set
+// method of Goldfarb and Idnani (Math. Programming 27, 1983) on the HCOD's factors. x stays
+// the minimum-norm point of the active rows (x = sum kappa_i a_i, every active inequality's
+// kappa of its bound's sign) while the most violated row enters: along the step
+// z = Z_k Z_k^T (+-a) the active rows keep their values and the multipliers move by the row's
+// projection onto them, so a row whose multiplier would change sign first leaves (a partial
+// step). A level's equality rows enter at once, at its start. It stops at a level with
+// equality rows below held inequality rows, or at a violated row that no step can satisfy
+// (the level is infeasible with the higher ones), keeping the active set it reached: the
+// primal search goes on from there, as after the crash start.
+bool HcodSolver::dual_start(const HqpProblem& problem, int& iterations) {
+  const int p = p_;
+  // Only where the first iterate meets every equality row (a level of equality rows beyond
+  // the freedom left, e.g. a posture level, sets the lower levels' optimum far from the
+  // minimum-norm one, and rows entering the levels above it refactorise the levels between:
+  // the walking-sized cold solve took 18 iterations instead of 10) and violates some
+  // inequality row (else the primal search has no row to add).
+  bool violated = false;
+  for (int g = 0; g < static_cast<int>(kind_.size()) && level_of_[g] < p; ++g) {
+    const double tol = settings_.feasibility_tolerance * std::max(1.0, row_norm_(g));
+    if (kind_[g] == kEquality && !(std::abs(ax_(g) - lo_(g)) <= tol)) return true;
+    if (kind_[g] == kInequality && (ax_(g) < lo_(g) - tol || ax_(g) > up_(g) + tol)) {
+      violated = true;
+    }
+  }
+  if (!violated) return true;
+  // The inequality rows, gathered: a step updates only their values (A z), level by level.
+  int gathered = 0;
+  for (int k = 0; k < p; ++k) {
+    const Level& level = levels_[k];
+    const Eigen::MatrixXd& A = problem.levels[k].A;
+    const int first = gathered;
+    for (int i = 0; i < level.rows; ++i) {
+      if (kind_[level.offset + i] == kInequality) dual_rows_index_[gathered++] = level.offset + i;
+    }
+    for (int c = 0; c < n_; ++c) {
+      for (int j = first; j < gathered; ++j) {
+        dual_rows_(j, c) = A(local_of_[dual_rows_index_[j]], c);
+      }
+    }
+    dual_rows_end_[k] = gathered;
+  }
+  const bool min_norm = min_norm_;
+  min_norm_ = true;
+  bool ok = true, changed = false;
+  int current = p;  // levels_[current..] are stale once `changed`
+  for (int k = 0; k < p; ++k) {
+    Level& level = levels_[k];
+    // Equality rows below held inequality rows: stop. Entering one by one (a step each, with
+    // partial steps), they made QPs with a least-squares cost level ~18 % slower: the steps
+    // mostly find the level infeasible. Entering at once, with a check that the held rows'
+    // multipliers keep their sign, they did no better than stopping.
+    bool held = false;
+    for (int g = 0; g < level.offset && !held; ++g) {
+      held = status_[g] == kLower || status_[g] == kUpper;
+    }
+    if (held && level.num_active > 0) break;
+    p_ = k + 1;
+    current = k;
+    if (changed) factorize_level(problem, k);  // Z_{k-1} moved since the search's factorisation
+    form_y(k);
+    solve_levels();  // x_ + the minimum-norm correction: the minimum-norm point of the active rows
+    if (!x_star_.allFinite()) break;
+    x_ = x_star_;
+    products(problem, k + 1, x_, ax_);
+    current = k + 1;
+    for (;;) {
+      // The most violated inactive inequality row of levels 0..k, relative to ||a_i||.
+      int add = -1;
+      std::uint8_t side = kInactive;
+      double worst = 0.0;
+      for (int i = 0; i < dual_rows_end_[k]; ++i) {
+        const int g = dual_rows_index_[i];
+        if (status_[g] != kInactive) continue;
+        const double tol = settings_.feasibility_tolerance * std::max(1.0, row_norm_(g));
+        const double below = lo_(g) - ax_(g), above = ax_(g) - up_(g);
+        const double violation = std::max(below, above);
+        if (violation <= tol) continue;
+        const double relative = violation / std::max(row_norm_(g), 1e-300);
+        if (relative > worst) {
+          worst = relative;
+          add = g;
+          side = below > above ? kLower : kUpper;
+        }
+      }
+      if (add < 0) break;
+      dual_kappa_(add) = 0.0;  // accumulates over partial steps
+      int outcome = 0;
+      while (outcome == 0) {
+        if (iterations >= settings_.max_iterations) {
+          ok = false;
+          break;
+        }
+        outcome = dual_step(problem, k, add, side);
+        changed = true;
+        if (outcome >= 0) ++iterations, ++dual_iterations_;
+      }
+      if (outcome < 0 || !ok) goto done;  // infeasible with the higher levels, or the cap
+    }
+  }
+done:
+  p_ = p;
+  min_norm_ = min_norm;
+  if (changed) factorize(problem, current);
+  solve_levels();
+  if (x_star_.allFinite()) x_ = x_star_;
+  products(problem, p, x_, ax_);
+  return ok;
+}
+
+int HcodSolver::dual_step(const HqpProblem& problem, int k, int add, std::uint8_t side) {
+  const Level& deep = levels_[k];
+  const int r = deep.dim_in, rank = deep.rank, free = r - rank;
+  const double sign = side == kLower ? 1.0 : -1.0;  // the direction that reduces the violation
+  const double violation = sign * ((side == kLower ? lo_(add) : up_(add)) - ax_(add));
+  dual_a_ = problem.levels[level_of_[add]].A.row(local_of_[add]).transpose();
+  auto c = dual_c_.head(r);  // Y_k^T a: along U_k, then Z_k
+  c.noalias() = deep.Y.leftCols(r).transpose() * dual_a_;
+  const double outside2 = free > 0 ? c.tail(free).squaredNorm() : 0.0;
+  const bool full = std::sqrt(outside2) >
+                    settings_.rank_tolerance *
+                        std::max(row_norm_(add), std::numeric_limits<double>::min());
+  const int end = deep.offset + deep.rows;
+  // a's projection onto the active rows = sum r_i a_i: back substitution from level k up.
+  g_ = dual_a_;
+  for (int j = k; j >= 0; --j) {
+    Level& lj = levels_[j];
+    const int m = lj.num_active;
+    if (m == 0) continue;
+    lj.lambda.head(m).setZero();
+    if (lj.rank > 0) {
+      auto t = work_.head(lj.rank);
+      if (j == k) {
+        t = c.head(rank);
+      } else {
+        t.noalias() = lj.Y.leftCols(lj.rank).transpose() * g_;
+      }
+      lambda_from(lj, t);
+      if (j > 0) g_.noalias() -= lj.A_act.topRows(m).transpose() * lj.lambda.head(m);
+    }
+    for (int a = 0; a < m; ++a) dual_r_(lj.offset + lj.active[a]) = lj.lambda(a);
+  }
+  // Largest step that keeps every active inequality's multiplier of its sign.
+  double partial = kInfinity;
+  int drop = -1;
+  for (int g = 0; g < end; ++g) {
+    const std::uint8_t status = status_[g];
+    if (kind_[g] != kInequality || status == kInactive) continue;
+    const double sigma = status == kLower ? 1.0 : -1.0;
+    const double rate = sign * sigma * dual_r_(g);
+    if (!(rate * row_norm_(g) > kRateTolerance * row_norm_(add))) continue;  // round-off
+    const double t = std::max(sigma * dual_kappa_(g), 0.0) / rate;
+    if (t < partial) {
+      partial = t;
+      drop = g;
+    }
+  }
+  const double step_full = full ? std::max(violation, 0.0) / outside2 : kInfinity;
+  if (drop < 0 && !full) return -1;
+  const double t = std::min(partial, step_full);
+  if (full && t > 0.0) {
+    Eigen::VectorXd& z = dual_z_;
+    z.noalias() = deep.Y.middleCols(rank, free) * c.tail(free);
+    x_.noalias() += (sign * t) * z;
+    const int rows = dual_rows_end_[k];
+    auto az = ad_.head(rows);
+    az.noalias() = dual_rows_.topRows(rows) * z;
+    for (int i = 0; i < rows; ++i) ax_(dual_rows_index_[i]) += sign * t * az(i);
+  }
+  for (int g = 0; g < end; ++g) {
+    if (status_[g] != kInactive) dual_kappa_(g) -= sign * t * dual_r_(g);
+  }
+  dual_kappa_(add) += sign * t;
+  if (step_full <= partial) {
+    activate(add, side);
+    const bool own = level_of_[add] == k;  // c is Y_k^T a, as append_row would compute it
+    refactorize_prefix(problem, append_row(problem, add, own ? &dual_c_ : nullptr), k);
+    return 1;
+  }
+  const int level_of_drop = level_of_[drop];
+  const int position = position_[drop];
+  deactivate(drop);
+  refactorize_prefix(problem, remove_row(level_of_drop, position), k);
+  return 0;
+}
+
+void HcodSolver::refactorize_prefix(const HqpProblem& problem, int stale, int k) {
+  for (int j = stale; j <= k; ++j) factorize_level(problem, j);
+  form_y(k);
 }
 
 void HcodSolver::set_warm_start(const HqpSolution& previous) {

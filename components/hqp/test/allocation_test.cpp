@@ -149,5 +149,35 @@ TEST(Allocation, HcodSolveDoesNotAllocateOnceSized) {
   }
 }
 
+// A feasible QP level (equalities and two-sided inequalities around x0), solved cold: the
+// dual start runs its steps, and allocates nothing either.
+TEST(Allocation, HcodDualStartDoesNotAllocateOnceSized) {
+  std::mt19937 rng(13);
+  std::normal_distribution<double> normal;
+  const int n = 40;
+  const Eigen::MatrixXd A = test::gaussian(rng, normal, 50, n);
+  const Eigen::VectorXd x0 = 3.0 * test::gaussian(rng, normal, n, 1);
+  Eigen::VectorXd lower = A * x0, upper = A * x0;
+  lower.tail(30).array() -= 0.5;
+  upper.tail(30).array() += 0.5;
+  HqpProblem problem;
+  problem.num_variables = n;
+  problem.levels.push_back(test::make_level(A, lower, upper, "qp"));
+  HcodSolver solver;
+  solver.settings().auto_warm_start = false;
+  HqpSolution solution;
+  solver.solve(problem, solution);
+  ASSERT_EQ(solution.status, HqpStatus::optimal);
+  ASSERT_GT(solution.iterations, 5);  // rows entered by the dual start's steps
+  problem.levels[0].lower.array() -= 0.1;
+  problem.levels[0].upper.array() -= 0.1;
+  const long before = allocation_count.load();
+  solver.solve(problem, solution);
+  const long allocations = allocation_count.load() - before;
+  ASSERT_EQ(solution.status, HqpStatus::optimal);
+  EXPECT_GT(solution.iterations, 5);
+  EXPECT_EQ(allocations, 0);
+}
+
 }  // namespace
 }  // namespace foothold::hqp

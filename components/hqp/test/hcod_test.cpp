@@ -514,6 +514,83 @@ TEST(Hcod, CrashStartReachesTheSameOptimumAsOneRowAtATime) {
   EXPECT_GT(differing_paths, 100);  // the crash start did change the searches
 }
 
+// A feasible QP level like TSID's: equalities and two-sided inequalities around a feasible
+// point x0, some of them redundant (repeated equalities, inequalities through x0's vertex),
+// with a second, least-squares level in half of the trials.
+HqpProblem random_feasible_qp(std::mt19937& rng) {
+  std::normal_distribution<double> normal;
+  const int n = 10 + static_cast<int>(rng() % 71);
+  const int equalities = static_cast<int>(rng() % (n / 2 + 1));
+  const int inequalities = 5 + static_cast<int>(rng() % 40);
+  auto gaussian = [&](int rows, int cols) { return test::gaussian(rng, normal, rows, cols); };
+  const Eigen::VectorXd x0 = 3.0 * gaussian(n, 1);
+  Eigen::MatrixXd A(equalities + inequalities, n);
+  A = gaussian(equalities + inequalities, n);
+  if (equalities >= 2) A.row(equalities - 1) = A.row(0) - 2.0 * A.row(1);  // dependent
+  Eigen::VectorXd lower = A * x0, upper = A * x0;
+  for (int i = equalities; i < equalities + inequalities; ++i) {
+    // A quarter touch x0 (a degenerate vertex where several meet), a third are one-sided.
+    if (rng() % 4 != 0) lower(i) -= 0.2 + std::abs(normal(rng));
+    upper(i) += rng() % 3 == 0 ? std::numeric_limits<double>::infinity()
+                               : 0.2 + std::abs(normal(rng));
+  }
+  HqpProblem problem;
+  problem.num_variables = n;
+  problem.levels.push_back(test::make_level(A, lower, upper, "qp"));
+  if (rng() % 2 == 0) {
+    const int rows = 1 + static_cast<int>(rng() % n);
+    const Eigen::VectorXd target = gaussian(rows, 1);
+    problem.levels.push_back(test::make_level(gaussian(rows, n), target, target, "cost"));
+  }
+  return problem;
+}
+
+// The dual start only changes the path: with it (the default) and without it, cold searches
+// reach the same optimum, on random hierarchies and on feasible QP levels, where it takes
+// fewer iterations (its purpose).
+TEST(Hcod, DualStartReachesTheSameOptimumAsThePrimalSearch) {
+  std::mt19937 rng(2026);
+  HcodSolver dual, primal;
+  dual.settings().auto_warm_start = false;
+  primal.settings().auto_warm_start = false;
+  primal.settings().dual_start = false;
+  ASSERT_TRUE(dual.settings().dual_start);
+  HqpSolution a, b;
+  int differing_paths = 0;
+  long qp_iterations_dual = 0, qp_iterations_primal = 0;
+  int single_levels = 0, primal_after_dual = 0;
+  for (int trial = 0; trial < 800; ++trial) {
+    const bool qp = trial % 2 == 1;
+    const HqpProblem problem =
+        qp ? random_feasible_qp(rng) : test::random_hierarchy(rng, test::RandomHierarchyOptions{});
+    dual.solve(problem, a);
+    primal.solve(problem, b);
+    ASSERT_EQ(a.status, HqpStatus::optimal) << "trial " << trial << ": " << a.message;
+    ASSERT_EQ(b.status, HqpStatus::optimal) << "trial " << trial << ": " << b.message;
+    ASSERT_EQ(compare_levels(a, b, 1e-8), "") << "trial " << trial;
+    ASSERT_LE((a.x - b.x).norm(), 1e-7 * std::max(1.0, b.x.norm())) << "trial " << trial;
+    ASSERT_EQ(test::check_lexicographic(problem, a, 1e-6), "") << "trial " << trial;
+    if (a.iterations != b.iterations) ++differing_paths;
+    if (qp) {
+      qp_iterations_dual += a.iterations;
+      qp_iterations_primal += b.iterations;
+    }
+    // A single feasible level is the dual start's whole problem: it ends at the optimum, and
+    // the primal search has nothing to change.
+    if (qp && problem.levels.size() == 1) {
+      ++single_levels;
+      if (a.iterations != dual.dual_start_iterations()) ++primal_after_dual;
+    }
+  }
+  EXPECT_GT(single_levels, 150);
+  EXPECT_LE(primal_after_dual, single_levels / 100) << single_levels << " single levels";
+  EXPECT_GT(differing_paths, 300);  // the dual start did change the searches
+  EXPECT_LT(qp_iterations_dual, qp_iterations_primal);
+  std::printf("feasible QP levels: %ld iterations with the dual start, %ld without; %d of %d"
+              " single levels needed primal iterations after it\n",
+              qp_iterations_dual, qp_iterations_primal, primal_after_dual, single_levels);
+}
+
 // An empty last level: the minimum-norm step goes through it (no rows, no reflectors).
 TEST(Hcod, AnEmptyLastLevelLeavesTheMinimumNormSolution) {
   HqpProblem problem;

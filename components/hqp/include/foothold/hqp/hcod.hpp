@@ -36,6 +36,14 @@ struct HcodSettings {
   /// Only the path changes: the optimal violations are the same (and x, when
   /// final_min_norm makes it unique).
   bool crash_start = true;
+  /// Before the crash start, cold undamped searches solve min ||x||^2 with the rows of the
+  /// leading levels as hard constraints, level by level while they are feasible together, by
+  /// the dual active-set method of Goldfarb and Idnani on the HCOD's own factors (see
+  /// README.md, "Dual start"). It adds one row per iteration and drops rows only when their
+  /// multiplier for min ||x||^2 would change sign, so a single level of feasible constraints
+  /// (a TSID-like QP) takes about as many iterations as it has active rows at the optimum.
+  /// Only the path changes, as with the crash start.
+  bool dual_start = true;
 };
 
 /// Hierarchical active-set solver on a hierarchical complete orthogonal
@@ -55,6 +63,8 @@ class HcodSolver final : public HqpSolver {
   const HcodSettings& settings() const { return settings_; }
 
   void solve(const HqpProblem& problem, HqpSolution& solution) override;
+  /// Of the last solve's iterations, those of the dual start (see HcodSettings::dual_start).
+  int dual_start_iterations() const { return dual_iterations_; }
   void set_warm_start(const HqpSolution& previous) override;
   void reset() override;
 
@@ -130,7 +140,9 @@ class HcodSolver final : public HqpSolver {
   /// position `position` of level k, by Givens rotations and reflectors.
   /// Return the first level to refactorise: its own when no update applies,
   /// the next one when Z_k changed, p_ when nothing else changed.
-  int append_row(const HqpProblem& problem, int global);
+  /// `known_c`, when given, holds Y_k^T a of the new row already (the dual start's step).
+  int append_row(const HqpProblem& problem, int global,
+                 const Eigen::VectorXd* known_c = nullptr);
   int remove_row(int k, int position);
   /// After a removal from level k (with dependent rows) left only rank - 1 directions of U
   /// spanned (T singular): moves the lost direction of U into Z_k and refactors the
@@ -178,6 +190,18 @@ class HcodSolver final : public HqpSolver {
   void activate(int global, std::uint8_t side);
   /// Crash start (see HcodSettings::crash_start); false at the iteration cap.
   bool activate_violated(const HqpProblem& problem, int total, int& iterations);
+  /// Dual start (see HcodSettings::dual_start); false at the iteration cap. Leaves the
+  /// factors current and x_ = x* of the active set it reached.
+  bool dual_start(const HqpProblem& problem, int& iterations);
+  /// One iteration of the dual start at levels 0..k for the violated row `add`: a full step
+  /// activates it, a partial one drops the active row whose multiplier reaches zero first.
+  /// Returns 1 (added), 0 (dropped a row) or -1 (infeasible: no step).
+  int dual_step(const HqpProblem& problem, int k, int add, std::uint8_t side);
+  /// Refactorises levels stale..k after a row update of the dual start (Y_k formed).
+  void refactorize_prefix(const HqpProblem& problem, int stale, int k);
+  /// levels_[k].lambda from t = U_k^T g (rank entries, overwritten): L^T mu = t, or
+  /// mu = W [T^-T t; 0] with dependent rows.
+  void lambda_from(Level& level, Eigen::Ref<Eigen::VectorXd> t);
   void deactivate(int global);
   void report(const HqpProblem& problem, HqpSolution& solution);
   /// out(rows of levels < num_levels) = A v, one product per level.
@@ -212,6 +236,13 @@ class HcodSolver final : public HqpSolver {
   Eigen::VectorXd y_work_, w_stacked_;      // n: products through unformed Y (stacked coordinates)
   Eigen::MatrixXd z_work_;      // n x n: z_columns when it starts from an explicit basis
   std::vector<std::pair<double, int>> crash_order_;  // (relative violation, row), crash start
+  // Dual start: multipliers for min ||x||^2 (x = sum kappa_i a_i over the active rows), the
+  // coefficients of a row's projection onto the active rows, and n-vectors.
+  Eigen::VectorXd dual_kappa_, dual_r_, dual_a_, dual_c_, dual_z_;
+  int dual_iterations_ = 0;
+  Eigen::MatrixXd dual_rows_;          // the inequality rows, levels in order
+  std::vector<int> dual_rows_index_;   // their global index
+  std::vector<int> dual_rows_end_;     // per level: inequality rows of levels 0..k
   Eigen::VectorXd damp_c_, damp_y_, damp_f_;
   Eigen::VectorXd act_work_;  // per active row of one level
   std::vector<int> single_entry_column_;  // detail::single_entry_rows() result
