@@ -223,8 +223,9 @@ int HcodSolver::append_row(const HqpProblem& problem, int global,
     form_y(k);
     double tau, beta;
     c.tail(r - rank).makeHouseholderInPlace(tau, beta);
-    level.Y.block(0, rank, n_, r - rank)
-        .applyHouseholderOnTheRight(c.tail(r - rank - 1), tau, work_.data());
+    detail::apply_reflectors_on_the_right_unblocked(
+        &level.Y.coeffRef(0, rank), n_, r - rank, level.Y.outerStride(), c.tail(r - rank).data(),
+        0, &tau, 1, reflector_work_.data());
     if (!level.w_mode) {
       level.L.row(rank).head(rank) = c.head(rank).transpose();
       level.L(rank, rank) = beta;
@@ -1787,11 +1788,15 @@ bool HcodSolver::dual_start(const HqpProblem& problem, int& iterations) {
     current = k;
     if (changed) factorize_level(problem, k);  // Z_{k-1} moved since the search's factorisation
     form_y(k);
-    solve_levels();  // x_ + the minimum-norm correction: the minimum-norm point of the active rows
-    if (!x_star_.allFinite()) break;
-    x_ = x_star_;
-    products(problem, k + 1, x_, ax_);
     current = k + 1;
+    // x_ + the minimum-norm correction: the minimum-norm point of the active rows (a single
+    // level with the min-norm level: the search's first iterate is that point already).
+    if (!(p == 1 && min_norm)) {
+      solve_levels();
+      if (!x_star_.allFinite()) break;
+      x_ = x_star_;
+      products(problem, k + 1, x_, ax_);
+    }
     for (;;) {
       // The most violated inactive inequality row of levels 0..k, relative to ||a_i||.
       int add = -1;
