@@ -1825,8 +1825,11 @@ bool HcodSolver::dual_start(const HqpProblem& problem, int& iterations) {
           break;
         }
         outcome = dual_step(problem, k, add, side);
-        changed = true;
-        if (outcome >= 0) ++iterations, ++dual_iterations_;
+        if (outcome >= 0) {
+          changed = true;
+          ++iterations;
+          ++dual_iterations_;
+        }
       }
       if (outcome < 0 || !ok) goto done;  // infeasible with the higher levels, or the cap
     }

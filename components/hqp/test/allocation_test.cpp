@@ -168,14 +168,14 @@ TEST(Allocation, HcodDualStartDoesNotAllocateOnceSized) {
   HqpSolution solution;
   solver.solve(problem, solution);
   ASSERT_EQ(solution.status, HqpStatus::optimal);
-  ASSERT_GT(solution.iterations, 5);  // rows entered by the dual start's steps
+  ASSERT_GT(solver.dual_start_iterations(), 5);  // the dual start's steps ran
   problem.levels[0].lower.array() -= 0.1;
   problem.levels[0].upper.array() -= 0.1;
   const long before = allocation_count.load();
   solver.solve(problem, solution);
   const long allocations = allocation_count.load() - before;
   ASSERT_EQ(solution.status, HqpStatus::optimal);
-  EXPECT_GT(solution.iterations, 5);
+  EXPECT_GT(solver.dual_start_iterations(), 5);
   EXPECT_EQ(allocations, 0);
 }
 

@@ -558,7 +558,7 @@ TEST(Hcod, DualStartReachesTheSameOptimumAsThePrimalSearch) {
   HqpSolution a, b;
   int differing_paths = 0;
   long qp_iterations_dual = 0, qp_iterations_primal = 0;
-  int single_levels = 0, primal_after_dual = 0;
+  int single_levels = 0, primal_after_dual = 0, dual_in_hierarchies = 0;
   for (int trial = 0; trial < 800; ++trial) {
     const bool qp = trial % 2 == 1;
     const HqpProblem problem =
@@ -570,6 +570,7 @@ TEST(Hcod, DualStartReachesTheSameOptimumAsThePrimalSearch) {
     ASSERT_EQ(compare_levels(a, b, 1e-8), "") << "trial " << trial;
     ASSERT_LE((a.x - b.x).norm(), 1e-7 * std::max(1.0, b.x.norm())) << "trial " << trial;
     ASSERT_EQ(test::check_lexicographic(problem, a, 1e-6), "") << "trial " << trial;
+    if (!qp && dual.dual_start_iterations() > 0) ++dual_in_hierarchies;
     if (a.iterations != b.iterations) ++differing_paths;
     if (qp) {
       qp_iterations_dual += a.iterations;
@@ -585,10 +586,14 @@ TEST(Hcod, DualStartReachesTheSameOptimumAsThePrimalSearch) {
   EXPECT_GT(single_levels, 150);
   EXPECT_LE(primal_after_dual, single_levels / 100) << single_levels << " single levels";
   EXPECT_GT(differing_paths, 300);  // the dual start did change the searches
+  // ... of the random hierarchies too (levels entered in turn, rows of higher levels).
+  EXPECT_GT(dual_in_hierarchies, 100);
   EXPECT_LT(qp_iterations_dual, qp_iterations_primal);
   std::printf("feasible QP levels: %ld iterations with the dual start, %ld without; %d of %d"
-              " single levels needed primal iterations after it\n",
-              qp_iterations_dual, qp_iterations_primal, primal_after_dual, single_levels);
+              " single levels needed primal iterations after it; the dual start ran in %d of"
+              " 400 random hierarchies\n",
+              qp_iterations_dual, qp_iterations_primal, primal_after_dual, single_levels,
+              dual_in_hierarchies);
 }
 
 // An empty last level: the minimum-norm step goes through it (no rows, no reflectors).
