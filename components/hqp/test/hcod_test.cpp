@@ -596,6 +596,35 @@ TEST(Hcod, DualStartReachesTheSameOptimumAsThePrimalSearch) {
               dual_in_hierarchies);
 }
 
+// The dual start also runs without the final min-norm level (its own objective stays
+// min ||x||^2, only a guess then) and in the reference search before a damped level: the
+// optimal violations stay those of the primal search alone.
+TEST(Hcod, DualStartKeepsTheOptimumWithoutTheMinNormLevelAndWithDamping) {
+  std::mt19937 rng(2027);
+  int ran = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    HqpProblem problem = trial % 2 == 0 ? random_feasible_qp(rng)
+                                        : test::random_hierarchy(rng, test::RandomHierarchyOptions{});
+    const bool damped = trial % 3 == 0 && problem.levels.size() > 1;
+    if (damped) problem.levels.back().damping = 0.1;
+    HcodSolver dual, primal;
+    for (HcodSolver* solver : {&dual, &primal}) {
+      solver->settings().auto_warm_start = false;
+      solver->settings().final_min_norm = damped;  // damped trials keep it (x unique)
+    }
+    primal.settings().dual_start = false;
+    HqpSolution a, b;
+    dual.solve(problem, a);
+    primal.solve(problem, b);
+    ASSERT_EQ(a.status, HqpStatus::optimal) << "trial " << trial << ": " << a.message;
+    ASSERT_EQ(b.status, HqpStatus::optimal) << "trial " << trial << ": " << b.message;
+    ASSERT_EQ(compare_levels(a, b, 1e-8), "") << "trial " << trial;
+    if (!damped) ASSERT_EQ(test::check_lexicographic(problem, a, 1e-6), "") << "trial " << trial;
+    if (dual.dual_start_iterations() > 0) ++ran;
+  }
+  EXPECT_GT(ran, 100);
+}
+
 // An empty last level: the minimum-norm step goes through it (no rows, no reflectors).
 TEST(Hcod, AnEmptyLastLevelLeavesTheMinimumNormSolution) {
   HqpProblem problem;
