@@ -1785,7 +1785,6 @@ bool HcodSolver::dual_start(const HqpProblem& problem, int& iterations) {
     }
     if (held && level.num_active > 0) break;
     p_ = k + 1;
-    current = k;
     if (changed) factorize_level(problem, k);  // Z_{k-1} moved since the search's factorisation
     form_y(k);
     current = k + 1;
@@ -1856,7 +1855,6 @@ int HcodSolver::dual_step(const HqpProblem& problem, int k, int add, std::uint8_
   const bool full = std::sqrt(outside2) >
                     settings_.rank_tolerance *
                         std::max(row_norm_(add), std::numeric_limits<double>::min());
-  const int end = deep.offset + deep.rows;
   // a's projection onto the active rows = sum r_i a_i: back substitution from level k up.
   g_ = dual_a_;
   for (int j = k; j >= 0; --j) {
@@ -1876,12 +1874,15 @@ int HcodSolver::dual_step(const HqpProblem& problem, int k, int add, std::uint8_
     }
     for (int a = 0; a < m; ++a) dual_r_(lj.offset + lj.active[a]) = lj.lambda(a);
   }
-  // Largest step that keeps every active inequality's multiplier of its sign.
+  // Largest step that keeps every active inequality's multiplier of its sign (only theirs
+  // are read: the equality rows' kappa are not kept).
+  const int rows = dual_rows_end_[k];
   double partial = kInfinity;
   int drop = -1;
-  for (int g = 0; g < end; ++g) {
+  for (int i = 0; i < rows; ++i) {
+    const int g = dual_rows_index_[i];
     const std::uint8_t status = status_[g];
-    if (kind_[g] != kInequality || status == kInactive) continue;
+    if (status == kInactive) continue;
     const double sigma = status == kLower ? 1.0 : -1.0;
     const double rate = sign * sigma * dual_r_(g);
     if (!(rate * row_norm_(g) > kRateTolerance * row_norm_(add))) continue;  // round-off
@@ -1898,12 +1899,12 @@ int HcodSolver::dual_step(const HqpProblem& problem, int k, int add, std::uint8_
     Eigen::VectorXd& z = dual_z_;
     z.noalias() = deep.Y.middleCols(rank, free) * c.tail(free);
     x_.noalias() += (sign * t) * z;
-    const int rows = dual_rows_end_[k];
     auto az = ad_.head(rows);
     az.noalias() = dual_rows_.topRows(rows) * z;
     for (int i = 0; i < rows; ++i) ax_(dual_rows_index_[i]) += sign * t * az(i);
   }
-  for (int g = 0; g < end; ++g) {
+  for (int i = 0; i < rows; ++i) {
+    const int g = dual_rows_index_[i];
     if (status_[g] != kInactive) dual_kappa_(g) -= sign * t * dual_r_(g);
   }
   dual_kappa_(add) += sign * t;

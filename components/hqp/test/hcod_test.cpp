@@ -619,7 +619,9 @@ TEST(Hcod, DualStartKeepsTheOptimumWithoutTheMinNormLevelAndWithDamping) {
     ASSERT_EQ(a.status, HqpStatus::optimal) << "trial " << trial << ": " << a.message;
     ASSERT_EQ(b.status, HqpStatus::optimal) << "trial " << trial << ": " << b.message;
     ASSERT_EQ(compare_levels(a, b, 1e-8), "") << "trial " << trial;
-    if (!damped) ASSERT_EQ(test::check_lexicographic(problem, a, 1e-6), "") << "trial " << trial;
+    if (!damped) {  // the checker covers undamped levels only
+      ASSERT_EQ(test::check_lexicographic(problem, a, 1e-6), "") << "trial " << trial;
+    }
     if (dual.dual_start_iterations() > 0) ++ran;
   }
   EXPECT_GT(ran, 100);

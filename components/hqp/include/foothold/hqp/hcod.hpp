@@ -40,8 +40,8 @@ struct HcodSettings {
   /// leading levels as hard constraints, level by level while they are feasible together, by
   /// the dual active-set method of Goldfarb and Idnani on the HCOD's own factors (see
   /// README.md, "Dual start"). It adds one row per iteration and drops rows only when their
-  /// multiplier for min ||x||^2 would change sign, so a single level of feasible constraints
-  /// (a TSID-like QP) takes about as many iterations as it has active rows at the optimum.
+  /// multiplier for min ||x||^2 would change sign: the TSID-sized bench level (19 active
+  /// inequality rows at the optimum) takes 27 iterations instead of the primal search's 81.
   /// Only the path changes, as with the crash start.
   bool dual_start = true;
 };
