@@ -38,6 +38,9 @@ find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 find_package(Simbody REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 
 # Simbody 3.7 (Debian) + NDEBUG in the code that includes its headers crashes inside
 # State::updU (inline StateImpl code out of step with the library; reproduced with a

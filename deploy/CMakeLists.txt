@@ -1,5 +1,5 @@
-add_executable(foothold foothold_main.cpp)
-target_link_libraries(foothold PRIVATE foothold::runtime)
+add_executable(foothold foothold_main.cpp record_commands.cpp)
+target_link_libraries(foothold PRIVATE foothold::runtime foothold::robot_model foothold::scene)
 target_compile_options(foothold PRIVATE ${FOOTHOLD_WARNINGS})
 if(TARGET foothold_hqp_json)
   target_link_libraries(foothold PRIVATE foothold_hqp_json)

@@ -2,10 +2,12 @@
 // at a running system through DDS (topics, echo, components). `foothold help` lists it all.
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -31,6 +33,7 @@
 #include "foothold/messages.hpp"
 #include "foothold/runtime/executor.hpp"
 #include "foothold/runtime/sample_printer.hpp"
+#include "record_commands.hpp"
 
 #ifdef FOOTHOLD_WITH_HQP
 #include <fstream>
@@ -59,7 +62,8 @@ void usage() {
   std::puts(
       "usage: foothold COMMAND [options]\n"
       "\n"
-      "  run [--process NAME] [--record FILE] [--ticks N] [--quiet] DEPLOYMENT.xml\n"
+      "  run [--process NAME] [--record FILE.mcap [--record-all]] [--ticks N] [--quiet]\n"
+      "      DEPLOYMENT.xml\n"
       "      run a deployment (all its processes in this one executor, or one of them)\n"
       "  launch [--record-dir DIR] [--quiet] DEPLOYMENT.xml\n"
       "      one executor process per <process>, started and stopped together\n"
@@ -74,6 +78,10 @@ void usage() {
       "  walk [--forward V] [--lateral V] [--yaw-rate W] [--stop] [--topic T]\n"
       "                              send a walking command (m/s, rad/s) to a running\n"
       "                              deployment; --stop brings the robot back to standing\n"
+      "  record info FILE.mcap       channels, counts, duration of a recording\n"
+      "  record diff A B             first topic and tick where two recordings differ\n"
+      "  view [-o PAGE.html] [--every N] FILE.mcap\n"
+      "                              write a self-contained 3D replay page of a recording\n"
       "  hqp solve [--solver NAME] FILE.json\n"
       "                              solve a hierarchical QP from a JSON file, print JSON\n"
       "\n"
@@ -184,6 +192,7 @@ int command_run(const Args& args, bool check_only) {
   ExecutorOptions options;
   options.process = args.option("process", "");
   options.record_path = args.option("record", "");
+  options.record_all = args.flags.count("record-all") > 0;
   options.max_ticks = static_cast<std::uint64_t>(args.number("ticks", 0));
   options.verbose = !args.flags.count("quiet");
   Executor executor(std::move(deployment), options);
@@ -208,12 +217,24 @@ int command_launch(const Args& args, const char* self) {
     throw std::invalid_argument("launch needs one deployment file");
   const Deployment deployment = load_deployment(args.positional[0]);
   const std::string record_dir = args.option("record-dir", "");
+  if (!record_dir.empty()) {
+    // Every process records into the folder: make it now, and fail before any process starts.
+    std::string partial;
+    for (std::size_t at = 0; at != std::string::npos;) {
+      at = record_dir.find('/', at + 1);
+      partial = record_dir.substr(0, at);
+      if (!partial.empty()) ::mkdir(partial.c_str(), 0755);
+    }
+    if (::access(record_dir.c_str(), W_OK | X_OK) != 0)
+      throw std::runtime_error("--record-dir '" + record_dir + "': cannot write there: " +
+                               std::strerror(errno));
+  }
   std::map<pid_t, std::string> children;
   for (const auto& process : deployment.processes) {
     std::vector<std::string> words = {self, "run", "--process", process.name};
     if (!record_dir.empty()) {
       words.push_back("--record");
-      words.push_back(record_dir + "/" + process.name + ".rec");
+      words.push_back(record_dir + "/" + process.name + ".mcap");
     }
     if (args.flags.count("quiet")) words.push_back("--quiet");
     words.push_back(args.positional[0]);
@@ -600,7 +621,7 @@ int main(int argc, char** argv) {
   const std::string command = argv[1];
   try {
     if (command == "run")
-      return command_run(parse_args(argc, argv, 2, {"process", "record", "ticks"}, {"quiet"}),
+      return command_run(parse_args(argc, argv, 2, {"process", "record", "ticks"}, {"quiet", "record-all"}),
                          false);
     if (command == "check") return command_run(parse_args(argc, argv, 2, {}, {"quiet"}), true);
     if (command == "launch")
@@ -614,6 +635,18 @@ int main(int argc, char** argv) {
       return command_echo(parse_args(argc, argv, 2, with_common({"count", "wait"}), {}));
     if (command == "components")
       return command_components(parse_args(argc, argv, 2, with_common({"wait"}), {}));
+    if (command == "record")
+      return tools::command_record(std::vector<std::string>(argv + 2, argv + argc));
+    if (command == "view") {
+      std::vector<std::string> words(argv + 2, argv + argc);
+      for (auto& w : words)
+        if (w == "-o") w = "--output";
+      std::vector<char*> rebuilt = {argv[0], argv[1]};
+      for (auto& w : words) rebuilt.push_back(w.data());
+      const Args args = parse_args(static_cast<int>(rebuilt.size()), rebuilt.data(), 2, {"output", "every"}, {});
+      return tools::command_view(args.positional, args.option("output", ""),
+                                 static_cast<int>(args.number("every", 1)));
+    }
     if (command == "walk")
       return command_walk(parse_args(argc, argv, 2,
                                      with_common({"forward", "lateral", "yaw-rate", "topic", "wait"}),

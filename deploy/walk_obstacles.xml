@@ -9,6 +9,14 @@
 <deployment name="walk_obstacles" period="0.001" mode="lockstep" duration="26" root=".."
             xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
             xsi:noNamespaceSchemaLocation="deployment.xsd">
+  <!-- Recordings (the record option of foothold run) keep the plant's state at every tick, the
+       controller's topics at 100 Hz and the HQP problem at 10 Hz: every sample of the walk
+       would be ~0.6 GB (floating-point samples compress about 1.2x), this is ~30 MB.
+       The record-all option ignores it. -->
+  <record every="10">
+    <topic name="robot_state" every="1"/>
+    <topic name="hqp_problem" every="100"/>
+  </record>
   <process name="sim">
     <component name="plant" plugin="simbody_plant">
       <param name="robot" value="sim/robots/hrp2/hrp2.urdf"/>

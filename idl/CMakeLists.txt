@@ -1,6 +1,7 @@
 # Topic types: generated from the IDL at build time by fastddsgen (never committed), built
 # into one shared library that the runtime, every plugin and every tool link.
 set(FOOTHOLD_IDL_FILES common robot contact walking hqp executor)
+set(FOOTHOLD_IDL_FILES ${FOOTHOLD_IDL_FILES} PARENT_SCOPE)   # interfaces/ embeds their text
 set(generated_dir ${CMAKE_BINARY_DIR}/generated/foothold_msgs)
 file(MAKE_DIRECTORY ${generated_dir})
 

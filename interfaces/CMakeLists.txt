@@ -1,19 +1,35 @@
 # The component API (headers) and the runtime: message registry, DDS node, plugin loader,
 # deployment reader, executor. One shared library, linked by every plugin and tool.
+# The IDL text of every topic type, for the MCAP schemas of recordings.
+set(idl_sources)
+foreach(idl IN LISTS FOOTHOLD_IDL_FILES)
+  list(APPEND idl_sources ${PROJECT_SOURCE_DIR}/idl/${idl}.idl)
+endforeach()
+set(idl_text_cpp ${CMAKE_BINARY_DIR}/generated/idl_text.cpp)
+add_custom_command(OUTPUT ${idl_text_cpp}
+  COMMAND ${CMAKE_COMMAND} "-DOUTPUT=${idl_text_cpp}" "-DIDL_FILES=${idl_sources}"
+          -P ${PROJECT_SOURCE_DIR}/cmake/EmbedIdl.cmake
+  DEPENDS ${idl_sources} ${PROJECT_SOURCE_DIR}/cmake/EmbedIdl.cmake
+  COMMENT "embedding the IDL text" VERBATIM)
+
 add_library(foothold_runtime SHARED
+  ${idl_text_cpp}
   src/channel.cpp
   src/clock.cpp
   src/component.cpp
   src/dds_node.cpp
   src/deployment.cpp
   src/executor.cpp
+  src/mcap.cpp
+  src/recorder.cpp
+  src/recording.cpp
   src/parameters.cpp
   src/plugin_loader.cpp
   src/sample_printer.cpp)
 add_library(foothold::runtime ALIAS foothold_runtime)
 target_include_directories(foothold_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(foothold_runtime PUBLIC foothold::msgs Threads::Threads
-  PRIVATE tinyxml2::tinyxml2 ${CMAKE_DL_LIBS})
+  PRIVATE tinyxml2::tinyxml2 ${CMAKE_DL_LIBS} PkgConfig::ZSTD ZLIB::ZLIB)
 target_compile_definitions(foothold_runtime PRIVATE
   FOOTHOLD_DEFAULT_PLUGIN_DIR="${FOOTHOLD_PLUGIN_DIR}")
 target_compile_options(foothold_runtime PRIVATE ${FOOTHOLD_WARNINGS})

@@ -24,6 +24,12 @@ add_dependencies(foothold_framework_tests ${shipped_plugins}
 gtest_discover_tests(foothold_framework_tests TEST_PREFIX "framework."
   PROPERTIES ENVIRONMENT "FOOTHOLD_PLUGIN_PATH=")
 
+add_executable(foothold_recording_tests mcap_test.cpp)
+target_link_libraries(foothold_recording_tests PRIVATE foothold::runtime GTest::gtest_main)
+target_compile_options(foothold_recording_tests PRIVATE ${FOOTHOLD_WARNINGS} -Wno-mismatched-new-delete)
+target_include_directories(foothold_recording_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+gtest_discover_tests(foothold_recording_tests TEST_PREFIX "recording.")
+
 # Whole-system tests through the `foothold` command, in a private network namespace.
 add_test(NAME system.one_vs_three_processes
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/multiprocess_test.sh

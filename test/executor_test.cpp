@@ -14,6 +14,8 @@
 #include <thread>
 
 #include "foothold/runtime/executor.hpp"
+#include "foothold/runtime/mcap.hpp"
+#include "foothold/runtime/recording.hpp"
 
 using namespace foothold;
 using namespace foothold::runtime;
@@ -41,11 +43,25 @@ struct Sample {
   std::string hex;
 };
 
+/// The samples of an MCAP recording, in file order, with their CDR bytes as hex.
 std::vector<Sample> read_record(const std::string& path) {
   std::vector<Sample> samples;
-  std::ifstream in(path);
-  Sample s;
-  while (in >> s.topic >> s.tick >> s.hex) samples.push_back(s);
+  const foothold::runtime::mcap::Reader reader(path);
+  EXPECT_FALSE(reader.recovered()) << path << ": " << reader.recovery_note();
+  double period = 0.0;
+  if (const auto* m = reader.find_metadata(foothold::runtime::kDeploymentMetadata))
+    period = std::stod(m->entries.at("period"));
+  reader.for_each_message([&](const foothold::runtime::mcap::MessageView& m) {
+    static const char* digits = "0123456789abcdef";
+    Sample s;
+    s.topic = reader.channels().at(m.channel_id).topic;
+    s.tick = static_cast<std::uint64_t>(static_cast<double>(m.log_time) * 1e-9 / period + 0.5);
+    for (std::size_t i = 0; i < m.size; ++i) {
+      s.hex += digits[m.data[i] >> 4];
+      s.hex += digits[m.data[i] & 15];
+    }
+    samples.push_back(std::move(s));
+  });
   return samples;
 }
 
@@ -81,7 +97,7 @@ TEST(Executor, LockstepRunsAreBitIdentical) {
   std::string records[2];
   for (int run = 0; run < 2; ++run) {
     ExecutorOptions options = quiet_local();
-    options.record_path = ::testing::TempDir() + "/determinism" + std::to_string(run) + ".rec";
+    options.record_path = ::testing::TempDir() + "/determinism" + std::to_string(run) + ".mcap";
     options.max_ticks = 1500;
     Executor executor(load_deployment(source("test/deployments/pipeline3.xml")), options);
     executor.setup();
@@ -90,14 +106,46 @@ TEST(Executor, LockstepRunsAreBitIdentical) {
     EXPECT_EQ(result.ticks, 1500u);
     records[run] = read_file(options.record_path);
   }
-  const auto samples = read_record(::testing::TempDir() + "/determinism0.rec");
+  const auto samples = read_record(::testing::TempDir() + "/determinism0.mcap");
   EXPECT_EQ(samples.size(), 3u * 1500u - 0u);   // 3 topics, every tick
   EXPECT_EQ(records[0], records[1]);
 }
 
+TEST(Executor, AnUnwritableRecordingFailsBeforeTheFirstTickNamingThePath) {
+  ExecutorOptions options = quiet_local();
+  options.record_path = "/nonexistent/x.mcap";
+  Executor executor(load_deployment(source("test/deployments/pipeline3.xml")), options);
+  try {
+    executor.setup();
+    FAIL() << "setup() accepted an unwritable recording path";
+  } catch (const std::exception& error) {
+    EXPECT_NE(std::string(error.what()).find("'/nonexistent/x.mcap'"), std::string::npos) << error.what();
+  }
+  EXPECT_EQ(executor.current_tick(), 0u);
+}
+
+TEST(Executor, RecordPolicyThinsDenseTopicsAndKeepsSparseOnes) {
+  std::string xml = read_file(source("test/deployments/pipeline3.xml"));
+  const std::string first_process = "  <process name=\"sim\">";
+  ASSERT_NE(xml.find(first_process), std::string::npos);
+  xml.insert(xml.find(first_process),
+             "  <record every=\"10\"><topic name=\"joint_command_raw\" every=\"0\"/></record>\n");
+  ExecutorOptions options = quiet_local();
+  options.record_path = ::testing::TempDir() + "/policy.mcap";
+  options.max_ticks = 1000;
+  Executor executor(parse_deployment(xml, "pipeline3.xml", source("test/deployments")), options);
+  executor.setup();
+  ASSERT_FALSE(executor.run().failed);
+  std::map<std::string, std::vector<std::uint64_t>> ticks;
+  for (const auto& sample : read_record(options.record_path)) ticks[sample.topic].push_back(sample.tick);
+  EXPECT_EQ(ticks.count("joint_command_raw"), 0u);
+  ASSERT_EQ(ticks["robot_state"].size(), 100u);
+  for (std::size_t i = 0; i < 100; ++i) EXPECT_EQ(ticks["robot_state"][i], 10 * i);
+}
+
 TEST(Executor, SwapMidRunMissesNoTickAndChangesTheOutputFromThatTick) {
   ExecutorOptions options = quiet_local();
-  options.record_path = ::testing::TempDir() + "/swap.rec";
+  options.record_path = ::testing::TempDir() + "/swap.mcap";
   options.max_ticks = 20000;
   Executor executor(load_deployment(source("deploy/pendulum_hold.xml")), options);
   executor.setup();
@@ -285,7 +333,7 @@ TEST(Executor, NaNCommandsAreNotAppliedAndAreCounted) {
       "<component name=\"source\" plugin=\"nan_source\"/>\n</process>\n</deployment>";
   ExecutorOptions options = quiet_local();
   options.builtin_plugins["nan_source"] = [] { return std::make_unique<SometimesNaN>(); };
-  options.record_path = ::testing::TempDir() + "/nan.rec";
+  options.record_path = ::testing::TempDir() + "/nan.mcap";
   Executor executor(parse_deployment(xml, "nan.xml", "/tmp"), options);
   executor.setup();
   const RunResult result = executor.run();
@@ -307,7 +355,7 @@ TEST(Executor, ASwapAskedForATickLandsOnItAndTheRunIsReproducible) {
   std::string records[2];
   for (int run = 0; run < 2; ++run) {
     ExecutorOptions options = quiet_local();
-    options.record_path = ::testing::TempDir() + "/scheduled_swap" + std::to_string(run) + ".rec";
+    options.record_path = ::testing::TempDir() + "/scheduled_swap" + std::to_string(run) + ".mcap";
     options.max_ticks = 3000;
     Executor executor(load_deployment(source("deploy/pendulum_hold.xml")), options);
     executor.setup();
@@ -335,7 +383,7 @@ TEST(Executor, SwapHandsTheSavedStateOver) {
   // Replace the running plant by a fresh instance of the same plugin: with its saved state
   // (q, u, held torque) it continues the motion instead of restarting from its initial pose.
   ExecutorOptions options = quiet_local();
-  options.record_path = ::testing::TempDir() + "/handover.rec";
+  options.record_path = ::testing::TempDir() + "/handover.mcap";
   options.max_ticks = 20000;
   Executor executor(load_deployment(source("deploy/pendulum_hold.xml")), options);
   executor.setup();
@@ -366,7 +414,7 @@ TEST(Executor, AComponentRunsAtADivisorOfTheBasePeriod) {
       "<component name=\"pd\" plugin=\"joint_pd\" period=\"0.005\"><param name=\"joints\" value=\"2\"/></component>\n"
       "</process>\n</deployment>";
   ExecutorOptions options = quiet_local();
-  options.record_path = ::testing::TempDir() + "/divisor.rec";
+  options.record_path = ::testing::TempDir() + "/divisor.mcap";
   Executor executor(parse_deployment(xml, "divisor.xml", "/tmp"), options);
   executor.setup();
   const RunResult result = executor.run();
@@ -427,7 +475,7 @@ TEST(HqpSolverComponent, SolvesAndAppliesTheOutputMapAndRejectsNaN) {
       "<component name=\"solver\" plugin=\"hqp_cascade\"/>\n</process>\n</deployment>";
   ExecutorOptions options = quiet_local();
   options.builtin_plugins["problem_source"] = [] { return std::make_unique<ProblemSource>(); };
-  options.record_path = ::testing::TempDir() + "/hqp.rec";
+  options.record_path = ::testing::TempDir() + "/hqp.mcap";
   Executor executor(parse_deployment(xml, "hqp.xml", "/tmp"), options);
   executor.setup();
   const RunResult result = executor.run();

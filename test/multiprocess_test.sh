@@ -1,20 +1,28 @@
 #!/bin/bash
 # One-process vs three-process lockstep run of the same pipeline: the samples of every topic
-# (CDR bytes, tick by tick) must be identical.
+# (CDR bytes, tick by tick) must be identical (`foothold record diff`, a folder of recordings
+# being the union of its files). A third run with one process killed early must differ.
 set -euo pipefail
 foothold=$1
 deployment=$2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-"$foothold" run --quiet --record "$work/one.rec" "$deployment"
-mkdir "$work/three"
+"$foothold" run --quiet --record "$work/one.mcap" "$deployment"
+"$foothold" run --quiet --record "$work/again.mcap" "$deployment"
 "$foothold" launch --quiet --record-dir "$work/three" "$deployment"
-sort "$work/one.rec" > "$work/one.sorted"
-cat "$work/three"/*.rec | sort > "$work/three.sorted"
-lines=$(wc -l < "$work/one.sorted")
-topics=$(cut -d' ' -f1 "$work/one.sorted" | sort -u | tr '\n' ' ')
-echo "one process: $lines samples on topics: $topics"
-echo "three processes: $(wc -l < "$work/three.sorted") samples from $(ls "$work/three" | wc -l) recordings"
-[ "$lines" -ge 2997 ] || { echo "FAIL: too few samples"; exit 1; }
-cmp "$work/one.sorted" "$work/three.sorted" || { echo "FAIL: the runs differ"; exit 1; }
+"$foothold" record info "$work/one.mcap"
+echo "three processes: $(ls "$work/three" | wc -l) recordings"
+samples=$("$foothold" record diff "$work/one.mcap" "$work/three" | tee /dev/stderr |
+          sed -n 's/^identical: \([0-9]*\) samples.*/\1/p')
+[ -n "$samples" ] || { echo "FAIL: one process and three processes differ"; exit 1; }
+[ "$samples" -ge 2997 ] || { echo "FAIL: too few samples ($samples)"; exit 1; }
+"$foothold" record diff "$work/one.mcap" "$work/again.mcap" | grep -q '^identical' ||
+  { echo "FAIL: two lockstep runs differ"; exit 1; }
+# A recording that lacks a topic differs, and says which one and where.
+if "$foothold" record diff "$work/one.mcap" "$work/three/control.mcap" > "$work/diff.txt"; then
+  echo "FAIL: record diff found no difference with one process' recording alone"; exit 1
+fi
+cat "$work/diff.txt"
+grep -q "^differ: topic '.*' tick 0 is only in $work/one.mcap" "$work/diff.txt" ||
+  { echo "FAIL: unexpected diff report"; exit 1; }
 echo "identical"

@@ -71,15 +71,24 @@ class TypedChannel final : public Channel {
     return made_visible;
   }
 
-  bool serialize_newest(std::vector<std::uint8_t>& out) override {
-    if (slots_.newest < 0) return false;
-    T& sample = slots_.sample[slots_.newest];
-    auto size_fn = support_.getSerializedSizeProvider(&sample);
-    const std::uint32_t size = size_fn();
-    eprosima::fastrtps::rtps::SerializedPayload_t payload(size);
-    if (!support_.serialize(&sample, &payload)) return false;
-    out.assign(payload.data, payload.data + payload.length);
-    return true;
+  std::size_t serialized_size_newest() const override {
+    if (slots_.newest < 0) return 0;
+    // The generated size function (no std::function, no allocation) + the encapsulation.
+    return T::getCdrSerializedSize(slots_.sample[slots_.newest]) + 4u;
+  }
+
+  std::size_t serialize_newest_into(std::uint8_t* out, std::size_t capacity) override {
+    if (slots_.newest < 0) return 0;
+    // The PubSubType's own serializer, so the bytes are exactly what DDS sends, into the
+    // caller's memory: the payload borrows it and gives it back before its destructor.
+    eprosima::fastrtps::rtps::SerializedPayload_t payload;
+    payload.data = out;
+    payload.max_size = static_cast<std::uint32_t>(capacity);
+    const bool ok = support_.serialize(&slots_.sample[slots_.newest], &payload);
+    const std::size_t length = payload.length;
+    payload.data = nullptr;
+    payload.max_size = 0;
+    return ok ? length : 0;
   }
 
  private:

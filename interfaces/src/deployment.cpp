@@ -178,9 +178,13 @@ class Parser {
 
     std::set<std::string> component_names;
     for (auto* child = root.FirstChildElement(); child; child = child->NextSiblingElement()) {
+      if (std::string(child->Name()) == "record") {
+        record_policy(*child, d.record);
+        continue;
+      }
       if (std::string(child->Name()) != "process")
         fail(child->GetLineNum(), "unknown element <" + std::string(child->Name()) +
-                                      "> in <deployment>; expected <process>");
+                                      "> in <deployment>; expected <process> or <record>");
       only_attributes(*child, {"name", "priority", "cpu"});
       ProcessConfig process;
       process.line = child->GetLineNum();
@@ -207,6 +211,23 @@ class Parser {
     if (d.processes.empty())
       fail(root.GetLineNum(), "deployment '" + d.name + "' has no <process>");
     return d;
+  }
+
+  // <record every="N"><topic name="T" every="M"/>...</record>: which ticks a recording keeps.
+  void record_policy(const XMLElement& element, RecordPolicy& policy) const {
+    only_attributes(element, {"every"});
+    policy.every = static_cast<int>(integer(element, "every", 1, 1, 1000000000));
+    for (auto* c = element.FirstChildElement(); c; c = c->NextSiblingElement()) {
+      if (std::string(c->Name()) != "topic")
+        fail(c->GetLineNum(), "unknown element <" + std::string(c->Name()) +
+                                  "> in <record>; expected <topic>");
+      only_attributes(*c, {"name", "every"});
+      const std::string topic = required(*c, "name");
+      check_topic(*c, topic);
+      if (policy.topic_every.count(topic))
+        fail(c->GetLineNum(), "topic '" + topic + "' is listed twice in <record>");
+      policy.topic_every[topic] = static_cast<int>(integer(*c, "every", 1, 0, 1000000000));
+    }
   }
 
  private:

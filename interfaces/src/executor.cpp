@@ -18,6 +18,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
 #include "foothold/messages.hpp"
+#include "foothold/runtime/recording.hpp"
 
 namespace fdds = eprosima::fastdds::dds;
 
@@ -36,6 +37,9 @@ struct Executor::BoundOutput {
   PortDeclaration declaration;
   Channel* channel = nullptr;
   std::string topic;
+  int record_channel = -1;   // MCAP channel id when recording
+  int record_every = 1;      // keep at most one sample per record_every ticks
+  std::uint64_t record_next_tick = 0;
 };
 
 struct Executor::Instance {
@@ -101,16 +105,6 @@ bool guarded(const char* hook, const std::string& component, std::string& messag
               "' failed: unknown exception";
   }
   return false;
-}
-
-std::string hex(const std::vector<std::uint8_t>& bytes) {
-  static const char* digits = "0123456789abcdef";
-  std::string text(bytes.size() * 2, '0');
-  for (std::size_t i = 0; i < bytes.size(); ++i) {
-    text[2 * i] = digits[bytes[i] >> 4];
-    text[2 * i + 1] = digits[bytes[i] & 15];
-  }
-  return text;
 }
 
 }  // namespace
@@ -380,6 +374,7 @@ void Executor::setup() {
                                      deployment_.statistics);
   }
   build_graph();
+  if (!options_.record_path.empty()) open_recording_file();
   for (auto& instance : instances_)
     configure_instance(*instance, *instance->config, false, nullptr);
 
@@ -548,12 +543,46 @@ void Executor::publish_outputs(Instance& instance) {
       if (!channel.write_newest(*channel.dds_writer))
         notice("topic '" + output.topic + "': DDS write failed");
     }
-    if (!options_.record_path.empty() && channel.serialize_newest(record_scratch_)) {
-      std::uint64_t tick = 0;
-      channel.newest_tick(&tick);
-      record_text_ += output.topic + " " + std::to_string(tick) + " " + hex(record_scratch_) + "\n";
+    if (recorder_ && output.record_channel >= 0)
+      record(channel, output);
+  }
+}
+
+void Executor::open_recording_file() {
+  recorder_ = open_recording(options_.record_path, deployment_, options_.process);
+  mcap::Writer& writer = recorder_->writer();
+  std::map<std::string, std::uint16_t> schemas, channels;
+  for (auto& instance : instances_) {
+    for (auto& output : instance->outputs) {
+      const int every = options_.record_all ? 1 : deployment_.record.every_for(output.topic);
+      if (every == 0) continue;
+      output.record_every = every;
+      const std::string& type = output.channel->type_name();
+      if (!schemas.count(type)) schemas[type] = writer.add_schema(type, "omgidl", idl_schema_text(type));
+      if (!channels.count(output.topic))
+        channels[output.topic] = writer.add_channel(schemas[type], output.topic, "cdr");
+      output.record_channel = channels[output.topic];
     }
   }
+  recorder_->start();
+  notice("recording to " + options_.record_path);
+}
+
+void Executor::record(Channel& channel, BoundOutput& output) {
+  // At most one sample per `record_every` ticks: dense topics are thinned, sparse ones (a
+  // command sent now and then) are all kept.
+  std::uint64_t tick = 0;
+  if (!channel.newest_tick(&tick) || tick < output.record_next_tick) return;
+  output.record_next_tick = tick + static_cast<std::uint64_t>(output.record_every);
+  const int record_channel = output.record_channel;
+  const std::size_t size = channel.serialized_size_newest();
+  std::uint8_t* into = recorder_->reserve(size);
+  if (!into) return;   // failed: the loop's check() stops the run with the reason
+  const std::size_t written = channel.serialize_newest_into(into, size);
+  if (written == 0) return;
+  const auto log_time = static_cast<std::uint64_t>(
+      static_cast<double>(tick) * deployment_.period * 1e9 + 0.5);
+  recorder_->commit(static_cast<std::uint16_t>(record_channel), log_time, written);
 }
 
 void Executor::apply_due_swap(std::uint64_t tick) {
@@ -944,6 +973,7 @@ RunResult Executor::run() {
           broadcast_stop(tick + 1);
         }
       }
+      if (recorder_) recorder_->check();   // a write error or a full disk stops the run
       if (stop_now) {
         ++tick;
         break;
@@ -970,9 +1000,19 @@ RunResult Executor::run() {
   running_ = false;
   swap_done_.notify_all();
   publish_status();
-  if (!options_.record_path.empty()) {
-    std::ofstream out(options_.record_path);
-    out << record_text_;
+  if (recorder_ && !recorder_->finished()) {
+    // The file is complete (summary, footer) when run() returns; a later run() of the same
+    // executor is not recorded.
+    try {
+      recorder_->finish();
+      notice("recorded " + std::to_string(recorder_->messages()) + " samples, " +
+             std::to_string(recorder_->bytes_written()) + " bytes, to " + recorder_->path() +
+             (recorder_->ring_waits() ? " (the loop waited for the writer " +
+                                            std::to_string(recorder_->ring_waits()) + " times)"
+                                      : ""));
+    } catch (const std::exception& error) {
+      fail(result, error.what());
+    }
   }
   return result;
 }

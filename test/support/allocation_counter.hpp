@@ -6,6 +6,8 @@
 // block). Include it in exactly one file of a test executable.
 #pragma once
 
+#include <pthread.h>
+
 #include <atomic>
 #include <cerrno>
 #include <cstdlib>
@@ -21,8 +23,14 @@ void* __libc_memalign(std::size_t alignment, std::size_t size);
 namespace foothold::test {
 inline std::atomic<bool> count_allocations{false};
 inline std::atomic<long> allocations{0};
+/// When set, only this thread's allocations count (a test of one thread's code while a
+/// helper thread, such as the recorder's writer, allocates on its own).
+inline std::atomic<pthread_t> count_only_thread{0};
 inline void count_one() {
-  if (count_allocations.load(std::memory_order_relaxed)) ++allocations;
+  if (!count_allocations.load(std::memory_order_relaxed)) return;
+  const pthread_t only = count_only_thread.load(std::memory_order_relaxed);
+  if (only != 0 && !pthread_equal(only, pthread_self())) return;
+  ++allocations;
 }
 }  // namespace foothold::test
 

@@ -42,8 +42,11 @@ class Channel {
   /// false). Returns the number of samples made visible. No allocation once warmed up.
   virtual int receive(eprosima::fastdds::dds::DataReader& reader, std::uint64_t visible_tick,
                       bool respect_ticks) = 0;
-  /// Serialized (CDR, with encapsulation) form of the newest sample, for recording.
-  virtual bool serialize_newest(std::vector<std::uint8_t>& out) = 0;
+  /// Size of the newest sample's serialized form (CDR with its encapsulation), 0 if none.
+  virtual std::size_t serialized_size_newest() const = 0;
+  /// Writes the newest sample's serialized form (the bytes DDS sends) into `out`; returns
+  /// its length, 0 if there is no sample or it does not fit. No allocation (recording).
+  virtual std::size_t serialize_newest_into(std::uint8_t* out, std::size_t capacity) = 0;
 
   // DDS endpoints, owned by the DdsNode; null when the topic stays in-process.
   eprosima::fastdds::dds::DataWriter* dds_writer = nullptr;

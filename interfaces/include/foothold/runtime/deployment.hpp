@@ -49,6 +49,20 @@ struct ProcessConfig {
   int line = 0;
 };
 
+/// Which samples a recording keeps (<record> in the deployment): at most one sample of a
+/// topic per `every` ticks (the first, then the first at least `every` ticks later; 0: the
+/// topic is not recorded), so dense topics are thinned and sparse ones kept whole. Recording every sample
+/// of a 1 kHz walk is about 0.6 GB; the walking deployments keep the plant's state at every
+/// tick and thin the controller's large topics.
+struct RecordPolicy {
+  int every = 1;                              ///< ticks, for topics not listed
+  std::map<std::string, int> topic_every;     ///< topic -> ticks (0: not recorded)
+  int every_for(const std::string& topic) const {
+    auto found = topic_every.find(topic);
+    return found == topic_every.end() ? every : found->second;
+  }
+};
+
 struct Deployment {
   std::string file;             ///< where it was read from ("" if built in code)
   std::string name;
@@ -61,6 +75,7 @@ struct Deployment {
   bool statistics = false;      ///< publish Fast DDS statistics topics (Fast DDS Monitor)
   std::string root_directory;   ///< relative parameter paths resolve against it
   std::vector<ProcessConfig> processes;
+  RecordPolicy record;
 
   const ComponentConfig* find_component(const std::string& name) const;
   const ProcessConfig* find_process(const std::string& name) const;

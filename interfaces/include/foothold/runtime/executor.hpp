@@ -31,6 +31,7 @@
 #include "foothold/runtime/dds_node.hpp"
 #include "foothold/runtime/deployment.hpp"
 #include "foothold/runtime/plugin_loader.hpp"
+#include "foothold/runtime/recorder.hpp"
 #include "foothold/runtime/statistics.hpp"
 
 namespace foothold::runtime {
@@ -47,8 +48,12 @@ struct ExecutorOptions {
   std::vector<std::string> plugin_dirs;
   /// Time source (default: CLOCK_MONOTONIC).
   std::shared_ptr<Clock> clock;
-  /// Record every sample published in this executor (topic, tick, CDR bytes) to this file.
+  /// Record every sample published in this executor to this MCAP file (recording.hpp). The
+  /// file is created in setup() (an unwritable path fails there) and complete when the first
+  /// run() returns.
   std::string record_path;
+  /// Record every sample, ignoring the deployment's <record> policy.
+  bool record_all = false;
   /// Publish DDS at all (false: a purely in-process run, e.g. in benchmarks).
   bool use_dds = true;
   /// Seconds between two ComponentStatus publications (wall time).
@@ -187,9 +192,10 @@ class Executor {
   void* request_writer_ = nullptr;
   std::unique_ptr<void, void (*)(void*)> request_listener_{nullptr, nullptr};
 
-  // Recording.
-  std::vector<std::uint8_t> record_scratch_;
-  std::string record_text_;
+  // Recording (MCAP, see recording.hpp).
+  void open_recording_file();
+  void record(Channel& channel, BoundOutput& output);
+  std::unique_ptr<Recorder> recorder_;
 };
 
 }  // namespace foothold::runtime

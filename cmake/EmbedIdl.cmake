@@ -1,0 +1,17 @@
+# cmake -DOUTPUT=file.cpp -DIDL_FILES="a.idl;b.idl" -P EmbedIdl.cmake
+# Writes a C++ table of the IDL files' text: the recorder stores a type's IDL in MCAP schemas.
+set(body "// Generated from idl/*.idl by cmake/EmbedIdl.cmake: do not edit.\n")
+string(APPEND body "#include <cstddef>\nnamespace foothold::runtime {\n")
+string(APPEND body "struct IdlFileText { const char* name; const char* text; };\n")
+string(APPEND body "extern const IdlFileText kIdlFiles[];\nextern const std::size_t kIdlFileCount;\n")
+string(APPEND body "const IdlFileText kIdlFiles[] = {\n")
+set(count 0)
+foreach(file IN LISTS IDL_FILES)
+  file(READ ${file} text)
+  get_filename_component(name ${file} NAME)
+  string(APPEND body "  {\"${name}\", R\"foothold_idl(${text})foothold_idl\"},\n")
+  math(EXPR count "${count} + 1")
+endforeach()
+string(APPEND body "};\nconst std::size_t kIdlFileCount = ${count};\n}  // namespace foothold::runtime\n")
+file(WRITE ${OUTPUT}.tmp "${body}")
+file(COPY_FILE ${OUTPUT}.tmp ${OUTPUT} ONLY_IF_DIFFERENT)

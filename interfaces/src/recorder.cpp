@@ -1,0 +1,128 @@
+#include "foothold/runtime/recorder.hpp"
+
+#include <chrono>
+#include <cstring>
+
+namespace foothold::runtime {
+namespace {
+constexpr std::size_t kHeader = 16;
+std::size_t entry_bytes(std::size_t payload) { return (kHeader + payload + 7) & ~std::size_t{7}; }
+}  // namespace
+
+Recorder::Recorder(const std::string& path, const Options& options)
+    : path_(path), writer_(std::make_unique<mcap::Writer>(path, options.mcap)) {
+  static_assert(sizeof(EntryHeader) == kHeader, "ring entry header layout");
+  ring_.assign((options.ring_bytes + 7) & ~std::size_t{7}, 0);   // touched now, not mid-run
+}
+
+Recorder::~Recorder() {
+  try {
+    finish();
+  } catch (...) {   // finish() is the checked path; a destructor only cleans up
+  }
+}
+
+void Recorder::start() {
+  if (thread_.joinable()) return;
+  thread_ = std::thread([this] { writer_loop(); });
+}
+
+std::uint8_t* Recorder::reserve(std::size_t size) {
+  const std::size_t capacity = ring_.size();
+  const std::size_t need = entry_bytes(size);
+  if (need > capacity / 2) {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    if (!failed_.exchange(true))
+      error_ = "recording '" + path_ + "': a sample of " + std::to_string(size) +
+               " bytes does not fit the recording ring (" + std::to_string(capacity) + " bytes)";
+    return nullptr;
+  }
+  std::uint64_t head = head_.load(std::memory_order_relaxed);
+  std::size_t at = head % capacity;
+  // An entry never wraps: pad to the ring's end when it would not fit there.
+  const std::size_t padding = capacity - at < need ? capacity - at : 0;
+  bool waited = false;
+  while (head + padding + need - tail_.load(std::memory_order_acquire) > capacity) {
+    if (failed_.load()) return nullptr;
+    if (!waited) ring_waits_.fetch_add(1, std::memory_order_relaxed);
+    waited = true;
+    std::this_thread::sleep_for(std::chrono::microseconds(50));
+  }
+  if (padding) {
+    if (padding >= kHeader) {
+      EntryHeader wrap{kWrap, 0, 0, 0};
+      std::memcpy(ring_.data() + at, &wrap, kHeader);
+    }
+    head += padding;
+    head_.store(head, std::memory_order_release);
+    at = 0;
+  }
+  reserved_at_ = at;
+  return ring_.data() + at + kHeader;
+}
+
+void Recorder::commit(std::uint16_t channel, std::uint64_t log_time_ns, std::size_t size) {
+  EntryHeader header{static_cast<std::uint32_t>(size), channel, 0, log_time_ns};
+  std::memcpy(ring_.data() + reserved_at_, &header, kHeader);
+  head_.store(head_.load(std::memory_order_relaxed) + entry_bytes(size), std::memory_order_release);
+}
+
+void Recorder::writer_loop() {
+  const std::size_t capacity = ring_.size();
+  try {
+    for (;;) {
+      const std::uint64_t head = head_.load(std::memory_order_acquire);
+      std::uint64_t tail = tail_.load(std::memory_order_relaxed);
+      if (tail == head) {
+        if (stopping_.load()) break;
+        // Idle: poll rather than be woken, so the tick thread never makes a syscall.
+        std::this_thread::sleep_for(std::chrono::microseconds(500));
+        continue;
+      }
+      while (tail != head) {
+        const std::size_t at = tail % capacity;
+        if (capacity - at < kHeader) {   // padding too short for a wrap marker
+          tail += capacity - at;
+          continue;
+        }
+        EntryHeader header;
+        std::memcpy(&header, ring_.data() + at, kHeader);
+        if (header.size == kWrap) {
+          tail += capacity - at;
+          continue;
+        }
+        if (header.channel >= sequences_.size()) sequences_.resize(header.channel + 1u, 0);
+        writer_->write_message(header.channel, sequences_[header.channel]++, header.log_time,
+                               header.log_time, ring_.data() + at + kHeader, header.size);
+        tail += entry_bytes(header.size);
+        messages_.fetch_add(1, std::memory_order_relaxed);
+        // Release the space as soon as the sample is copied into the chunk.
+        tail_.store(tail, std::memory_order_release);
+      }
+      bytes_written_.store(writer_->bytes_written(), std::memory_order_relaxed);
+    }
+    writer_->close();
+    bytes_written_.store(writer_->bytes_written());
+  } catch (const std::exception& error) {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    error_ = error.what();
+    failed_ = true;
+  }
+}
+
+void Recorder::check() const {
+  if (!failed_.load()) return;
+  std::lock_guard<std::mutex> lock(error_mutex_);
+  throw mcap::McapError(error_);
+}
+
+void Recorder::finish() {
+  if (finished_) return;
+  finished_ = true;
+  if (!thread_.joinable()) start();   // a recording of no tick still gets its summary
+  stopping_ = true;
+  thread_.join();
+  check();
+}
+
+}  // namespace foothold::runtime

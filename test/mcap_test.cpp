@@ -1,0 +1,347 @@
+// MCAP writer/reader and the streaming recorder: round trips, recovery of a truncated file,
+// corrupt input (seeded mutation fuzzing), write errors, and no allocation on the tick side.
+#include <gtest/gtest.h>
+#include <pthread.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <csignal>
+
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "foothold/runtime/mcap.hpp"
+#include "foothold/runtime/recorder.hpp"
+#include "foothold/runtime/recording.hpp"
+#include "support/allocation_counter.hpp"
+
+using namespace foothold::runtime;
+using namespace foothold::runtime::mcap;
+
+namespace {
+
+std::string temp(const std::string& name) { return ::testing::TempDir() + "/mcap_" + name; }
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write_file(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << bytes;
+}
+
+struct Written {
+  std::uint16_t channel;
+  std::uint64_t time;
+  std::string data;
+};
+
+/// A file with two channels, an attachment, metadata and `n` messages in small chunks.
+std::vector<Written> write_sample(const std::string& path, Compression compression, int n,
+                                  std::size_t chunk_size = 2000) {
+  Writer::Options options;
+  options.compression = compression;
+  options.chunk_size = chunk_size;
+  Writer writer(path, options);
+  const auto schema = writer.add_schema("foothold::msg::RobotState", "omgidl", "struct RobotState {};");
+  const auto a = writer.add_channel(schema, "robot_state", "cdr", {{"k", "v"}});
+  const auto b = writer.add_channel(schema, "other", "cdr");
+  writer.add_attachment({1, 2, "robot.urdf", "application/xml", "<robot name=\"r\"/>"});
+  writer.add_metadata({"foothold.deployment", {{"period", "0.001"}, {"name", "test"}}});
+  std::vector<Written> written;
+  std::mt19937 random(7);
+  for (int i = 0; i < n; ++i) {
+    std::string data(static_cast<std::size_t>(20 + random() % 200), '\0');
+    // Runs of 8 equal 2-bit symbols: compressible, not constant.
+    for (std::size_t k = 0; k < data.size(); k += 8)
+      {
+        const char symbol = static_cast<char>(random() % 4);
+        for (std::size_t j = k; j < std::min(k + 8, data.size()); ++j) data[j] = symbol;
+      }
+    const std::uint16_t channel = i % 3 == 0 ? b : a;
+    const std::uint64_t time = static_cast<std::uint64_t>(i) * 1000000u;
+    writer.write_message(channel, static_cast<std::uint32_t>(i), time, time,
+                         reinterpret_cast<const std::uint8_t*>(data.data()), data.size());
+    written.push_back({channel, time, data});
+  }
+  writer.close();
+  return written;
+}
+
+std::vector<Written> read_messages(const Reader& reader) {
+  std::vector<Written> read;
+  reader.for_each_message([&](const MessageView& m) {
+    read.push_back({m.channel_id, m.log_time,
+                    std::string(reinterpret_cast<const char*>(m.data), m.size)});
+  });
+  return read;
+}
+
+}  // namespace
+
+TEST(Mcap, RoundTripKeepsEverythingWithAndWithoutCompression) {
+  for (const Compression compression : {Compression::zstd, Compression::none}) {
+    const std::string path = temp("round_trip.mcap");
+    const auto written = write_sample(path, compression, 500);
+    const Reader reader(path);
+    EXPECT_FALSE(reader.recovered());
+    EXPECT_EQ(reader.library(), "foothold");
+    ASSERT_EQ(reader.channels().size(), 2u);
+    EXPECT_EQ(reader.channels().at(0).topic, "robot_state");
+    EXPECT_EQ(reader.channels().at(0).metadata.at("k"), "v");
+    EXPECT_EQ(reader.schemas().at(1).name, "foothold::msg::RobotState");
+    EXPECT_EQ(reader.schemas().at(1).encoding, "omgidl");
+    ASSERT_EQ(reader.attachments().size(), 1u);
+    EXPECT_EQ(reader.attachments()[0].data, "<robot name=\"r\"/>");
+    EXPECT_EQ(reader.attachments()[0].create_time, 2u);
+    ASSERT_NE(reader.find_metadata("foothold.deployment"), nullptr);
+    EXPECT_EQ(reader.find_metadata("foothold.deployment")->entries.at("name"), "test");
+    EXPECT_EQ(reader.statistics().message_count, 500u);
+    EXPECT_EQ(reader.statistics().channel_message_counts.at(1), 167u);
+    EXPECT_EQ(reader.statistics().message_end_time, 499u * 1000000u);
+    EXPECT_GT(reader.statistics().chunk_count, 10u);
+    const auto read = read_messages(reader);
+    ASSERT_EQ(read.size(), written.size());
+    for (std::size_t i = 0; i < read.size(); ++i) {
+      EXPECT_EQ(read[i].channel, written[i].channel);
+      EXPECT_EQ(read[i].time, written[i].time);
+      ASSERT_EQ(read[i].data, written[i].data) << "message " << i;
+    }
+  }
+}
+
+TEST(Mcap, ZstdShrinksCompressibleChunks) {
+  write_sample(temp("z.mcap"), Compression::zstd, 2000, 1u << 20);
+  write_sample(temp("raw.mcap"), Compression::none, 2000, 1u << 20);
+  const auto z = read_file(temp("z.mcap")).size();
+  const auto raw = read_file(temp("raw.mcap")).size();
+  EXPECT_LT(z * 4, raw) << z << " vs " << raw;   // runs of 2-bit symbols: at least 4x
+}
+
+TEST(Mcap, TruncatedFileIsReadUpToItsLastCompleteChunk) {
+  const std::string path = temp("whole.mcap");
+  const auto written = write_sample(path, Compression::zstd, 600);
+  const std::string bytes = read_file(path);
+  std::size_t recovered_files = 0, best = 0;
+  for (std::size_t cut = 8; cut < bytes.size(); cut += 97) {
+    const std::string cut_path = temp("cut.mcap");
+    write_file(cut_path, bytes.substr(0, cut));
+    try {
+      const Reader reader(cut_path);
+      EXPECT_TRUE(reader.recovered());
+      const auto read = read_messages(reader);
+      // What is read is exactly the first messages written, in order.
+      ASSERT_LE(read.size(), written.size());
+      for (std::size_t i = 0; i < read.size(); ++i) ASSERT_EQ(read[i].data, written[i].data);
+      EXPECT_EQ(reader.statistics().message_count, read.size());
+      best = std::max(best, read.size());
+      ++recovered_files;
+    } catch (const McapError& error) {
+      // Only a cut inside the magic or the header may fail, and it says where.
+      EXPECT_LT(cut, 60u) << error.what();
+      EXPECT_NE(std::string(error.what()).find(cut_path), std::string::npos);
+    }
+  }
+  EXPECT_GT(recovered_files, 10u);
+  EXPECT_GT(best, 500u);   // near the end, all but the last chunk's messages
+}
+
+TEST(Mcap, CorruptChunkIsRejectedWithFileAndOffset) {
+  const std::string path = temp("corrupt.mcap");
+  write_sample(path, Compression::none, 100);
+  std::string bytes = read_file(path);
+  bytes[bytes.size() / 3] ^= 0x40;   // inside some chunk's records: the CRC no longer matches
+  write_file(path, bytes);
+  try {
+    const Reader reader(path);
+    read_messages(reader);
+    FAIL() << "a flipped bit went unnoticed";
+  } catch (const McapError& error) {
+    const std::string what = error.what();
+    EXPECT_NE(what.find(path + ": offset "), std::string::npos) << what;
+  }
+}
+
+TEST(Mcap, NotAnMcapFileSaysSo) {
+  const std::string path = temp("text.mcap");
+  write_file(path, "robot_state 0 00010000\n");
+  EXPECT_THROW(
+      {
+        try {
+          Reader reader(path);
+        } catch (const McapError& error) {
+          EXPECT_NE(std::string(error.what()).find("not an MCAP file"), std::string::npos);
+          throw;
+        }
+      },
+      McapError);
+  EXPECT_THROW(Reader(temp("does_not_exist.mcap")), McapError);
+}
+
+// Seeded, bounded mutation fuzzing: every mutated file is read completely or rejected with an
+// McapError naming the file; no crash, no other exception, no hang (the loop is bounded).
+TEST(Mcap, MutatedFilesNeverCrashTheReader) {
+  const std::string path = temp("fuzz_base.mcap");
+  write_sample(path, Compression::zstd, 300);
+  const std::string base = read_file(path);
+  std::mt19937 random(2026);
+  int accepted = 0, rejected = 0;
+  const int cases = 3000;
+  for (int i = 0; i < cases; ++i) {
+    std::string bytes = base;
+    const int edits = 1 + static_cast<int>(random() % 4);
+    for (int e = 0; e < edits; ++e) {
+      const std::size_t at = random() % bytes.size();
+      switch (random() % 4) {
+        case 0: bytes[at] = static_cast<char>(random()); break;
+        case 1: bytes[at] ^= static_cast<char>(1u << (random() % 8)); break;
+        case 2: bytes.resize(at); break;
+        default: bytes.insert(at, std::string(1 + random() % 9, static_cast<char>(random())));
+      }
+      if (bytes.empty()) bytes = "x";
+    }
+    const std::string fuzz_path = temp("fuzz.mcap");
+    write_file(fuzz_path, bytes);
+    try {
+      const Reader reader(fuzz_path);
+      std::size_t n = 0;
+      reader.for_each_message([&](const MessageView&) { ++n; });
+      ++accepted;
+    } catch (const McapError& error) {
+      ASSERT_NE(std::string(error.what()).find(fuzz_path), std::string::npos) << error.what();
+      ++rejected;
+    }
+  }
+  std::printf("fuzz: %d cases, %d read, %d rejected with a located error, 0 crashes\n", cases,
+              accepted, rejected);
+  EXPECT_EQ(accepted + rejected, cases);
+  EXPECT_GT(rejected, cases / 10);
+}
+
+TEST(Recorder, UnwritablePathFailsAtOnceNamingIt) {
+  try {
+    Recorder recorder("/nonexistent/x.mcap", Recorder::Options{});
+    FAIL() << "no error";
+  } catch (const McapError& error) {
+    EXPECT_NE(std::string(error.what()).find("/nonexistent/x.mcap"), std::string::npos);
+    EXPECT_NE(std::string(error.what()).find("No such file or directory"), std::string::npos);
+  }
+}
+
+TEST(Recorder, AFullDeviceFailsAtOnceNamingIt) {
+  try {
+    Recorder recorder("/dev/full", Recorder::Options{});   // every write fails with ENOSPC
+    FAIL() << "no error";
+  } catch (const McapError& error) {
+    EXPECT_NE(std::string(error.what()).find("/dev/full"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("No space left on device"), std::string::npos);
+  }
+}
+
+// A write error in the middle of a run (here: the file-size limit, as a full disk would)
+// stops the recording and is reported by check() and finish(), naming the file.
+TEST(Recorder, AWriteErrorMidRunStopsTheRecordingLoudly) {
+  const std::string path = temp("limited.mcap");
+  rlimit old_limit{};
+  getrlimit(RLIMIT_FSIZE, &old_limit);
+  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);   // write() then fails with EFBIG
+  rlimit limit = old_limit;
+  limit.rlim_cur = 64 * 1024;
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &limit), 0);
+  Recorder::Options options;
+  options.mcap.chunk_size = 4096;
+  options.mcap.compression = Compression::none;
+  std::string reported;
+  int accepted = 0;
+  {
+    Recorder recorder(path, options);
+    recorder.writer().add_channel(recorder.writer().add_schema("x", "omgidl", "struct x {};"), "t", "cdr");
+    recorder.start();
+    std::vector<std::uint8_t> sample(1000, 1);
+    for (int i = 0; i < 2000; ++i) {
+      std::uint8_t* into = recorder.reserve(sample.size());
+      if (!into) break;
+      std::memcpy(into, sample.data(), sample.size());
+      recorder.commit(0, static_cast<std::uint64_t>(i), sample.size());
+      ++accepted;
+      try {
+        recorder.check();
+      } catch (const McapError& error) {
+        reported = error.what();
+        break;
+      }
+      usleep(50);
+    }
+    try {
+      recorder.finish();
+    } catch (const McapError& error) {
+      if (reported.empty()) reported = error.what();
+    }
+  }
+  setrlimit(RLIMIT_FSIZE, &old_limit);
+  std::signal(SIGXFSZ, old_handler);
+  EXPECT_LT(accepted, 2000);   // the loop saw the failure before the end
+  EXPECT_NE(reported.find(path), std::string::npos) << reported;
+  EXPECT_NE(reported.find("write failed"), std::string::npos) << reported;
+  // What reached the disk is still readable up to its last complete chunk.
+  const Reader reader(path);
+  EXPECT_TRUE(reader.recovered());
+  EXPECT_GT(reader.statistics().message_count, 10u);
+}
+
+TEST(Recorder, SmallRingWaitsAndLosesNothingAndTheTickSideDoesNotAllocate) {
+  const std::string path = temp("ring.mcap");
+  Recorder::Options options;
+  options.ring_bytes = 8192;   // a few samples: the producer must wait for the writer
+  options.mcap.chunk_size = 16384;
+  Recorder recorder(path, options);
+  const auto schema = recorder.writer().add_schema("x", "omgidl", "struct x {};");
+  recorder.writer().add_channel(schema, "t", "cdr");
+  recorder.start();
+  const int n = 5000;
+  long allocations = 0;
+  for (int i = 0; i < n; ++i) {
+    const std::size_t size = 100 + static_cast<std::size_t>(i % 700);
+    foothold::test::allocations = 0;
+    foothold::test::count_only_thread = pthread_self();   // not the writer thread's chunks
+    foothold::test::count_allocations = true;
+    std::uint8_t* into = recorder.reserve(size);
+    ASSERT_NE(into, nullptr);
+    for (std::size_t k = 0; k < size; ++k) into[k] = static_cast<std::uint8_t>(i + k);
+    recorder.commit(0, static_cast<std::uint64_t>(i), size);
+    foothold::test::count_allocations = false;
+    allocations += foothold::test::allocations;
+  }
+  EXPECT_EQ(allocations, 0);
+  recorder.finish();
+  EXPECT_GT(recorder.ring_waits(), 0u);
+  const Reader reader(path);
+  int i = 0;
+  reader.for_each_message([&](const MessageView& m) {
+    const std::size_t size = 100 + static_cast<std::size_t>(i % 700);
+    ASSERT_EQ(m.size, size);
+    ASSERT_EQ(m.log_time, static_cast<std::uint64_t>(i));
+    ASSERT_EQ(m.sequence, static_cast<std::uint32_t>(i));
+    for (std::size_t k = 0; k < size; ++k) ASSERT_EQ(m.data[k], static_cast<std::uint8_t>(i + k));
+    ++i;
+  });
+  EXPECT_EQ(i, n);
+}
+
+TEST(Recording, SchemaTextIsSelfContainedIdl) {
+  const std::string idl = idl_schema_text("foothold::msg::RobotState");
+  EXPECT_NE(idl.find("struct RobotState"), std::string::npos);
+  EXPECT_NE(idl.find("struct Pose"), std::string::npos);   // from common.idl
+  EXPECT_EQ(idl.find('#'), std::string::npos);             // no preprocessor lines
+  EXPECT_NE(idl_schema_text("foothold::msg::HqpProblem").find("struct HqpLevel"), std::string::npos);
+  EXPECT_THROW(idl_schema_text("foothold::msg::NoSuchType"), std::invalid_argument);
+}
