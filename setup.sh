@@ -1,7 +1,8 @@
 #!/bin/bash
 # foothold set-up on Debian 12, in one command (run as root, or with sudo):
 #
-#   ./setup.sh run    install the missing Debian packages, build, run the default deployment
+#   ./setup.sh run    install the missing Debian packages, build, run the default deployment,
+#                     record it and write its replay page
 #   ./setup.sh test   install the missing Debian packages, build, run the whole test suite
 #   ./setup.sh bench  the same, Release build, then every benchmark
 #
@@ -17,7 +18,11 @@ packages=(build-essential cmake pkg-config
   libtinyxml2-dev nlohmann-json3-dev libzstd-dev zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev
   # test-only: schema check, private network namespace for DDS tests, bc for timings,
   # Cyclone DDS as the other vendor of the interop test, scipy as the independent QP oracle
-  libxml2-utils iproute2 util-linux bc cyclonedds-dev cyclonedds-tools python3-scipy)
+  libxml2-utils iproute2 util-linux bc cyclonedds-dev cyclonedds-tools python3-scipy
+  # the replay page (`foothold view`): Node.js builds it; chromium runs its browser test
+  nodejs chromium)
+# Debian's npm, unless an npm came with the installed Node.js.
+command -v npm > /dev/null 2>&1 || packages+=(npm)
 
 missing=()
 for package in "${packages[@]}"; do
@@ -39,7 +44,18 @@ cmake --build "$build_dir" -j"$jobs"
 
 case "$what" in
   run)
-    exec "$build_dir/bin/foothold" run deploy/walk_obstacles.xml ;;
+    # The paper's walk, recorded (MCAP), and its 3D replay page.
+    status=0
+    "$build_dir/bin/foothold" run --record "$build_dir/walk_obstacles.mcap" deploy/walk_obstacles.xml ||
+      status=$?
+    if [ -f "$build_dir/share/foothold/viewer_template.html" ]; then
+      "$build_dir/bin/foothold" view "$build_dir/walk_obstacles.mcap" -o "$build_dir/walk_obstacles.html" ||
+        status=$?
+      echo "recording: $build_dir/walk_obstacles.mcap  replay page: $build_dir/walk_obstacles.html"
+    else
+      echo "recording: $build_dir/walk_obstacles.mcap  (no replay page: Node.js/npm were not found)"
+    fi
+    exit $status ;;
   test)
     exec ctest --test-dir "$build_dir" --output-on-failure -j1 ;;
   bench)

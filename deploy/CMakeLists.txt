@@ -5,3 +5,35 @@ if(TARGET foothold_hqp_json)
   target_link_libraries(foothold PRIVATE foothold_hqp_json)
   target_compile_definitions(foothold PRIVATE FOOTHOLD_WITH_HQP=1)
 endif()
+
+# The replay page of `foothold view` (deploy/viewer): npm packages pinned in its
+# package-lock.json, bundled by esbuild into one self-contained HTML template.
+find_program(FOOTHOLD_NODE node)
+find_program(FOOTHOLD_NPM npm)
+set(FOOTHOLD_VIEWER_DIR ${CMAKE_CURRENT_SOURCE_DIR}/viewer)
+set(FOOTHOLD_VIEWER_TEMPLATE ${CMAKE_BINARY_DIR}/share/foothold/viewer_template.html)
+if(FOOTHOLD_NODE AND FOOTHOLD_NPM)
+  add_custom_command(OUTPUT ${FOOTHOLD_VIEWER_DIR}/node_modules/.package-lock.json
+    COMMAND ${FOOTHOLD_NPM} ci --no-audit --no-fund --loglevel=error
+    WORKING_DIRECTORY ${FOOTHOLD_VIEWER_DIR}
+    DEPENDS ${FOOTHOLD_VIEWER_DIR}/package.json ${FOOTHOLD_VIEWER_DIR}/package-lock.json
+    COMMENT "npm ci (the replay page's pinned packages)" VERBATIM)
+  file(GLOB viewer_sources CONFIGURE_DEPENDS ${FOOTHOLD_VIEWER_DIR}/src/*)
+  add_custom_command(OUTPUT ${FOOTHOLD_VIEWER_TEMPLATE}
+    COMMAND ${FOOTHOLD_NODE} build.mjs ${CMAKE_BINARY_DIR}/share/foothold
+    WORKING_DIRECTORY ${FOOTHOLD_VIEWER_DIR}
+    DEPENDS ${FOOTHOLD_VIEWER_DIR}/node_modules/.package-lock.json ${viewer_sources}
+            ${FOOTHOLD_VIEWER_DIR}/build.mjs
+    COMMENT "bundling the replay page" VERBATIM)
+  add_custom_target(foothold_viewer ALL DEPENDS ${FOOTHOLD_VIEWER_TEMPLATE})
+else()
+  message(STATUS "Node.js or npm not found: `foothold view` will have no page template")
+endif()
+set(FOOTHOLD_VIEWER_DIR ${FOOTHOLD_VIEWER_DIR} PARENT_SCOPE)
+
+foothold_add_benchmark(foothold_recording_bench SOURCES bench/recording_bench.cpp)
+if(TARGET foothold_recording_bench)
+  target_compile_definitions(foothold_recording_bench PRIVATE
+    FOOTHOLD_COMMAND="$<TARGET_FILE:foothold>" FOOTHOLD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(foothold_recording_bench foothold)
+endif()

@@ -120,17 +120,25 @@ std::uint64_t fnv1a(const std::uint8_t* data, std::size_t size) {
   return h;
 }
 
-std::vector<SampleKey> sample_keys(const std::string& path) {
+/// The samples of a recording sorted by (tick, topic). For an incomplete recording (a killed
+/// run), `*complete_before` is its last tick: that tick may be cut, the ticks before are whole.
+std::vector<SampleKey> sample_keys(const std::string& path, const std::set<std::string>& ignored,
+                                   std::uint64_t* complete_before) {
   std::vector<SampleKey> keys;
+  *complete_before = ~0ull;
   for (const auto& file : recording_files(path)) {
     const mcap::Reader reader(file);
     if (reader.recovered())
       std::fprintf(stderr, "notice: %s is incomplete (%s): compared up to its last chunk\n",
                    file.c_str(), reader.recovery_note().c_str());
     const double period = period_of(reader);
+    if (reader.recovered())
+      *complete_before = std::min(*complete_before,
+                                  tick_of(reader.statistics().message_end_time, period));
     reader.for_each_message([&](const mcap::MessageView& m) {
-      keys.push_back({tick_of(m.log_time, period), reader.channels().at(m.channel_id).topic,
-                      fnv1a(m.data, m.size), m.size});
+      const std::string& topic = reader.channels().at(m.channel_id).topic;
+      if (ignored.count(topic)) return;
+      keys.push_back({tick_of(m.log_time, period), topic, fnv1a(m.data, m.size), m.size});
     });
   }
   std::stable_sort(keys.begin(), keys.end(), [](const SampleKey& a, const SampleKey& b) {
@@ -139,10 +147,34 @@ std::vector<SampleKey> sample_keys(const std::string& path) {
   return keys;
 }
 
-int record_diff(const std::vector<std::string>& args) {
+int record_diff(const std::vector<std::string>& words) {
+  std::vector<std::string> args;
+  std::set<std::string> ignored;
+  for (std::size_t i = 0; i < words.size(); ++i) {
+    if (words[i] == "--ignore") {
+      if (i + 1 >= words.size()) throw std::invalid_argument("--ignore needs TOPIC[,TOPIC...]");
+      std::stringstream list(words[++i]);
+      for (std::string topic; std::getline(list, topic, ',');) ignored.insert(topic);
+    } else if (words[i].rfind("--", 0) == 0) {
+      throw std::invalid_argument("record diff: unknown option " + words[i]);
+    } else {
+      args.push_back(words[i]);
+    }
+  }
   if (args.size() != 2) throw std::invalid_argument("record diff needs two recordings (files or folders)");
-  const auto a = sample_keys(args[0]);
-  const auto b = sample_keys(args[1]);
+  std::uint64_t a_whole = 0, b_whole = 0;
+  auto a = sample_keys(args[0], ignored, &a_whole);
+  auto b = sample_keys(args[1], ignored, &b_whole);
+  // An incomplete recording is compared up to its last whole tick.
+  const std::uint64_t whole = std::min(a_whole, b_whole);
+  auto cut = [whole](std::vector<SampleKey>& keys) {
+    keys.erase(std::find_if(keys.begin(), keys.end(), [whole](const SampleKey& k) { return k.tick >= whole; }),
+               keys.end());
+  };
+  if (whole != ~0ull) {
+    cut(a);
+    cut(b);
+  }
   const std::size_t n = std::min(a.size(), b.size());
   for (std::size_t i = 0; i < n; ++i) {
     const SampleKey& x = a[i];
@@ -170,6 +202,12 @@ int record_diff(const std::vector<std::string>& args) {
   }
   std::set<std::string> topics;
   for (const auto& k : a) topics.insert(k.topic);
+  if (whole != ~0ull) {
+    std::printf("identical up to tick %llu: %zu samples on %zu topics; %s is incomplete and "
+                "ends there\n", static_cast<unsigned long long>(whole), a.size(), topics.size(),
+                (a_whole == whole ? args[0] : args[1]).c_str());
+    return 1;
+  }
   std::printf("identical: %zu samples on %zu topics, ticks %llu to %llu\n", a.size(), topics.size(),
               static_cast<unsigned long long>(a.empty() ? 0 : a.front().tick),
               static_cast<unsigned long long>(a.empty() ? 0 : a.back().tick));
@@ -280,6 +318,7 @@ int view(const std::vector<std::string>& args, const std::string& output_option,
     const auto dot = input.rfind(".mcap");
     output = (dot == std::string::npos ? input : input.substr(0, dot)) + ".html";
   }
+  const mcap::Reader reader(input);
   const std::string template_path = viewer_template_path();
   const std::string page = [&] {
     std::ifstream probe(template_path);
@@ -294,7 +333,6 @@ int view(const std::vector<std::string>& args, const std::string& output_option,
   if (at == std::string::npos)
     throw std::runtime_error(template_path + ": no recording placeholder in the page template");
 
-  const mcap::Reader reader(input);
   const auto* robot = robot_attachment(reader);
   if (!robot) throw std::runtime_error(input + ": the recording holds no robot description (URDF attachment)");
   const model::RobotModel model = model::RobotModel::fromUrdfString(robot->data, input + ":" + robot->name);
@@ -363,15 +401,26 @@ int view(const std::vector<std::string>& args, const std::string& output_option,
 int command_record(const std::vector<std::string>& words) {
   if (words.empty() || words[0] == "--help" || words[0] == "help") {
     std::puts("usage: foothold record info FILE.mcap\n"
-              "       foothold record diff A B     (A, B: a recording, or a folder of them)\n"
+              "       foothold record diff [--ignore TOPIC,...] A B\n"
+              "                                    (A, B: a recording, or a folder of them)\n"
               "  info: channels, message counts, rates, duration, attachments\n"
               "  diff: the first topic and tick where two recordings differ (exit 1), or\n"
-              "        'identical' (exit 0); a folder is the union of its .mcap files");
+              "        'identical' (exit 0), exit 2 if one cannot be read; a folder is the\n"
+              "        union of its .mcap files; --ignore leaves topics out (hqp_solution\n"
+              "        carries the solver's wall time, which differs from run to run)");
     return words.empty() ? 2 : 0;
   }
   const std::vector<std::string> rest(words.begin() + 1, words.end());
   if (words[0] == "info") return record_info(rest);
-  if (words[0] == "diff") return record_diff(rest);
+  if (words[0] == "diff") {
+    // Exit 1 means "they differ": an unreadable recording is another outcome (2).
+    try {
+      return record_diff(rest);
+    } catch (const std::exception& error) {
+      std::fprintf(stderr, "foothold record diff: %s\n", error.what());
+      return 2;
+    }
+  }
   throw std::invalid_argument("record: unknown subcommand '" + words[0] + "' (info, diff)");
 }
 

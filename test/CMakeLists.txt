@@ -34,6 +34,9 @@ gtest_discover_tests(foothold_recording_tests TEST_PREFIX "recording.")
 add_test(NAME system.one_vs_three_processes
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/multiprocess_test.sh
           $<TARGET_FILE:foothold> ${CMAKE_CURRENT_SOURCE_DIR}/deployments/pipeline3.xml)
+add_test(NAME system.recordings_survive_kill_and_reject_bad_input
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/record_test.sh
+          $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_flat.xml)
 add_test(NAME system.lost_peer_is_reported
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/lost_peer_test.sh
           $<TARGET_FILE:foothold> ${CMAKE_CURRENT_SOURCE_DIR}/deployments/pendulum_realtime.xml)
@@ -48,6 +51,7 @@ add_test(NAME system.pendulum_deployment_runs
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh $<TARGET_FILE:foothold> run
           ${PROJECT_SOURCE_DIR}/deploy/pendulum_hold.xml)
 set_tests_properties(system.one_vs_three_processes system.lost_peer_is_reported
+  system.recordings_survive_kill_and_reject_bad_input
   system.default_deployment_runs system.stand_flat_deployment_runs system.pendulum_deployment_runs
   PROPERTIES TIMEOUT 120)
 # A fall ends the run with a verdict, not an error: these runs must see none.
@@ -90,4 +94,15 @@ if(TARGET foothold_herdt_pattern_generator)
 endif()
 if(TARGET foothold_herdt_pattern_generator)
   add_dependencies(foothold_framework_tests foothold_herdt_pattern_generator)
+endif()
+
+# The replay page, decoded in node and drawn in a real browser (skipped, and said so, when
+# chromium cannot start). Screenshots: build/viewer_screenshots/view_t1.png, view_t2.png.
+if(FOOTHOLD_NODE AND TARGET foothold_viewer)
+  add_test(NAME system.replay_page_decodes_and_draws_the_walk
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh
+            $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_flat.xml ${FOOTHOLD_VIEWER_DIR}
+            ${CMAKE_BINARY_DIR}/viewer_screenshots)
+  set_tests_properties(system.replay_page_decodes_and_draws_the_walk PROPERTIES
+    TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()

@@ -1,0 +1,58 @@
+#!/bin/bash
+# Recordings through the `foothold` command: a run killed with SIGKILL leaves a file whose
+# complete chunks are read back (and equal the same ticks of a full run); bad paths fail
+# before the first tick; record info/diff/view reject damaged files naming file and offset.
+set -uo pipefail
+foothold=$1
+deployment=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+"$foothold" run --quiet --ticks 9000 --record "$work/full.mcap" "$deployment" > /dev/null ||
+  fail "the full run failed"
+
+# kill -9 mid-recording.
+"$foothold" run --quiet --record "$work/killed.mcap" "$deployment" > /dev/null 2>&1 &
+pid=$!
+sleep 1.5
+kill -9 $pid
+wait $pid 2>/dev/null
+"$foothold" record info "$work/killed.mcap" > "$work/info.txt" || fail "record info on the killed recording"
+cat "$work/info.txt"
+grep -q "INCOMPLETE" "$work/info.txt" || fail "the killed recording is not reported incomplete"
+messages=$(sed -n 's/^  messages: \([0-9]*\) in.*/\1/p' "$work/info.txt")
+[ "${messages:-0}" -gt 100 ] || fail "only ${messages:-0} messages recovered"
+# hqp_solution carries the solver's wall time: the one topic that differs between runs.
+"$foothold" record diff --ignore hqp_solution "$work/killed.mcap" "$work/full.mcap" > "$work/diff.txt"
+status=$?
+cat "$work/diff.txt"
+[ $status = 1 ] && grep -q "^identical up to tick [1-9][0-9]*: .*; $work/killed.mcap is incomplete" "$work/diff.txt" ||
+  fail "the recovered samples are not the first samples of the full run"
+echo "killed run: $messages samples recovered; up to the tick where it was cut they equal the full run's"
+
+# Unwritable paths fail before the first tick and name the path.
+out=$("$foothold" run --quiet --record /nonexistent/x.mcap "$deployment" 2>&1) && fail "run accepted /nonexistent/x.mcap"
+echo "$out" | grep -q "'/nonexistent/x.mcap'" || fail "the error does not name the path: $out"
+touch "$work/a_file"
+out=$("$foothold" launch --quiet --record-dir "$work/a_file/sub" "$deployment" 2>&1) && fail "launch accepted a folder under a file"
+echo "$out" | grep -q "$work/a_file/sub" || fail "the error does not name the folder: $out"
+"$foothold" launch --quiet --record-dir "$work/made/by/launch" "$deployment" > /dev/null 2>&1 &
+launch=$!
+sleep 1
+kill $launch 2>/dev/null; wait $launch 2>/dev/null
+[ -d "$work/made/by/launch" ] || fail "launch did not create its record folder"
+
+# Damaged files: a clear error naming the file and the offset, exit 2 for diff errors.
+echo "not a recording" > "$work/text.mcap"
+head -c 30 "$work/full.mcap" > "$work/header_cut.mcap"
+for bad in text.mcap header_cut.mcap; do
+  out=$("$foothold" record info "$work/$bad" 2>&1); s=$?
+  [ $s = 1 ] || fail "record info $bad exited $s"
+  echo "$out" | grep -q "$work/$bad: offset [0-9]*:" || fail "record info $bad: $out"
+  out=$("$foothold" record diff "$work/full.mcap" "$work/$bad" 2>&1); s=$?
+  [ $s = 2 ] || fail "record diff with $bad exited $s"
+  out=$("$foothold" view "$work/$bad" -o "$work/x.html" 2>&1); s=$?
+  [ $s = 1 ] && echo "$out" | grep -q "$work/$bad" || fail "view $bad: $s $out"
+done
+echo "passed"
