@@ -1,5 +1,7 @@
-add_executable(foothold foothold_main.cpp record_commands.cpp)
-target_link_libraries(foothold PRIVATE foothold::runtime foothold::robot_model foothold::scene)
+find_package(urdfdom REQUIRED)   # the Foxglove channels draw the URDF's visuals
+add_executable(foothold foothold_main.cpp record_commands.cpp foxglove_tap.cpp)
+target_link_libraries(foothold PRIVATE foothold::runtime foothold::robot_model foothold::scene
+  urdfdom::urdfdom_model)
 target_compile_options(foothold PRIVATE ${FOOTHOLD_WARNINGS})
 if(TARGET foothold_hqp_json)
   target_link_libraries(foothold PRIVATE foothold_hqp_json)

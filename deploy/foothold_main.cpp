@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -33,6 +34,7 @@
 #include "foothold/messages.hpp"
 #include "foothold/runtime/executor.hpp"
 #include "foothold/runtime/sample_printer.hpp"
+#include "foxglove_tap.hpp"
 #include "record_commands.hpp"
 
 #ifdef FOOTHOLD_WITH_HQP
@@ -186,6 +188,58 @@ void end_if_dds_teardown_hangs(int exit_code) {
   }).detach();
 }
 
+/// One live line on a terminal while a run goes on: simulated time of the duration, real-time
+/// factor, time left, the recording's size. Only when stderr is a terminal and not --quiet.
+class ProgressLine {
+ public:
+  ProgressLine(const Executor& executor, std::uint64_t max_ticks, bool verbose) : executor_(executor) {
+    const std::uint64_t first = executor.current_tick();
+    end_tick_ = max_ticks ? first + max_ticks : executor.deployment().tick_count();
+    if (!verbose || !isatty(STDERR_FILENO) || end_tick_ == 0) return;
+    thread_ = std::thread([this, first] { loop(first); });
+  }
+  ~ProgressLine() { finish(); }
+  void finish() {
+    if (!thread_.joinable()) return;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      done_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+    std::fprintf(stderr, "\r\033[K");
+  }
+
+ private:
+  void loop(std::uint64_t first) {
+    const double period = executor_.deployment().period;
+    const auto start = std::chrono::steady_clock::now();
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!wake_.wait_for(lock, std::chrono::milliseconds(500), [this] { return done_; })) {
+      const std::uint64_t tick = executor_.current_tick();
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double simulated = static_cast<double>(tick - first) * period;
+      const double factor = wall > 0 ? simulated / wall : 0.0;
+      const double left = factor > 0 ? static_cast<double>(end_tick_ - std::min(tick, end_tick_)) * period / factor : 0.0;
+      char line[160];
+      std::snprintf(line, sizeof line, "\r\033[K  %.1f / %.1f s simulated  %.2fx real time  %.0f s left",
+                    static_cast<double>(tick) * period, static_cast<double>(end_tick_) * period, factor, left);
+      std::string text = line;
+      if (const std::uint64_t bytes = executor_.recording_bytes())
+        text += "  recording " + std::to_string(bytes / 1000000) + "." + std::to_string(bytes / 100000 % 10) + " MB";
+      std::fputs(text.c_str(), stderr);
+      std::fflush(stderr);
+    }
+  }
+
+  const Executor& executor_;
+  std::uint64_t end_tick_ = 0;
+  std::thread thread_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool done_ = false;
+};
+
 int command_run(const Args& args, bool check_only) {
   if (args.positional.size() != 1) throw std::invalid_argument("run needs one deployment file");
   Deployment deployment = load_deployment(args.positional[0]);
@@ -193,6 +247,7 @@ int command_run(const Args& args, bool check_only) {
   options.process = args.option("process", "");
   options.record_path = args.option("record", "");
   options.record_all = args.flags.count("record-all") > 0;
+  options.on_recording_open = tools::add_foxglove_channels;
   options.max_ticks = static_cast<std::uint64_t>(args.number("ticks", 0));
   options.verbose = !args.flags.count("quiet");
   Executor executor(std::move(deployment), options);
@@ -204,7 +259,9 @@ int command_run(const Args& args, bool check_only) {
     return 0;
   }
   g_executor = &executor;
+  ProgressLine progress(executor, options.max_ticks, options.verbose);
   const RunResult result = executor.run();
+  progress.finish();
   g_executor = nullptr;
   const int exit_code = print_result(result, executor);
   executor.shutdown();

@@ -55,4 +55,32 @@ for bad in text.mcap header_cut.mcap; do
   out=$("$foothold" view "$work/$bad" -o "$work/x.html" 2>&1); s=$?
   [ $s = 1 ] && echo "$out" | grep -q "$work/$bad" || fail "view $bad: $s $out"
 done
+# Seeded mutation fuzzing of the commands: no crash (no exit by signal), every error names
+# the file. Mutations: overwritten bytes and truncations of a short recording.
+"$foothold" run --quiet --ticks 300 --record "$work/small.mcap" "$deployment" > /dev/null
+size=$(stat -c %s "$work/small.mcap")
+RANDOM=2026
+cases=0; rejected=0
+for i in $(seq 1 40); do
+  cp "$work/small.mcap" "$work/fuzz.mcap"
+  if [ $((i % 4)) = 0 ]; then
+    truncate -s $(( (RANDOM * 32768 + RANDOM) % size )) "$work/fuzz.mcap"
+  else
+    for e in 1 2 3; do
+      offset=$(( (RANDOM * 32768 + RANDOM) % size ))
+      printf "\\x$(printf %02x $((RANDOM % 256)))" | dd of="$work/fuzz.mcap" bs=1 seek=$offset conv=notrunc 2> /dev/null
+    done
+  fi
+  for command in "record info" "record diff $work/small.mcap" "view -o $work/fuzz.html"; do
+    out=$("$foothold" $command "$work/fuzz.mcap" 2>&1); s=$?
+    cases=$((cases + 1))
+    [ $s -lt 128 ] || fail "'$command' on mutation $i: exit $s (a signal): $out"
+    if [ $s != 0 ]; then
+      rejected=$((rejected + 1))
+      [ $s = 1 ] && [ "$command" = "record diff $work/small.mcap" ] && continue   # a real difference
+      echo "$out" | grep -q "$work/fuzz.mcap" || fail "'$command' on mutation $i: the error does not name the file: $out"
+    fi
+  done
+done
+echo "fuzz: $cases command runs on 40 mutated recordings, $rejected rejected or different, 0 crashes"
 echo "passed"

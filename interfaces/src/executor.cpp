@@ -564,6 +564,7 @@ void Executor::open_recording_file() {
       output.record_channel = channels[output.topic];
     }
   }
+  if (options_.on_recording_open) options_.on_recording_open(*recorder_, deployment_);
   recorder_->start();
   notice("recording to " + options_.record_path);
 }

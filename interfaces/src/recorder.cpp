@@ -58,6 +58,9 @@ std::uint8_t* Recorder::reserve(std::size_t size) {
     at = 0;
   }
   reserved_at_ = at;
+  // Zeroed: CDR leaves its alignment padding unwritten, and old ring bytes there would make
+  // two recordings of the same samples differ.
+  std::memset(ring_.data() + at + kHeader, 0, size);
   return ring_.data() + at + kHeader;
 }
 
@@ -92,8 +95,18 @@ void Recorder::writer_loop() {
           continue;
         }
         if (header.channel >= sequences_.size()) sequences_.resize(header.channel + 1u, 0);
-        writer_->write_message(header.channel, sequences_[header.channel]++, header.log_time,
-                               header.log_time, ring_.data() + at + kHeader, header.size);
+        const std::uint32_t sequence = sequences_[header.channel]++;
+        writer_->write_message(header.channel, sequence, header.log_time, header.log_time,
+                               ring_.data() + at + kHeader, header.size);
+        if (!taps_.empty()) {
+          mcap::MessageView view;
+          view.channel_id = header.channel;
+          view.sequence = sequence;
+          view.log_time = view.publish_time = header.log_time;
+          view.data = ring_.data() + at + kHeader;
+          view.size = header.size;
+          for (auto& tap : taps_) tap->on_message(*writer_, view);
+        }
         tail += entry_bytes(header.size);
         messages_.fetch_add(1, std::memory_order_relaxed);
         // Release the space as soon as the sample is copied into the chunk.

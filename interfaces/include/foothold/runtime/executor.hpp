@@ -54,6 +54,9 @@ struct ExecutorOptions {
   std::string record_path;
   /// Record every sample, ignoring the deployment's <record> policy.
   bool record_all = false;
+  /// Called once the recording's channels are declared, before its first sample: adds
+  /// derived channels (the `foothold` command adds Foxglove's scene topics).
+  std::function<void(Recorder&, const Deployment&)> on_recording_open;
   /// Publish DDS at all (false: a purely in-process run, e.g. in benchmarks).
   bool use_dds = true;
   /// Seconds between two ComponentStatus publications (wall time).
@@ -120,6 +123,8 @@ class Executor {
 
   std::vector<ComponentReport> reports() const;
   const Deployment& deployment() const { return deployment_; }
+  /// Bytes the recording has written so far (0 when not recording).
+  std::uint64_t recording_bytes() const { return recorder_ ? recorder_->bytes_written() : 0; }
   /// Components of this executor in execution order.
   std::vector<std::string> execution_order() const;
   /// Current tick (the one running or the next one).

@@ -108,6 +108,8 @@ class Writer {
   void close();
 
   const std::string& path() const { return path_; }
+  const std::vector<Schema>& schemas() const { return schemas_; }
+  const std::vector<ChannelInfo>& channels() const { return channels_; }
   /// Bytes written to the file so far.
   std::uint64_t bytes_written() const { return offset_; }
   const Statistics& statistics() const { return stats_; }

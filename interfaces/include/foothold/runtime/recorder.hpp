@@ -21,6 +21,15 @@
 
 namespace foothold::runtime {
 
+/// A derived channel of a recording, computed on the writer thread from the recorded
+/// messages (for example Foxglove's scene topics from robot_state), never on the tick thread.
+class RecordingTap {
+ public:
+  virtual ~RecordingTap() = default;
+  /// Every recorded message, right after it is written; may write messages of its own.
+  virtual void on_message(mcap::Writer& writer, const mcap::MessageView& message) = 0;
+};
+
 class Recorder {
  public:
   struct Options {
@@ -37,6 +46,8 @@ class Recorder {
   /// Before start(): the file's schemas, channels, attachments and metadata.
   mcap::Writer& writer() { return *writer_; }
   void start();
+  /// Before start(): a derived channel (see RecordingTap).
+  void add_tap(std::unique_ptr<RecordingTap> tap) { taps_.push_back(std::move(tap)); }
 
   /// Tick thread: room for one sample of `size` bytes (waits while the ring is full).
   /// Returns null when the recording has failed (see check()). No allocation.
@@ -73,6 +84,7 @@ class Recorder {
   std::atomic<std::uint64_t> tail_{0};   // bytes consumed (writer thread)
   std::uint64_t reserved_at_ = 0;        // ring position of the reserved entry
   std::vector<std::uint32_t> sequences_;
+  std::vector<std::unique_ptr<RecordingTap>> taps_;
   std::thread thread_;
   std::atomic<bool> stopping_{false};
   std::atomic<bool> failed_{false};
