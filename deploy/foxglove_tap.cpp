@@ -16,6 +16,7 @@
 #include <foothold_msgs/robot.h>
 
 #include "foothold/model/robot_model.hpp"
+#include "foothold/runtime/recording.hpp"
 #include "foothold/sim/scene.hpp"
 
 namespace foothold::tools {
@@ -184,8 +185,11 @@ class FoxgloveTap final : public runtime::RecordingTap {
         scene_(std::move(scene)), robot_state_(robot_state), contacts_(contacts) {
     const auto schema_tf = writer.add_schema("foxglove::FrameTransforms", "omgidl", kFoxgloveIdl);
     const auto schema_scene = writer.add_schema("foxglove::SceneUpdate", "omgidl", kFoxgloveIdl);
-    tf_channel_ = writer.add_channel(schema_tf, "tf", "cdr");
-    scene_channel_ = writer.add_channel(schema_scene, "scene", "cdr");
+    // Marked as derived: they depend on which samples this process records (record diff
+    // compares the run's own samples only).
+    tf_channel_ = writer.add_channel(schema_tf, "tf", "cdr", {{runtime::kDerivedChannel, "robot_state"}});
+    scene_channel_ = writer.add_channel(schema_scene, "scene", "cdr",
+                                        {{runtime::kDerivedChannel, "robot_state, ContactSet"}});
     for (int f = 0; f < model_.nframes(); ++f)
       if (model_.frames()[static_cast<std::size_t>(f)].type == model::FrameType::Link) links_.push_back(f);
     // The links' visuals, each in its link's frame (urdfdom: the same parser as the model).

@@ -136,8 +136,9 @@ std::vector<SampleKey> sample_keys(const std::string& path, const std::set<std::
       *complete_before = std::min(*complete_before,
                                   tick_of(reader.statistics().message_end_time, period));
     reader.for_each_message([&](const mcap::MessageView& m) {
-      const std::string& topic = reader.channels().at(m.channel_id).topic;
-      if (ignored.count(topic)) return;
+      const mcap::ChannelInfo& channel = reader.channels().at(m.channel_id);
+      const std::string& topic = channel.topic;
+      if (ignored.count(topic) || channel.metadata.count(runtime::kDerivedChannel)) return;
       keys.push_back({tick_of(m.log_time, period), topic, fnv1a(m.data, m.size), m.size});
     });
   }
@@ -406,7 +407,8 @@ int command_record(const std::vector<std::string>& words) {
               "  info: channels, message counts, rates, duration, attachments\n"
               "  diff: the first topic and tick where two recordings differ (exit 1), or\n"
               "        'identical' (exit 0), exit 2 if one cannot be read; a folder is the\n"
-              "        union of its .mcap files; --ignore leaves topics out (hqp_solution\n"
+              "        union of its .mcap files; derived channels (tf, scene) are not\n"
+              "        compared; --ignore leaves topics out (hqp_solution\n"
               "        carries the solver's wall time, which differs from run to run)");
     return words.empty() ? 2 : 0;
   }

@@ -15,6 +15,7 @@
 #include "foothold/model/robot_model.hpp"
 #include "foothold/plant/plant_core.hpp"
 #include "foothold/runtime/executor.hpp"
+#include "foothold/runtime/mcap.hpp"
 #include "test_support.hpp"
 
 using namespace foothold;
@@ -212,6 +213,47 @@ TEST(PlantStand, TheWalkingControllersComponentsDoNotAllocateInUpdateWhileStandi
     ASSERT_EQ(per_component.count(component), 1u) << component;
     EXPECT_EQ(per_component[component], 0) << component << " allocated in update() over 2000 ticks";
   }
+}
+
+// The same walking controllers standing, recorded (MCAP): the tick thread's whole tick (every update,
+// every publish and the recording of every sample) allocates nothing, but for the plant's
+// update (Simbody's own temporaries, PlantStand above). Only the tick thread is counted: the
+// recorder's writer thread compresses and writes on its own.
+TEST(PlantStand, ARecordedWalkingTickAllocatesNothingOutsideThePlantsUpdate) {
+  std::string xml = read_text(test::source("deploy/walk_flat.xml"));
+  replace(xml, "duration=\"26\"", "duration=\"3\"");
+  // Standing, as the test above: once walking, the stack's update() still allocates when the
+  // number of contacts changes (DecoupledDynamics::compute resizes), a known gap.
+  replace(xml, "<param name=\"schedule\" value=\"1.0 0.1 0 0; 21.0 0.1 0 0.1\"/>",
+          "<param name=\"schedule\" value=\"0 0 0 0\"/>");
+  replace(xml, "<param name=\"output\" value=\"build/walk_flat\"/>", "<param name=\"output\" value=\"\"/>");
+  long ticks = 0, counted = 0;
+  ExecutorOptions options = local_options();
+  options.record_path = ::testing::TempDir() + "/allocation_walk.mcap";
+  options.record_all = true;   // every sample of every topic goes through the recording path
+  options.update_observer = [&](const std::string& component, bool before) {
+    if (component != "plant") return;
+    if (before) {
+      // Off for the plant's update; on from its end to the next tick's plant update, which
+      // covers every other component and every publish and recording of the tick.
+      count_allocations = false;
+      counted += foothold::test::allocations.exchange(0);
+      ++ticks;
+    } else {
+      foothold::test::count_only_thread = pthread_self();
+      count_allocations = ticks > 1000;
+    }
+  };
+  Executor executor(parse_deployment(xml, "walk_flat.xml", test::source("deploy")), options);
+  executor.setup();
+  const RunResult result = executor.run();
+  count_allocations = false;
+  foothold::test::count_only_thread = 0;
+  ASSERT_FALSE(result.failed) << result.failure;
+  ASSERT_EQ(result.ticks, 3000u);
+  EXPECT_EQ(counted, 0) << "allocations on the tick thread over 2000 recorded ticks";
+  const foothold::runtime::mcap::Reader reader(options.record_path);
+  EXPECT_GE(reader.statistics().message_count, 3000u * 8u);   // every tick of 8+ topics
 }
 
 namespace {

@@ -5,6 +5,7 @@
 //              generic tools (Foxglove, @foxglove/omgidl-serialization) decode the samples;
 //   channels   one per recorded topic, message encoding "cdr" (the bytes DDS carries); log
 //              and publish time = tick x base period, in ns; sequence = per-channel count;
+//              derived channels (metadata kDerivedChannel) are computed from those samples;
 //   metadata   "foothold.deployment" (name, file, period, mode, duration, process, ticks
 //              per second) and "foothold.files" (component.parameter -> attachment name);
 //   attachments the deployment file and every file a component parameter names (the robot's
@@ -30,5 +31,8 @@ std::unique_ptr<Recorder> open_recording(const std::string& path, const Deployme
 /// Name of the metadata record that describes the deployment.
 inline constexpr const char* kDeploymentMetadata = "foothold.deployment";
 inline constexpr const char* kFilesMetadata = "foothold.files";
+/// Channel metadata key of a derived channel (computed from recorded samples, e.g. the
+/// Foxglove scene topics); its value names the sources. `record diff` skips such channels.
+inline constexpr const char* kDerivedChannel = "foothold.derived_from";
 
 }  // namespace foothold::runtime
