@@ -10,6 +10,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -341,8 +342,12 @@ int view(const std::vector<std::string>& args, const std::string& output_option,
   for (const auto& joint : model.joints()) joints += (joints.size() > 1 ? "," : "") + json_string(joint.name);
   joints += "]";
   std::string terrain = "[]";
-  if (const auto* scene = scene_attachment(reader))
-    terrain = terrain_json(sim::parse_scene(scene->data, input + ":" + scene->name));
+  std::optional<std::string> ground_height;
+  if (const auto* scene_file = scene_attachment(reader)) {
+    const sim::Scene scene = sim::parse_scene(scene_file->data, input + ":" + scene_file->name);
+    terrain = terrain_json(scene);
+    if (scene.has_ground) ground_height = std::to_string(scene.ground_height);
+  }
 
   // The page's own recording: the channels it draws, every `every`-th tick, and the robot.
   char temp_name[] = "/tmp/foothold_view_XXXXXX";
@@ -365,14 +370,18 @@ int view(const std::vector<std::string>& args, const std::string& output_option,
     }
     if (channel_map.empty()) throw std::runtime_error(input + ": no channel the page can draw (robot_state, ...)");
     writer.add_attachment({0, 0, robot->name, "application/xml", robot->data});
+    for (const auto& a : reader.attachments())   // the robot's meshes, found when recording
+      if (a.media_type.rfind("model/", 0) == 0) writer.add_attachment(a);
     std::string title = input.substr(input.rfind('/') + 1);
     if (const auto* d = reader.find_metadata(runtime::kDeploymentMetadata)) {
       writer.add_metadata(*d);
       auto name = d->entries.find("name");
       if (name != d->entries.end() && !name->second.empty()) title = name->second;
     }
-    writer.add_metadata({"foothold.viewer",
-                         {{"joint_names", joints}, {"terrain", terrain}, {"urdf", robot->name}, {"title", title}}});
+    std::map<std::string, std::string> viewer{
+        {"joint_names", joints}, {"terrain", terrain}, {"urdf", robot->name}, {"title", title}};
+    if (ground_height) viewer["ground_height"] = *ground_height;
+    writer.add_metadata({"foothold.viewer", viewer});
     const double period = period_of(reader);
     reader.for_each_message([&](const mcap::MessageView& m) {
       auto out = channel_map.find(m.channel_id);

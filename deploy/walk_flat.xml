@@ -10,7 +10,7 @@
             xsi:noNamespaceSchemaLocation="deployment.xsd">
   <!-- Recordings (the record option of foothold run) keep the plant's state at every tick, the
        controller's topics at 100 Hz and the HQP problem at 10 Hz: every sample of the walk
-       would be ~0.6 GB (floating-point samples compress about 1.2x), this is ~30 MB.
+       would be ~0.6 GB (floating-point samples compress about 1.2x), this is ~37 MB.
        The record-all option ignores it. -->
   <record every="10">
     <topic name="robot_state" every="1"/>

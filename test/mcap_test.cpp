@@ -345,3 +345,36 @@ TEST(Recording, SchemaTextIsSelfContainedIdl) {
   EXPECT_NE(idl_schema_text("foothold::msg::HqpProblem").find("struct HqpLevel"), std::string::npos);
   EXPECT_THROW(idl_schema_text("foothold::msg::NoSuchType"), std::invalid_argument);
 }
+
+TEST(Recording, TheRobotsMeshesFoundBesideItsUrdfAreAttached) {
+  const std::string dir = ::testing::TempDir() + "/mesh_robot";
+  std::system(("mkdir -p " + dir + "/meshes").c_str());
+  write_file(dir + "/meshes/foot.stl", "solid foot\nendsolid foot\n");
+  write_file(dir + "/robot.urdf",
+             "<robot name=\"r\"><link name=\"a\"><visual><geometry>"
+             "<mesh filename=\"package://r_description/meshes/foot.stl\"/></geometry></visual></link>"
+             "<link name=\"b\"><visual><geometry><mesh filename=\"meshes/missing.stl\"/></geometry>"
+             "</visual></link></robot>");
+  Deployment deployment;
+  deployment.name = "d";
+  deployment.root_directory = dir;
+  ProcessConfig process;
+  ComponentConfig plant;
+  plant.name = "plant";
+  plant.parameters["robot"] = {"robot.urdf", 1};
+  process.components.push_back(plant);
+  deployment.processes.push_back(process);
+  const std::string path = temp("meshes.mcap");
+  {
+    auto recorder = open_recording(path, deployment, "");
+    recorder->finish();
+  }
+  const Reader reader(path);
+  ASSERT_NE(reader.find_attachment("robot.urdf"), nullptr);
+  const Attachment* mesh = reader.find_attachment("package://r_description/meshes/foot.stl");
+  ASSERT_NE(mesh, nullptr);
+  EXPECT_EQ(mesh->media_type, "model/stl");
+  EXPECT_EQ(mesh->data, "solid foot\nendsolid foot\n");
+  EXPECT_EQ(reader.find_attachment("meshes/missing.stl"), nullptr);
+  EXPECT_EQ(reader.find_metadata(kFilesMetadata)->entries.at("plant.robot"), "robot.urdf");
+}

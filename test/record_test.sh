@@ -43,6 +43,21 @@ sleep 1
 kill $launch 2>/dev/null; wait $launch 2>/dev/null
 [ -d "$work/made/by/launch" ] || fail "launch did not create its record folder"
 
+# A full disk mid-run (a 3 MB tmpfs in a private mount namespace, where we may make one):
+# the run stops, fails and names the file and the error.
+if [ "$(id -u)" = 0 ] && unshare -m true 2> /dev/null; then
+  mkdir -p "$work/full"
+  out=$(unshare -m sh -c "mount -t tmpfs -o size=3m tmpfs '$work/full' &&
+        '$foothold' run --quiet --record '$work/full/x.mcap' '$deployment'" 2>&1); s=$?
+  [ $s != 0 ] || fail "a run whose recording filled the disk exited 0"
+  echo "$out" | grep -q "recording '$work/full/x.mcap': write failed at offset [0-9]*: No space left on device" ||
+    fail "the full disk was not reported: $out"
+  echo "$out" | grep "^run:"
+  echo "$out" | grep -q "stopped by error" || fail "the run did not stop at the error"
+else
+  echo "full-disk case skipped: no private mount namespace here"
+fi
+
 # Damaged files: a clear error naming the file and the offset, exit 2 for diff errors.
 echo "not a recording" > "$work/text.mcap"
 head -c 30 "$work/full.mcap" > "$work/header_cut.mcap"

@@ -852,6 +852,7 @@ void Executor::stop() {
 void Executor::fail(RunResult& result, const std::string& why) {
   result.failed = true;
   result.failure = why;
+  result.stopped_by = "error";
   notice("run failed: " + why);
   broadcast_stop(tick_.load());
 }

@@ -130,6 +130,41 @@ class Cursor {
   const char* what_;
 };
 
+// Record bodies shared by the summary and the data section.
+Schema read_schema(Cursor& r) {
+  Schema s;
+  s.id = r.get<std::uint16_t>();
+  s.name = r.string();
+  s.encoding = r.string();
+  s.data = r.string();
+  return s;
+}
+ChannelInfo read_channel(Cursor& r) {
+  ChannelInfo c;
+  c.id = r.get<std::uint16_t>();
+  c.schema_id = r.get<std::uint16_t>();
+  c.topic = r.string();
+  c.message_encoding = r.string();
+  c.metadata = r.string_map();
+  return c;
+}
+/// An attachment's fields up to its CRC (the cursor is then at the CRC).
+Attachment read_attachment(Cursor& r) {
+  Attachment a;
+  a.log_time = r.get<std::uint64_t>();
+  a.create_time = r.get<std::uint64_t>();
+  a.name = r.string();
+  a.media_type = r.string();
+  a.data = r.bytes(r.get<std::uint64_t>());
+  return a;
+}
+Metadata read_metadata(Cursor& r) {
+  Metadata m;
+  m.name = r.string();
+  m.entries = r.string_map();
+  return m;
+}
+
 }  // namespace
 
 std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t crc) {
@@ -505,87 +540,7 @@ Reader::Reader(const std::string& path) : path_(path) {
         fail(summary_start, "summary section CRC mismatch");
       }
       if (complete) {
-        Cursor summary(*this, bytes_, summary_start, footer_at, "a summary record");
-        while (!summary.done()) {
-          const std::uint64_t at = summary.pos();
-          const auto op = summary.get<std::uint8_t>();
-          const auto len = summary.get<std::uint64_t>();
-          summary.need(len);
-          Cursor r(*this, bytes_, summary.pos(), summary.pos() + len, "a summary record");
-          summary.skip(len);
-          if (op == kSchema) {
-            Schema s;
-            s.id = r.get<std::uint16_t>();
-            s.name = r.string();
-            s.encoding = r.string();
-            s.data = r.string();
-            schemas_[s.id] = std::move(s);
-          } else if (op == kChannel) {
-            ChannelInfo c;
-            c.id = r.get<std::uint16_t>();
-            c.schema_id = r.get<std::uint16_t>();
-            c.topic = r.string();
-            c.message_encoding = r.string();
-            c.metadata = r.string_map();
-            channels_[c.id] = std::move(c);
-          } else if (op == kStatistics) {
-            statistics_.message_count = r.get<std::uint64_t>();
-            r.get<std::uint16_t>();
-            r.get<std::uint32_t>();
-            r.get<std::uint32_t>();
-            r.get<std::uint32_t>();
-            statistics_.chunk_count = r.get<std::uint32_t>();
-            statistics_.message_start_time = r.get<std::uint64_t>();
-            statistics_.message_end_time = r.get<std::uint64_t>();
-            const auto n = r.get<std::uint32_t>();
-            r.need(n);
-            if (n % 10 != 0) fail(at, "statistics: channel counts of a wrong length");
-            for (std::uint32_t i = 0; i < n / 10; ++i) {
-              const auto channel = r.get<std::uint16_t>();
-              statistics_.channel_message_counts[channel] = r.get<std::uint64_t>();
-            }
-          } else if (op == kChunkIndex) {
-            r.get<std::uint64_t>();
-            r.get<std::uint64_t>();
-            const auto offset = r.get<std::uint64_t>();
-            const auto extent = r.get<std::uint64_t>();
-            if (offset < sizeof kMagic || offset > summary_start || extent > summary_start - offset)
-              fail(at, "chunk index points outside the data section");
-            chunks_.push_back({offset, extent});
-          } else if (op == kAttachmentIndex) {
-            const auto offset = r.get<std::uint64_t>();
-            const auto extent = r.get<std::uint64_t>();
-            if (offset > summary_start || extent > summary_start - offset)
-              fail(at, "attachment index points outside the data section");
-            Cursor a(*this, bytes_, offset, offset + extent, "an attachment");
-            if (a.get<std::uint8_t>() != kAttachment) fail(offset, "not an attachment record");
-            const auto alen = a.get<std::uint64_t>();
-            a.need(alen);
-            Attachment att;
-            att.log_time = a.get<std::uint64_t>();
-            att.create_time = a.get<std::uint64_t>();
-            att.name = a.string();
-            att.media_type = a.string();
-            att.data = a.bytes(a.get<std::uint64_t>());
-            const std::uint64_t crc_at = a.pos();
-            const auto acrc = a.get<std::uint32_t>();
-            if (acrc != 0 && acrc != crc32(bytes_ + offset + kRecordPrefix, crc_at - offset - kRecordPrefix))
-              fail(offset, "attachment '" + att.name + "' CRC mismatch");
-            attachments_.push_back(std::move(att));
-          } else if (op == kMetadataIndex) {
-            const auto offset = r.get<std::uint64_t>();
-            const auto extent = r.get<std::uint64_t>();
-            if (offset > summary_start || extent > summary_start - offset)
-              fail(at, "metadata index points outside the data section");
-            Cursor m(*this, bytes_, offset, offset + extent, "a metadata record");
-            if (m.get<std::uint8_t>() != kMetadata) fail(offset, "not a metadata record");
-            m.get<std::uint64_t>();
-            Metadata md;
-            md.name = m.string();
-            md.entries = m.string_map();
-            metadata_.push_back(std::move(md));
-          }
-        }
+        read_summary(summary_start, footer_at);
         std::sort(chunks_.begin(), chunks_.end(),
                   [](const ChunkRef& a, const ChunkRef& b) { return a.offset < b.offset; });
         // A summary without chunk indexes (another writer's) is read by scanning.
@@ -621,6 +576,74 @@ Reader::Reader(const std::string& path) : path_(path) {
   }
 }
 
+// The summary section: schemas, channels, statistics, and the records its indexes point to.
+void Reader::read_summary(std::uint64_t summary_start, std::uint64_t footer_at) {
+  Cursor summary(*this, bytes_, summary_start, footer_at, "a summary record");
+  while (!summary.done()) {
+    const std::uint64_t at = summary.pos();
+    const auto op = summary.get<std::uint8_t>();
+    const auto len = summary.get<std::uint64_t>();
+    summary.need(len);
+    Cursor r(*this, bytes_, summary.pos(), summary.pos() + len, "a summary record");
+    summary.skip(len);
+    if (op == kSchema) {
+      Schema schema = read_schema(r);
+      schemas_[schema.id] = std::move(schema);
+    } else if (op == kChannel) {
+      ChannelInfo channel = read_channel(r);
+      channels_[channel.id] = std::move(channel);
+    } else if (op == kStatistics) {
+      statistics_.message_count = r.get<std::uint64_t>();
+      r.get<std::uint16_t>();
+      r.get<std::uint32_t>();
+      r.get<std::uint32_t>();
+      r.get<std::uint32_t>();
+      statistics_.chunk_count = r.get<std::uint32_t>();
+      statistics_.message_start_time = r.get<std::uint64_t>();
+      statistics_.message_end_time = r.get<std::uint64_t>();
+      const auto n = r.get<std::uint32_t>();
+      r.need(n);
+      if (n % 10 != 0) fail(at, "statistics: channel counts of a wrong length");
+      for (std::uint32_t i = 0; i < n / 10; ++i) {
+        const auto channel = r.get<std::uint16_t>();
+        statistics_.channel_message_counts[channel] = r.get<std::uint64_t>();
+      }
+    } else if (op == kChunkIndex) {
+      r.get<std::uint64_t>();
+      r.get<std::uint64_t>();
+      const auto offset = r.get<std::uint64_t>();
+      const auto extent = r.get<std::uint64_t>();
+      if (offset < sizeof kMagic || offset > summary_start || extent > summary_start - offset)
+        fail(at, "chunk index points outside the data section");
+      chunks_.push_back({offset, extent});
+    } else if (op == kAttachmentIndex) {
+      const auto offset = r.get<std::uint64_t>();
+      const auto extent = r.get<std::uint64_t>();
+      if (offset > summary_start || extent > summary_start - offset)
+        fail(at, "attachment index points outside the data section");
+      Cursor a(*this, bytes_, offset, offset + extent, "an attachment");
+      if (a.get<std::uint8_t>() != kAttachment) fail(offset, "not an attachment record");
+      const auto alen = a.get<std::uint64_t>();
+      a.need(alen);
+      Attachment att = read_attachment(a);
+      const std::uint64_t crc_at = a.pos();
+      const auto acrc = a.get<std::uint32_t>();
+      if (acrc != 0 && acrc != crc32(bytes_ + offset + kRecordPrefix, crc_at - offset - kRecordPrefix))
+        fail(offset, "attachment '" + att.name + "' CRC mismatch");
+      attachments_.push_back(std::move(att));
+    } else if (op == kMetadataIndex) {
+      const auto offset = r.get<std::uint64_t>();
+      const auto extent = r.get<std::uint64_t>();
+      if (offset > summary_start || extent > summary_start - offset)
+        fail(at, "metadata index points outside the data section");
+      Cursor m(*this, bytes_, offset, offset + extent, "a metadata record");
+      if (m.get<std::uint8_t>() != kMetadata) fail(offset, "not a metadata record");
+      m.get<std::uint64_t>();
+      metadata_.push_back(read_metadata(m));
+    }
+  }
+}
+
 Reader::~Reader() {
   if (bytes_) ::munmap(const_cast<std::uint8_t*>(bytes_), size_);
 }
@@ -644,9 +667,8 @@ void Reader::scan_data_section(bool stop_at_damage) {
     std::memcpy(&len, bytes_ + pos + 1, 8);
     if (len > size_ - pos - kRecordPrefix) {
       if (!stop_at_damage) fail(pos, "record of " + std::to_string(len) + " bytes runs past the end");
-      recovery_note_ = "offset " + std::to_string(pos) + ": the file ends inside a record (opcode 0x" +
-                       (op < 16 ? "0" : "") + [&] { char b[3]; std::snprintf(b, 3, "%x", op); return std::string(b); }() +
-                       ", " + std::to_string(len) + " bytes)";
+      recovery_note_ = "offset " + std::to_string(pos) + ": the file ends inside a record (opcode " +
+                       std::to_string(op) + ", " + std::to_string(len) + " bytes)";
       return;
     }
     if (op == 0 || op == kFooter) {   // opcode 0 is not a record: garbage after a kill
@@ -661,33 +683,15 @@ void Reader::scan_data_section(bool stop_at_damage) {
     Cursor r(*this, bytes_, body, body + len, "a data-section record");
     if (op == kDataEnd) return;
     if (op == kSchema) {
-      Schema s;
-      s.id = r.get<std::uint16_t>();
-      s.name = r.string();
-      s.encoding = r.string();
-      s.data = r.string();
-      schemas_[s.id] = std::move(s);
+      Schema schema = read_schema(r);
+      schemas_[schema.id] = std::move(schema);
     } else if (op == kChannel) {
-      ChannelInfo c;
-      c.id = r.get<std::uint16_t>();
-      c.schema_id = r.get<std::uint16_t>();
-      c.topic = r.string();
-      c.message_encoding = r.string();
-      c.metadata = r.string_map();
-      channels_[c.id] = std::move(c);
+      ChannelInfo channel = read_channel(r);
+      channels_[channel.id] = std::move(channel);
     } else if (op == kAttachment) {
-      Attachment a;
-      a.log_time = r.get<std::uint64_t>();
-      a.create_time = r.get<std::uint64_t>();
-      a.name = r.string();
-      a.media_type = r.string();
-      a.data = r.bytes(r.get<std::uint64_t>());
-      attachments_.push_back(std::move(a));
+      attachments_.push_back(read_attachment(r));
     } else if (op == kMetadata) {
-      Metadata m;
-      m.name = r.string();
-      m.entries = r.string_map();
-      metadata_.push_back(std::move(m));
+      metadata_.push_back(read_metadata(r));
     } else if (op == kChunk) {
       chunks_.push_back({pos, kRecordPrefix + len});
     } else if (op == kMessage) {
@@ -695,6 +699,9 @@ void Reader::scan_data_section(bool stop_at_damage) {
     }
     pos = body + len;
   }
+  if (stop_at_damage)
+    recovery_note_ = "offset " + std::to_string(pos) + ": the file ends after a complete record, "
+                     "with no summary and no footer";
 }
 
 const Metadata* Reader::find_metadata(const std::string& name) const {

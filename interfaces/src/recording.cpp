@@ -61,6 +61,39 @@ std::string media_type_of(const std::string& path) {
   return "text/plain";
 }
 
+/// The mesh files a URDF names (`<mesh filename="...">`) that exist beside it, attached under
+/// the name the URDF gives them (so a viewer finds them by that name). `package://PKG/rest`
+/// is looked up as `rest` beside the URDF and one folder up.
+template <class Attach>
+void attach_meshes(const std::string& urdf_path, Attach&& attach) {
+  const std::string text = read_file(urdf_path);
+  if (text.find("<robot") == std::string::npos) return;
+  const std::string dir = urdf_path.substr(0, urdf_path.rfind('/') + 1);
+  const std::string key = "filename=\"";
+  for (auto at = text.find(key); at != std::string::npos; at = text.find(key, at + 1)) {
+    const auto start = at + key.size();
+    const auto end = text.find('"', start);
+    if (end == std::string::npos) break;
+    const std::string name = text.substr(start, end - start);
+    std::vector<std::string> candidates;
+    if (name.rfind("package://", 0) == 0) {
+      const auto slash = name.find('/', 10);
+      if (slash == std::string::npos) continue;
+      const std::string rest = name.substr(slash + 1);
+      candidates = {dir + rest, dir + "../" + rest};
+    } else if (name.rfind("file://", 0) == 0) {
+      candidates = {name.substr(7)};
+    } else {
+      candidates = {name[0] == '/' ? name : dir + name};
+    }
+    for (const auto& candidate : candidates)
+      if (is_regular_file(candidate)) {
+        attach(name, candidate);
+        break;
+      }
+  }
+}
+
 }  // namespace
 
 std::string idl_schema_text(const std::string& type_name) {
@@ -115,6 +148,7 @@ std::unique_ptr<Recorder> open_recording(const std::string& path, const Deployme
         if (!is_regular_file(full)) continue;
         attach(value.value, full);
         files[c.name + "." + name] = value.value;
+        attach_meshes(full, attach);
       }
     }
   }

@@ -182,6 +182,7 @@ class Reader {
 
  private:
   void for_each_message_impl(void (*fn)(void*, const MessageView&), void* context) const;
+  void read_summary(std::uint64_t summary_start, std::uint64_t footer_at);
   void scan_data_section(bool stop_at_damage);
   [[noreturn]] void fail(std::uint64_t offset, const std::string& what) const;
 
