@@ -65,7 +65,7 @@ void usage() {
       "usage: foothold COMMAND [options]\n"
       "\n"
       "  run [--process NAME] [--record FILE.mcap [--record-all]] [--ticks N] [--quiet]\n"
-      "      DEPLOYMENT.xml\n"
+      "      [--no-progress] DEPLOYMENT.xml\n"
       "      run a deployment (all its processes in this one executor, or one of them)\n"
       "  launch [--record-dir DIR] [--quiet] DEPLOYMENT.xml\n"
       "      one executor process per <process>, started and stopped together\n"
@@ -259,7 +259,7 @@ int command_run(const Args& args, bool check_only) {
     return 0;
   }
   g_executor = &executor;
-  ProgressLine progress(executor, options.max_ticks, options.verbose);
+  ProgressLine progress(executor, options.max_ticks, options.verbose && !args.flags.count("no-progress"));
   const RunResult result = executor.run();
   progress.finish();
   g_executor = nullptr;
@@ -294,6 +294,7 @@ int command_launch(const Args& args, const char* self) {
       words.push_back(record_dir + "/" + process.name + ".mcap");
     }
     if (args.flags.count("quiet")) words.push_back("--quiet");
+    words.push_back("--no-progress");   // one terminal, several processes: no live lines
     words.push_back(args.positional[0]);
     const pid_t pid = fork();
     if (pid < 0) throw std::runtime_error("launch: fork failed");
@@ -678,7 +679,7 @@ int main(int argc, char** argv) {
   const std::string command = argv[1];
   try {
     if (command == "run")
-      return command_run(parse_args(argc, argv, 2, {"process", "record", "ticks"}, {"quiet", "record-all"}),
+      return command_run(parse_args(argc, argv, 2, {"process", "record", "ticks"}, {"quiet", "record-all", "no-progress"}),
                          false);
     if (command == "check") return command_run(parse_args(argc, argv, 2, {}, {"quiet"}), true);
     if (command == "launch")

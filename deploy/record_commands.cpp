@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -383,13 +384,22 @@ int view(const std::vector<std::string>& args, const std::string& output_option,
     if (ground_height) viewer["ground_height"] = *ground_height;
     writer.add_metadata({"foothold.viewer", viewer});
     const double period = period_of(reader);
+    // A live line on a terminal: a long recording takes a while to pack.
+    const bool progress = isatty(STDERR_FILENO) != 0;
+    const double end = static_cast<double>(reader.statistics().message_end_time) * 1e-9;
+    auto last = std::chrono::steady_clock::now();
     reader.for_each_message([&](const mcap::MessageView& m) {
+      if (progress && std::chrono::steady_clock::now() - last > std::chrono::milliseconds(500)) {
+        last = std::chrono::steady_clock::now();
+        std::fprintf(stderr, "\r\033[K  view: %.1f / %.1f s of the recording", static_cast<double>(m.log_time) * 1e-9, end);
+      }
       auto out = channel_map.find(m.channel_id);
       if (out == channel_map.end()) return;
       if (tick_of(m.log_time, period) % static_cast<std::uint64_t>(every) != 0) return;
       writer.write_message(out->second, m.sequence, m.log_time, m.publish_time, m.data, m.size);
     });
     writer.close();
+    if (progress) std::fprintf(stderr, "\r\033[K");
     slim = read_whole(temp_name);
   } catch (...) {
     ::unlink(temp_name);
