@@ -101,7 +101,7 @@ int record_info(const std::vector<std::string>& args) {
     const std::uint64_t n = count == stats.channel_message_counts.end() ? 0 : count->second;
     std::printf("  %-4u %-24s %-34s %10llu %10.1f\n", id, channel.topic.c_str(),
                 schema == reader.schemas().end() ? "?" : schema->second.name.c_str(),
-                static_cast<unsigned long long>(n), duration > 0 ? static_cast<double>(n - 1) / duration : 0.0);
+                static_cast<unsigned long long>(n), duration > 0 && n > 1 ? static_cast<double>(n - 1) / duration : 0.0);
   }
   for (const auto& a : reader.attachments())
     std::printf("  attachment %s (%s, %s)\n", a.name.c_str(), a.media_type.c_str(),

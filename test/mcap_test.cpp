@@ -47,10 +47,11 @@ struct Written {
 
 /// A file with two channels, an attachment, metadata and `n` messages in small chunks.
 std::vector<Written> write_sample(const std::string& path, Compression compression, int n,
-                                  std::size_t chunk_size = 2000) {
+                                  std::size_t chunk_size = 2000, bool crc = true) {
   Writer::Options options;
   options.compression = compression;
   options.chunk_size = chunk_size;
+  options.crc = crc;
   Writer writer(path, options);
   const auto schema = writer.add_schema("foothold::msg::RobotState", "omgidl", "struct RobotState {};");
   const auto a = writer.add_channel(schema, "robot_state", "cdr", {{"k", "v"}});
@@ -168,6 +169,7 @@ TEST(Mcap, CorruptChunkIsRejectedWithFileAndOffset) {
   } catch (const McapError& error) {
     const std::string what = error.what();
     EXPECT_NE(what.find(path + ": offset "), std::string::npos) << what;
+    EXPECT_NE(what.find("chunk CRC mismatch"), std::string::npos) << what;
   }
 }
 
@@ -189,15 +191,20 @@ TEST(Mcap, NotAnMcapFileSaysSo) {
 
 // Seeded, bounded mutation fuzzing: every mutated file is read completely or rejected with an
 // McapError naming the file; no crash, no other exception, no hang (the loop is bounded).
+// Half the cases start from a file without CRCs (as other writers may write), so that the
+// parsers behind the CRC checks meet corrupt structures too.
 TEST(Mcap, MutatedFilesNeverCrashTheReader) {
-  const std::string path = temp("fuzz_base.mcap");
-  write_sample(path, Compression::zstd, 300);
-  const std::string base = read_file(path);
+  std::string bases[2];
+  for (int with_crc = 0; with_crc < 2; ++with_crc) {
+    const std::string path = temp("fuzz_base.mcap");
+    write_sample(path, with_crc ? Compression::zstd : Compression::none, 300, 2000, with_crc == 1);
+    bases[with_crc] = read_file(path);
+  }
   std::mt19937 random(2026);
   int accepted = 0, rejected = 0;
-  const int cases = 3000;
+  const int cases = 4000;
   for (int i = 0; i < cases; ++i) {
-    std::string bytes = base;
+    std::string bytes = bases[i % 2];
     const int edits = 1 + static_cast<int>(random() % 4);
     for (int e = 0; e < edits; ++e) {
       const std::size_t at = random() % bytes.size();
@@ -223,8 +230,9 @@ TEST(Mcap, MutatedFilesNeverCrashTheReader) {
   }
   std::printf("fuzz: %d cases, %d read, %d rejected with a located error, 0 crashes\n", cases,
               accepted, rejected);
-  EXPECT_EQ(accepted + rejected, cases);
+  // Both outcomes occur: the mutations reach past the checks into the parsers.
   EXPECT_GT(rejected, cases / 10);
+  EXPECT_GT(accepted, cases / 10);
 }
 
 TEST(Recorder, UnwritablePathFailsAtOnceNamingIt) {
@@ -377,4 +385,76 @@ TEST(Recording, TheRobotsMeshesFoundBesideItsUrdfAreAttached) {
   EXPECT_EQ(mesh->data, "solid foot\nendsolid foot\n");
   EXPECT_EQ(reader.find_attachment("meshes/missing.stl"), nullptr);
   EXPECT_EQ(reader.find_metadata(kFilesMetadata)->entries.at("plant.robot"), "robot.urdf");
+}
+
+// A failed write leaves the file without a summary: nothing is written after the error, so
+// readers see an incomplete file instead of records after garbage.
+TEST(Mcap, AfterAWriteErrorTheWriterWritesNothingMore) {
+  const std::string path = temp("broken.mcap");
+  rlimit old_limit{};
+  getrlimit(RLIMIT_FSIZE, &old_limit);
+  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+  rlimit limit = old_limit;
+  limit.rlim_cur = 20000;
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &limit), 0);
+  bool thrown = false;
+  {
+    Writer::Options options;
+    options.compression = Compression::none;
+    options.chunk_size = 3000;
+    Writer writer(path, options);
+    writer.add_channel(writer.add_schema("x", "omgidl", "struct x {};"), "t", "cdr");
+    std::vector<std::uint8_t> data(700, 7);
+    try {
+      for (int i = 0; i < 200; ++i) writer.write_message(0, 0, static_cast<std::uint64_t>(i), 0, data.data(), data.size());
+    } catch (const McapError&) {
+      thrown = true;
+    }
+    EXPECT_THROW(writer.close(), McapError);
+  }
+  setrlimit(RLIMIT_FSIZE, &old_limit);
+  std::signal(SIGXFSZ, old_handler);
+  EXPECT_TRUE(thrown);
+  const Reader reader(path);
+  EXPECT_TRUE(reader.recovered());
+  EXPECT_GT(reader.statistics().message_count, 10u);
+}
+
+TEST(Mcap, AChunkClaimingAHugeSizeIsRejectedBeforeAllocating) {
+  const std::string path = temp("huge.mcap");
+  std::uint64_t chunk_at = 0;
+  {
+    Writer writer(path, Writer::Options{});
+    writer.add_channel(writer.add_schema("x", "omgidl", "struct x {};"), "t", "cdr");
+    chunk_at = writer.bytes_written();   // the first chunk starts here
+    std::vector<std::uint8_t> data(100, 3);
+    for (int i = 0; i < 50; ++i) writer.write_message(0, 0, static_cast<std::uint64_t>(i), 0, data.data(), data.size());
+    writer.close();
+  }
+  std::string bytes = read_file(path);
+  ASSERT_EQ(bytes[chunk_at], '\x06');
+  // The chunk's records become a zstd frame whose header claims 2 GiB (a raw block of the
+  // same length follows), and uncompressed_size agrees: a reader that trusts both would
+  // allocate 2 GiB before finding out.
+  const std::size_t size_at = chunk_at + 9 + 16, records_length_at = size_at + 8 + 4 + 4 + 4;
+  ASSERT_EQ(bytes.substr(size_at + 8 + 4 + 4, 4), "zstd");
+  std::uint64_t records_length = 0;
+  std::memcpy(&records_length, bytes.data() + records_length_at, 8);
+  ASSERT_GT(records_length, 16u);
+  const std::uint64_t claimed = 1ull << 31;
+  std::string frame = {'\x28', '\xb5', '\x2f', '\xfd', '\xe0'};   // magic; 8-byte size, one segment
+  frame.append(reinterpret_cast<const char*>(&claimed), 8);
+  const std::uint32_t block = static_cast<std::uint32_t>((records_length - 16) << 3) | 1u;   // last, raw
+  frame.append(reinterpret_cast<const char*>(&block), 3);
+  frame.append(records_length - 16, 'x');
+  bytes.replace(records_length_at + 8, records_length, frame);
+  std::memcpy(bytes.data() + size_at, &claimed, 8);
+  write_file(path, bytes);
+  try {
+    const Reader reader(path);
+    read_messages(reader);
+    FAIL() << "a chunk claiming 2 GiB was accepted";
+  } catch (const McapError& error) {
+    EXPECT_NE(std::string(error.what()).find("does not fit its zstd data"), std::string::npos) << error.what();
+  }
 }

@@ -1,7 +1,8 @@
 #!/bin/bash
 # One-process vs three-process lockstep run of the same pipeline: the samples of every topic
 # (CDR bytes, tick by tick) must be identical (`foothold record diff`, a folder of recordings
-# being the union of its files). A third run with one process killed early must differ.
+# being the union of its files). Two one-process runs are identical too, and the recording of
+# one process alone differs from the whole, naming the first missing topic and tick.
 set -euo pipefail
 foothold=$1
 deployment=$2

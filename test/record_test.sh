@@ -15,7 +15,11 @@ fail() { echo "FAIL: $*"; exit 1; }
 # kill -9 mid-recording.
 "$foothold" run --quiet --record "$work/killed.mcap" "$deployment" > /dev/null 2>&1 &
 pid=$!
-sleep 1.5
+# Killed once a few chunks (about 1 MB of samples each, before compression) are on disk.
+for i in $(seq 1 200); do
+  [ "$(stat -c %s "$work/killed.mcap" 2> /dev/null || echo 0)" -gt 2000000 ] && break
+  sleep 0.1
+done
 kill -9 $pid
 wait $pid 2>/dev/null
 "$foothold" record info "$work/killed.mcap" > "$work/info.txt" || fail "record info on the killed recording"

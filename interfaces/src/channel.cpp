@@ -81,14 +81,21 @@ class TypedChannel final : public Channel {
     if (slots_.newest < 0) return 0;
     // The PubSubType's own serializer, so the bytes are exactly what DDS sends, into the
     // caller's memory: the payload borrows it and gives it back before its destructor.
-    eprosima::fastrtps::rtps::SerializedPayload_t payload;
-    payload.data = out;
-    payload.max_size = static_cast<std::uint32_t>(capacity);
-    const bool ok = support_.serialize(&slots_.sample[slots_.newest], &payload);
-    const std::size_t length = payload.length;
-    payload.data = nullptr;
-    payload.max_size = 0;
-    return ok ? length : 0;
+    struct Borrowed {   // hands the memory back on every path, exceptions included
+      eprosima::fastrtps::rtps::SerializedPayload_t payload;
+      ~Borrowed() {
+        payload.data = nullptr;
+        payload.max_size = 0;
+      }
+    } borrowed;
+    borrowed.payload.data = out;
+    borrowed.payload.max_size = static_cast<std::uint32_t>(capacity);
+    try {
+      if (!support_.serialize(&slots_.sample[slots_.newest], &borrowed.payload)) return 0;
+    } catch (...) {
+      return 0;
+    }
+    return borrowed.payload.length;
   }
 
  private:

@@ -580,7 +580,11 @@ void Executor::record(Channel& channel, BoundOutput& output) {
   std::uint8_t* into = recorder_->reserve(size);
   if (!into) return;   // failed: the loop's check() stops the run with the reason
   const std::size_t written = channel.serialize_newest_into(into, size);
-  if (written == 0) return;
+  if (written == 0) {   // never silently: the run stops, naming the topic
+    recorder_->fail("topic '" + channel.topic() + "': the sample of tick " + std::to_string(tick) +
+                    " could not be serialized");
+    return;
+  }
   const auto log_time = static_cast<std::uint64_t>(
       static_cast<double>(tick) * deployment_.period * 1e9 + 0.5);
   recorder_->commit(static_cast<std::uint16_t>(record_channel), log_time, written);

@@ -80,8 +80,8 @@ std::string errno_text() { return std::strerror(errno); }
 class Cursor {
  public:
   Cursor(const Reader& reader, const std::uint8_t* base, std::uint64_t begin, std::uint64_t end,
-         const char* what)
-      : reader_(reader), base_(base), pos_(begin), end_(end), what_(what) {}
+         std::string what)
+      : reader_(reader), base_(base), pos_(begin), end_(end), what_(std::move(what)) {}
   template <class T>
   T get() {
     need(sizeof(T));
@@ -127,7 +127,7 @@ class Cursor {
   const Reader& reader_;
   const std::uint8_t* base_;
   std::uint64_t pos_, end_;
-  const char* what_;
+  std::string what_;
 };
 
 // Record bodies shared by the summary and the data section.
@@ -213,17 +213,29 @@ Writer::Writer(const std::string& path, const Options& options)
 Writer::~Writer() {
   if (closed_ || fd_ < 0) return;
   try {
-    close();
+    if (broken_) abandon();
+    else close();
   } catch (...) {   // a destructor must not throw; close() is the checked path
   }
 }
 
+void Writer::abandon() {
+  closed_ = true;
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+}
+
 void Writer::write_bytes(const void* data, std::size_t size) {
+  // After a failed write the file ends inside a record: writing more (a later chunk, a
+  // summary) would put records after garbage, so nothing more is written.
+  if (broken_ || fd_ < 0)
+    throw McapError("recording '" + path_ + "': not writable after an earlier write error");
   const auto* p = static_cast<const char*>(data);
   while (size > 0) {
     const ssize_t n = ::write(fd_, p, size);
     if (n < 0) {
       if (errno == EINTR) continue;
+      broken_ = true;
       throw McapError("recording '" + path_ + "': write failed at offset " +
                       std::to_string(offset_) + ": " + errno_text());
     }
@@ -264,7 +276,7 @@ void Writer::add_attachment(const Attachment& a) {
   put_string(body, a.media_type);
   put<std::uint64_t>(body, a.data.size());
   body += a.data;
-  put<std::uint32_t>(body, crc32(body.data(), body.size()));
+  put<std::uint32_t>(body, options_.crc ? crc32(body.data(), body.size()) : 0);
   const std::uint64_t offset = offset_;
   write_record(kAttachment, body);
   attachment_indexes_.push_back({offset, offset_ - offset, a.log_time, a.create_time,
@@ -325,7 +337,7 @@ void Writer::flush_chunk() {
   put<std::uint64_t>(head, chunk_start_time_);
   put<std::uint64_t>(head, chunk_end_time_);
   put<std::uint64_t>(head, chunk_.size());
-  put<std::uint32_t>(head, crc32(chunk_.data(), chunk_.size()));
+  put<std::uint32_t>(head, options_.crc ? crc32(chunk_.data(), chunk_.size()) : 0);
   put_string(head, compression);
   put<std::uint64_t>(head, records_size);
 
@@ -335,8 +347,8 @@ void Writer::flush_chunk() {
   index.offset = offset_;
   index.compressed_size = records_size;
   index.uncompressed_size = chunk_.size();
-  // One write for the chunk and its message indexes: a killed process leaves either all of
-  // the chunk or a truncated record that readers recognise as the end.
+  // The chunk, then its message indexes, each written whole: a killed process leaves complete
+  // records and at most one truncated record at the end, which readers recognise.
   std::string out;
   out.reserve(kRecordPrefix + head.size() + 64);
   put<std::uint8_t>(out, kChunk);
@@ -371,6 +383,10 @@ void Writer::flush_chunk() {
 
 void Writer::close() {
   if (closed_) return;
+  if (broken_) {
+    abandon();
+    throw McapError("recording '" + path_ + "': closed without its summary after a write error");
+  }
   closed_ = true;
   try {
     flush_chunk();
@@ -470,7 +486,7 @@ void Writer::close() {
     put<std::uint64_t>(footer, summary_offset_start);
     std::uint32_t crc = crc32(summary.data(), summary.size());
     crc = crc32(footer.data(), footer.size(), crc);
-    put<std::uint32_t>(footer, crc);
+    put<std::uint32_t>(footer, options_.crc ? crc : 0);
     summary += footer;
     summary.append(reinterpret_cast<const char*>(kMagic), sizeof kMagic);
     write_bytes(summary.data(), summary.size());
@@ -654,7 +670,8 @@ void Reader::scan_data_section(bool stop_at_damage) {
   {
     Cursor c(*this, bytes_, pos, size_, "the header record");
     c.get<std::uint8_t>();
-    pos = c.pos() + 8 + c.get<std::uint64_t>();
+    const auto length = c.get<std::uint64_t>();
+    pos = c.pos() + length;
   }
   while (pos < size_) {
     if (size_ - pos < kRecordPrefix) {
@@ -719,7 +736,10 @@ const Attachment* Reader::find_attachment(const std::string& name) const {
 void Reader::for_each_message_impl(void (*fn)(void*, const MessageView&), void* context) const {
   auto message = [&](const std::uint8_t* base, std::uint64_t at, std::uint64_t len,
                      std::uint64_t file_offset) {
-    Cursor m(*this, base, at, at + len, "a message record");
+    Cursor m(*this, base, at, at + len,
+             base == bytes_ ? std::string("a message record")
+                            : "(offset within the uncompressed chunk at file offset " +
+                                  std::to_string(file_offset) + ") a message record");
     MessageView view;
     view.channel_id = m.get<std::uint16_t>();
     view.sequence = m.get<std::uint32_t>();
@@ -755,11 +775,15 @@ void Reader::for_each_message_impl(void (*fn)(void*, const MessageView&), void* 
     const std::uint8_t* records = bytes_ + c.pos();
     const std::uint8_t* data = records;
     if (compression == "zstd") {
-      // A corrupt size would make us allocate wildly: zstd's frame header must agree.
+      // A corrupt size must not make us allocate wildly: at most 1 GiB, and at most what
+      // zstd's best ratio could give from these bytes; the frame's own size, when it has
+      // one, must agree.
+      const std::uint64_t most = std::min<std::uint64_t>(1ull << 30, records_size * 4096 + (1u << 20));
       const auto frame_size = ZSTD_getFrameContentSize(records, records_size);
-      if (frame_size != uncompressed_size || uncompressed_size > (1ull << 32))
-        fail(chunk.offset, "chunk: zstd frame size disagrees with uncompressed size " +
-                               std::to_string(uncompressed_size));
+      if (uncompressed_size > most || frame_size == ZSTD_CONTENTSIZE_ERROR ||
+          (frame_size != ZSTD_CONTENTSIZE_UNKNOWN && frame_size != uncompressed_size))
+        fail(chunk.offset, "chunk: uncompressed size " + std::to_string(uncompressed_size) +
+                               " does not fit its zstd data");
       buffer.resize(uncompressed_size);
       if (!dctx) dctx = ZSTD_createDCtx();
       const std::size_t n = ZSTD_decompressDCtx(dctx, buffer.data(), buffer.size(), records, records_size);
@@ -774,7 +798,10 @@ void Reader::for_each_message_impl(void (*fn)(void*, const MessageView&), void* 
                              " bytes claims " + std::to_string(uncompressed_size));
     }
     if (crc != 0 && crc != crc32(data, uncompressed_size)) fail(chunk.offset, "chunk CRC mismatch");
-    Cursor inner(*this, data, 0, uncompressed_size, "a record inside a chunk");
+    // Offsets in its errors count from the start of the uncompressed chunk, and say so.
+    const std::string inside = "(offset within the uncompressed chunk at file offset " +
+                               std::to_string(chunk.offset) + ") a record";
+    Cursor inner(*this, data, 0, uncompressed_size, inside);
     while (!inner.done()) {
       const auto op = inner.get<std::uint8_t>();
       const auto rlen = inner.get<std::uint64_t>();

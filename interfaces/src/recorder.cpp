@@ -74,10 +74,13 @@ void Recorder::writer_loop() {
   const std::size_t capacity = ring_.size();
   try {
     for (;;) {
+      // `stopping_` before `head_`: finish() is called after the last commit, so a head read
+      // after seeing it holds every sample.
+      const bool stopping = stopping_.load(std::memory_order_acquire);
       const std::uint64_t head = head_.load(std::memory_order_acquire);
       std::uint64_t tail = tail_.load(std::memory_order_relaxed);
       if (tail == head) {
-        if (stopping_.load()) break;
+        if (stopping) break;
         // Idle: poll rather than be woken, so the tick thread never makes a syscall.
         std::this_thread::sleep_for(std::chrono::microseconds(500));
         continue;
@@ -117,10 +120,17 @@ void Recorder::writer_loop() {
     writer_->close();
     bytes_written_.store(writer_->bytes_written());
   } catch (const std::exception& error) {
+    // The file is left without its summary: readers see an incomplete recording, read up
+    // to its last complete chunk, rather than a complete-looking file that lost samples.
+    writer_->abandon();
     std::lock_guard<std::mutex> lock(error_mutex_);
-    error_ = error.what();
-    failed_ = true;
+    if (!failed_.exchange(true)) error_ = error.what();
   }
+}
+
+void Recorder::fail(const std::string& why) {
+  std::lock_guard<std::mutex> lock(error_mutex_);
+  if (!failed_.exchange(true)) error_ = "recording '" + path_ + "': " + why;
 }
 
 void Recorder::check() const {
@@ -133,8 +143,9 @@ void Recorder::finish() {
   if (finished_) return;
   finished_ = true;
   if (!thread_.joinable()) start();   // a recording of no tick still gets its summary
-  stopping_ = true;
+  stopping_.store(true, std::memory_order_release);
   thread_.join();
+  if (failed_.load()) writer_->abandon();   // e.g. a sample that could not be serialized
   check();
 }
 

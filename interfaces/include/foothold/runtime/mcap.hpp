@@ -81,6 +81,7 @@ class Writer {
     std::size_t chunk_size = 1u << 20;   ///< uncompressed bytes that close a chunk
     std::string profile;                 ///< Header.profile ("" for a custom profile)
     std::string library = "foothold";
+    bool crc = true;                     ///< chunk, attachment and summary CRCs (0: not computed)
   };
 
   /// Creates (truncates) the file. Throws McapError naming the path if it cannot.
@@ -106,6 +107,9 @@ class Writer {
   /// Writes the last chunk, the summary and the footer, and closes the file. Throws McapError
   /// on a write error. Idempotent.
   void close();
+  /// Closes the file as it is, without summary (after a failure: readers then see an
+  /// incomplete file, read up to its last complete record). Idempotent.
+  void abandon();
 
   const std::string& path() const { return path_; }
   const std::vector<Schema>& schemas() const { return schemas_; }
@@ -142,6 +146,7 @@ class Writer {
   struct ZstdContext;
   std::unique_ptr<ZstdContext> zstd_;
   bool closed_ = false;
+  bool broken_ = false;   // a write failed: nothing more is written
 };
 
 /// Reads an MCAP file (memory-mapped). With a summary section, its records are used;

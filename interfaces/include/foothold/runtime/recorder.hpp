@@ -54,8 +54,10 @@ class Recorder {
   std::uint8_t* reserve(std::size_t size);
   /// Tick thread: the sample written at reserve()'s pointer is complete.
   void commit(std::uint16_t channel, std::uint64_t log_time_ns, std::size_t size);
-  /// Throws mcap::McapError if the writer thread failed (a write error, a full disk).
+  /// Throws mcap::McapError if the recording failed (a write error, a full disk, fail()).
   void check() const;
+  /// Tick thread: the recording has failed (the run then stops at check()).
+  void fail(const std::string& why);
   /// Drains the ring, writes the summary and closes the file; throws on a write error.
   /// Idempotent.
   void finish();
