@@ -55,40 +55,79 @@ namespace {
 std::atomic<Executor*> g_executor{nullptr};
 std::atomic<bool> g_interrupted{false};
 
-void on_signal(int) {
+void on_signal(int signal_number) {
   g_interrupted = true;
-  if (Executor* executor = g_executor.load()) executor->stop();
+  if (Executor* executor = g_executor.load()) {
+    executor->stop();   // a running loop ends at its next tick, and reports
+    return;
+  }
+  // Outside the loop (loading, configuring, tearing down) nothing would see the flag: end
+  // the process as the signal's default would (async-signal-safe).
+  ::signal(signal_number, SIG_DFL);
+  ::raise(signal_number);
 }
 
+/// Exit codes of run, launch and check (also in the README).
+constexpr int kExitCompleted = 0;   // the run ended by its duration or a stop request
+constexpr int kExitError = 1;       // a component failed, a file was bad, a process died...
+constexpr int kExitUsage = 2;       // a wrong command line
+constexpr int kExitVerdict = 3;     // a component ended the run with a verdict (a fall)
+constexpr int kExitInterrupted = 130;
+
+/// One entry per command: its synopsis and what it does (`foothold CMD --help`).
+struct CommandHelp {
+  const char* name;
+  const char* text;
+  bool dds_tool;   // takes the common DDS options
+};
+const CommandHelp kCommands[] = {
+    {"run", "run [--process NAME] [--record FILE.mcap [--record-all]] [--ticks N] [--quiet]\n"
+            "      [--no-progress] DEPLOYMENT.xml\n"
+            "      run a deployment (all its processes in this one executor, or one of them)", false},
+    {"launch", "launch [--record-dir DIR] [--quiet] DEPLOYMENT.xml\n"
+               "      one executor process per <process>, started and stopped together", false},
+    {"check", "check DEPLOYMENT.xml        validate a deployment (parse, load plugins, wire)", false},
+    {"swap", "swap [--at-tick N] [--wait S] COMPONENT PLUGIN\n"
+             "      replace a running component's implementation between two ticks", true},
+    {"stop", "stop [--wait S]             stop every executor on the domain", true},
+    {"topics", "topics [--wait S]           topics, types, writers and readers seen through DDS", true},
+    {"echo", "echo [--count N] [--wait S] TOPIC\n"
+             "                              print the samples of a topic (any foothold type)", true},
+    {"components", "components [--wait S]       per component: plugin, state, period, update times", true},
+    {"walk", "walk [--forward V] [--lateral V] [--yaw-rate W] [--stop] [--topic T] [--wait S]\n"
+             "                              send a walking command (m/s, rad/s) to a running\n"
+             "                              deployment; --stop brings the robot back to standing", true},
+    {"record", "record info FILE.mcap       channels, counts, duration of a recording\n"
+               "  record diff [--ignore TOPIC,...] A B\n"
+               "                              first topic and tick where two recordings differ", false},
+    {"view", "view [-o PAGE.html] [--every N] FILE.mcap\n"
+             "                              write a self-contained 3D replay page of a recording", false},
+    {"hqp", "hqp solve [--solver NAME] FILE.json\n"
+            "                              solve a hierarchical QP from a JSON file, print JSON", false},
+};
+const char* const kCommonHelp =
+    "common options: --domain N (default 0), --transport localhost|shm|lan (default\n"
+    "localhost). Plugins are searched in $FOOTHOLD_PLUGIN_PATH, then the build folder.";
+const char* const kExitHelp =
+    "exit codes (run, launch, check): 0 completed, 1 error, 2 wrong command line, 3 a\n"
+    "component ended the run with a verdict (a fall), 130 interrupted.";
+
 void usage() {
-  std::puts(
-      "usage: foothold COMMAND [options]\n"
-      "\n"
-      "  run [--process NAME] [--record FILE.mcap [--record-all]] [--ticks N] [--quiet]\n"
-      "      [--no-progress] DEPLOYMENT.xml\n"
-      "      run a deployment (all its processes in this one executor, or one of them)\n"
-      "  launch [--record-dir DIR] [--quiet] DEPLOYMENT.xml\n"
-      "      one executor process per <process>, started and stopped together\n"
-      "  check DEPLOYMENT.xml        validate a deployment (parse, load plugins, wire)\n"
-      "  swap [--at-tick N] COMPONENT PLUGIN\n"
-      "      replace a running component's implementation between two ticks\n"
-      "  stop                        stop every executor on the domain\n"
-      "  topics [--wait S]           topics, types, writers and readers seen through DDS\n"
-      "  echo [--count N] [--wait S] TOPIC\n"
-      "                              print the samples of a topic (any foothold type)\n"
-      "  components [--wait S]       per component: plugin, state, period, update times\n"
-      "  walk [--forward V] [--lateral V] [--yaw-rate W] [--stop] [--topic T]\n"
-      "                              send a walking command (m/s, rad/s) to a running\n"
-      "                              deployment; --stop brings the robot back to standing\n"
-      "  record info FILE.mcap       channels, counts, duration of a recording\n"
-      "  record diff A B             first topic and tick where two recordings differ\n"
-      "  view [-o PAGE.html] [--every N] FILE.mcap\n"
-      "                              write a self-contained 3D replay page of a recording\n"
-      "  hqp solve [--solver NAME] FILE.json\n"
-      "                              solve a hierarchical QP from a JSON file, print JSON\n"
-      "\n"
-      "common options: --domain N (default 0), --transport localhost|shm|lan (default\n"
-      "localhost). Plugins are searched in $FOOTHOLD_PLUGIN_PATH, then the build folder.");
+  std::puts("usage: foothold COMMAND [options]\n");
+  for (const auto& command : kCommands) std::printf("  %s\n", command.text);
+  std::printf("\n%s\n%s\n", kCommonHelp, kExitHelp);
+}
+
+/// `foothold CMD --help`: that command's usage; false when CMD is not a command.
+bool command_usage(const std::string& name) {
+  for (const auto& command : kCommands) {
+    if (name != command.name) continue;
+    std::printf("usage: foothold %s\n", command.text);
+    if (command.dds_tool) std::printf("\n%s\n", kCommonHelp);
+    if (name == "run" || name == "launch" || name == "check") std::printf("\n%s\n", kExitHelp);
+    return true;
+  }
+  return false;
 }
 
 struct Args {
@@ -166,9 +205,12 @@ int print_result(const RunResult& result, const Executor& executor) {
                  report.message.empty() ? "" : "  ", report.message.c_str());
   if (result.failed) {
     std::fprintf(stderr, "FAILED: %s\n", result.failure.c_str());
-    return 1;
+    return kExitError;
   }
-  return 0;
+  // A verdict (a fall) is not an error of the software, but a script must tell it from a
+  // walk that completed.
+  if (!result.verdict.empty()) return kExitVerdict;
+  return kExitCompleted;
 }
 
 /// Fast DDS 2.9 can deadlock while it deletes a participant that publishes statistics. Caught
@@ -263,7 +305,8 @@ int command_run(const Args& args, bool check_only) {
   const RunResult result = executor.run();
   progress.finish();
   g_executor = nullptr;
-  const int exit_code = print_result(result, executor);
+  int exit_code = print_result(result, executor);
+  if (exit_code == kExitCompleted && g_interrupted) exit_code = kExitInterrupted;
   executor.shutdown();
   end_if_dds_teardown_hangs(exit_code);
   return exit_code;
@@ -323,12 +366,17 @@ int command_launch(const Args& args, const char* self) {
     if (pid > 0) {
       const std::string name = children[pid];
       children.erase(pid);
+      // A verdict ends the run everywhere through DDS (the other processes stop on their own).
+      if (WIFEXITED(status) && WEXITSTATUS(status) == kExitVerdict) {
+        if (exit_code == 0) exit_code = kExitVerdict;
+        continue;
+      }
       const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
       if (!ok) {
         std::fprintf(stderr, "launch: process '%s' %s %d\n", name.c_str(),
                      WIFSIGNALED(status) ? "killed by signal" : "exited with",
                      WIFSIGNALED(status) ? WTERMSIG(status) : WEXITSTATUS(status));
-        if (!terminating || exit_code == 0) exit_code = 1;
+        if (!terminating || exit_code == 0 || exit_code == kExitVerdict) exit_code = kExitError;
         if (!terminating) {
           terminating = true;
           terminate_all(SIGTERM);
@@ -345,7 +393,7 @@ int command_launch(const Args& args, const char* self) {
     if (std::chrono::steady_clock::now() > kill_deadline) terminate_all(SIGKILL);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  return g_interrupted ? 130 : exit_code;
+  return g_interrupted ? kExitInterrupted : exit_code;
 }
 
 template <class T>
@@ -677,6 +725,13 @@ int main(int argc, char** argv) {
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
   const std::string command = argv[1];
+  for (int i = 2; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word == "--help" || word == "-h") {
+      if (command_usage(command)) return kExitCompleted;
+      break;
+    }
+  }
   try {
     if (command == "run")
       return command_run(parse_args(argc, argv, 2, {"process", "record", "ticks"}, {"quiet", "record-all", "no-progress"}),
@@ -715,8 +770,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "foothold: unknown command '%s'\n", command.c_str());
     usage();
     return 2;
+  } catch (const std::invalid_argument& error) {   // the command line (options, arguments)
+    std::fprintf(stderr, "foothold %s: %s (see foothold %s --help)\n", command.c_str(), error.what(),
+                 command.c_str());
+    return kExitUsage;
   } catch (const std::exception& error) {
     std::fprintf(stderr, "foothold %s: %s\n", command.c_str(), error.what());
-    return 1;
+    return kExitError;
   }
 }

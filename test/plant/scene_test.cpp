@@ -1,7 +1,12 @@
 // Scene files: the shipped scenes load; malformed ones are rejected with file:line.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <limits>
+#include <thread>
 #include <cstdlib>
 
 #include "foothold/sim/scene.hpp"
@@ -234,4 +239,35 @@ TEST(Scene, TerrainQueryIsTheNearestOfAllPrimitives) {
     }
   }
   EXPECT_GT(inside, 500);
+}
+
+// A scene without ground: below the boxes there is nothing, and looking for the terrain
+// under a point must say so at once (it used to march down forever: `foothold check` of a
+// deployment with such a scene spun at 100 % CPU). A hang fails here within 10 s.
+TEST(Scene, HeightBelowWithoutGroundEndsAndFindsTheBoxesThatAreThere) {
+  foothold::sim::Scene scene;
+  scene.has_ground = false;
+  foothold::sim::TerrainBox box;
+  box.position = Eigen::Vector3d(1.0, 0.0, 0.05);
+  box.size = Eigen::Vector3d(0.2, 0.2, 0.1);
+  scene.boxes.push_back(box);
+  const foothold::sim::Terrain terrain(scene);
+  std::atomic<bool> done{false};
+  double beside = 0.0, on_top = 0.0, empty = 0.0;
+  std::thread query([&] {
+    beside = terrain.height_below(0.0, 0.0, 2.0);
+    on_top = terrain.height_below(1.0, 0.0, 2.0);
+    empty = foothold::sim::Terrain(foothold::sim::Scene{}).height_below(0.0, 0.0, 2.0);
+    done = true;
+  });
+  for (int i = 0; i < 1000 && !done; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (!done) {
+    ADD_FAILURE() << "height_below did not return within 10 s";
+    std::fflush(nullptr);
+    std::_Exit(1);   // the query thread cannot be stopped
+  }
+  query.join();
+  EXPECT_EQ(beside, -std::numeric_limits<double>::infinity());
+  EXPECT_NEAR(on_top, 0.1, 1e-9);
+  EXPECT_EQ(empty, -std::numeric_limits<double>::infinity());
 }

@@ -126,10 +126,17 @@ TerrainQuery Terrain::query(const Eigen::Vector3d& point) const {
 }
 
 double Terrain::height_below(double x, double y, double from_z) const {
-  double height = has_ground_ ? ground_height_ : -std::numeric_limits<double>::infinity();
+  const double height = has_ground_ ? ground_height_ : -std::numeric_limits<double>::infinity();
+  // No solid lies below the lowest point of any box (its bounding sphere) other than the
+  // ground: the march stops there, even when there is no ground to stop it.
+  double floor = height;
+  if (!has_ground_) {
+    floor = std::numeric_limits<double>::infinity();
+    for (const auto& box : boxes_) floor = std::min(floor, box.centre.z() - box.radius);
+  }
   // March down from `from_z` in 1 mm steps to the first solid, then bisect the last step
   // (exact to 1e-12 m: the plant places feet on box tops with it).
-  for (double z = from_z; z > height; z -= 1e-3) {
+  for (double z = from_z; z > floor; z -= 1e-3) {
     if (query({x, y, z}).distance > 0.0) continue;
     double inside = z, outside = z + 1e-3;
     while (outside - inside > 1e-12) {
