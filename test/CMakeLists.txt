@@ -43,6 +43,9 @@ add_test(NAME system.swapped_walks_record_identically
 add_test(NAME system.exit_codes_help_and_signals
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/exit_codes_test.sh
           $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy)
+add_test(NAME system.accept_requests_false_refuses_tools
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/accept_requests_test.sh
+          $<TARGET_FILE:foothold> ${CMAKE_CURRENT_SOURCE_DIR}/deployments/pendulum_realtime.xml)
 add_test(NAME system.lost_peer_is_reported
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/lost_peer_test.sh
           $<TARGET_FILE:foothold> ${CMAKE_CURRENT_SOURCE_DIR}/deployments/pendulum_realtime.xml)
@@ -58,7 +61,7 @@ add_test(NAME system.pendulum_deployment_runs
           ${PROJECT_SOURCE_DIR}/deploy/pendulum_hold.xml)
 set_tests_properties(system.one_vs_three_processes system.lost_peer_is_reported
   system.recordings_survive_kill_and_reject_bad_input system.swapped_walks_record_identically
-  system.exit_codes_help_and_signals
+  system.exit_codes_help_and_signals system.accept_requests_false_refuses_tools
   system.default_deployment_runs system.stand_flat_deployment_runs system.pendulum_deployment_runs
   PROPERTIES TIMEOUT 120)
 # A fall ends the run with a verdict, not an error: these runs must see none.

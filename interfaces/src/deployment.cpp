@@ -149,7 +149,7 @@ class Parser {
       fail(root.GetLineNum(), "the root element is <" + std::string(root.Name()) +
                                   ">; expected <deployment>");
     only_attributes(root, {"name", "period", "mode", "duration", "domain", "transport",
-                           "lockstep_timeout", "root", "statistics", "xmlns:xsi",
+                           "lockstep_timeout", "root", "statistics", "accept_requests", "xmlns:xsi",
                            "xsi:noNamespaceSchemaLocation"});
     Deployment d;
     d.file = file_;
@@ -172,6 +172,10 @@ class Parser {
     if (statistics != "true" && statistics != "false")
       fail(root.GetLineNum(), "statistics '" + statistics + "': expected true or false");
     d.statistics = statistics == "true";
+    const std::string accept = optional(root, "accept_requests", "true");
+    if (accept != "true" && accept != "false")
+      fail(root.GetLineNum(), "accept_requests '" + accept + "': expected true or false");
+    d.accept_requests = accept == "true";
     const std::string relative_root = optional(root, "root", ".");
     d.root_directory = std::filesystem::weakly_canonical(
         std::filesystem::path(root_directory) / relative_root).string();

@@ -748,8 +748,33 @@ msg::ExecutorReply Executor::swap(const std::string& component, const std::strin
   return result;
 }
 
+std::string Executor::peer_client_name() const {
+  return "foothold-executor/" + deployment_.name + "/" + process_label_;
+}
+
 void Executor::handle_request(const msg::ExecutorRequest& request) {
   const std::string component = request.component_name().to_string();
+  // accept_requests="false": only the deployment's own executors (a stop that ends a
+  // multi-process run together) are heard. The client name is not authenticated: without DDS
+  // Security anyone on the domain can still claim it.
+  const std::string client = request.client().to_string();
+  const std::string own_prefix = "foothold-executor/" + deployment_.name + "/";
+  if (!deployment_.accept_requests && client.rfind(own_prefix, 0) != 0) {
+    notice("refused a " + std::string(request.kind() == msg::REQUEST_STOP ? "stop" : "swap") +
+           " request from '" + client + "' (accept_requests=\"false\")");
+    if (request.kind() == msg::REQUEST_STOP) return;
+    bool hosted = false;
+    for (auto& instance : instances_) hosted = hosted || instance->config->name == component;
+    msg::ExecutorReply reply;
+    reply.accepted(false);
+    reply.hosted(hosted);
+    reply.message("process " + process_label_ + " refuses requests (accept_requests=\"false\")");
+    reply.request_id(request.request_id());
+    reply.client(request.client());
+    reply.process(process_label_);
+    if (reply_writer_) static_cast<fdds::DataWriter*>(reply_writer_)->write(&reply);
+    return;
+  }
   if (request.kind() == msg::REQUEST_STOP) {
     if (component.empty() || deployment_.find_component(component)) {
       const std::uint64_t at = request.at_tick() ? request.at_tick() : tick_.load();
@@ -866,7 +891,7 @@ void Executor::broadcast_stop(std::uint64_t at_tick) {
   if (!request_writer_) return;
   msg::ExecutorRequest request;
   request.kind(msg::REQUEST_STOP);
-  request.client(process_label_);
+  request.client(peer_client_name());
   request.at_tick(at_tick == 0 ? 1 : at_tick);
   static_cast<fdds::DataWriter*>(request_writer_)->write(&request);
 }

@@ -73,6 +73,9 @@ struct Deployment {
   Transport transport = Transport::localhost;
   double lockstep_timeout = 10.0;   ///< s of wall time a lockstep input may be waited for
   bool statistics = false;      ///< publish Fast DDS statistics topics (Fast DDS Monitor)
+  /// Heed stop/swap requests from tools on the domain (false: only from the deployment's own
+  /// executors). Not authentication: see the README on open domains.
+  bool accept_requests = true;
   std::string root_directory;   ///< relative parameter paths resolve against it
   std::vector<ProcessConfig> processes;
   RecordPolicy record;

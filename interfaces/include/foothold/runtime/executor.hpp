@@ -199,6 +199,7 @@ class Executor {
 
   // Recording (MCAP, see recording.hpp).
   void open_recording_file();
+  std::string peer_client_name() const;   // the client name of this executor's own requests
   void record(Channel& channel, BoundOutput& output);
   std::unique_ptr<Recorder> recorder_;
 };
