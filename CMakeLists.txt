@@ -26,6 +26,15 @@ if(FOOTHOLD_NATIVE_ARCH)
   add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=16)
 endif()
 
+# Optional: AddressSanitizer + UndefinedBehaviorSanitizer, for the fuzz tests
+# (`foothold_parser_fuzz_tests`; the allocation-counting tests replace malloc and are not
+# for such a build).
+option(FOOTHOLD_SANITIZE "build with -fsanitize=address,undefined" OFF)
+if(FOOTHOLD_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Warnings for our own code only (generated DDS code is compiled without -Werror-class flags).
 set(FOOTHOLD_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wno-psabi)
 

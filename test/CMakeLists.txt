@@ -116,3 +116,13 @@ if(FOOTHOLD_NODE AND TARGET foothold_viewer)
   set_tests_properties(system.replay_page_decodes_and_draws_the_walk PROPERTIES
     TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
+
+# Mutation fuzzing of the text inputs (deployment, scene, URDF, HQP JSON).
+if(TARGET foothold_hqp_json)
+  add_executable(foothold_parser_fuzz_tests parser_fuzz_test.cpp)
+  target_link_libraries(foothold_parser_fuzz_tests PRIVATE foothold::runtime foothold::scene
+    foothold::robot_model foothold_hqp_json GTest::gtest_main)
+  target_compile_options(foothold_parser_fuzz_tests PRIVATE ${FOOTHOLD_WARNINGS})
+  target_compile_definitions(foothold_parser_fuzz_tests PRIVATE FOOTHOLD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(foothold_parser_fuzz_tests TEST_PREFIX "fuzz.")
+endif()

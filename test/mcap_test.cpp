@@ -189,52 +189,6 @@ TEST(Mcap, NotAnMcapFileSaysSo) {
   EXPECT_THROW(Reader(temp("does_not_exist.mcap")), McapError);
 }
 
-// Seeded, bounded mutation fuzzing: every mutated file is read completely or rejected with an
-// McapError naming the file; no crash, no other exception, no hang (the loop is bounded).
-// Half the cases start from a file without CRCs (as other writers may write), so that the
-// parsers behind the CRC checks meet corrupt structures too.
-TEST(Mcap, MutatedFilesNeverCrashTheReader) {
-  std::string bases[2];
-  for (int with_crc = 0; with_crc < 2; ++with_crc) {
-    const std::string path = temp("fuzz_base.mcap");
-    write_sample(path, with_crc ? Compression::zstd : Compression::none, 300, 2000, with_crc == 1);
-    bases[with_crc] = read_file(path);
-  }
-  std::mt19937 random(2026);
-  int accepted = 0, rejected = 0;
-  const int cases = 4000;
-  for (int i = 0; i < cases; ++i) {
-    std::string bytes = bases[i % 2];
-    const int edits = 1 + static_cast<int>(random() % 4);
-    for (int e = 0; e < edits; ++e) {
-      const std::size_t at = random() % bytes.size();
-      switch (random() % 4) {
-        case 0: bytes[at] = static_cast<char>(random()); break;
-        case 1: bytes[at] ^= static_cast<char>(1u << (random() % 8)); break;
-        case 2: bytes.resize(at); break;
-        default: bytes.insert(at, std::string(1 + random() % 9, static_cast<char>(random())));
-      }
-      if (bytes.empty()) bytes = "x";
-    }
-    const std::string fuzz_path = temp("fuzz.mcap");
-    write_file(fuzz_path, bytes);
-    try {
-      const Reader reader(fuzz_path);
-      std::size_t n = 0;
-      reader.for_each_message([&](const MessageView&) { ++n; });
-      ++accepted;
-    } catch (const McapError& error) {
-      ASSERT_NE(std::string(error.what()).find(fuzz_path), std::string::npos) << error.what();
-      ++rejected;
-    }
-  }
-  std::printf("fuzz: %d cases, %d read, %d rejected with a located error, 0 crashes\n", cases,
-              accepted, rejected);
-  // Both outcomes occur: the mutations reach past the checks into the parsers.
-  EXPECT_GT(rejected, cases / 10);
-  EXPECT_GT(accepted, cases / 10);
-}
-
 TEST(Recorder, UnwritablePathFailsAtOnceNamingIt) {
   try {
     Recorder recorder("/nonexistent/x.mcap", Recorder::Options{});

@@ -52,8 +52,23 @@ json number_or_null(double value) { return std::isfinite(value) ? json(value) : 
 
 }  // namespace
 
+namespace {
+HqpProblem parse_problem(const std::string& text, const std::string& file, std::string* solver);
+}  // namespace
+
 HqpProblem problem_from_json(const std::string& text, const std::string& file,
                              std::string* solver) {
+  // nlohmann's own errors that pass the checks (a number too large for a double: "1e999")
+  // still name the file.
+  try {
+    return parse_problem(text, file, solver);
+  } catch (const json::exception& error) {
+    throw std::runtime_error(file + ": " + error.what());
+  }
+}
+
+namespace {
+HqpProblem parse_problem(const std::string& text, const std::string& file, std::string* solver) {
   json root;
   try {
     root = json::parse(text);
@@ -121,6 +136,7 @@ HqpProblem problem_from_json(const std::string& text, const std::string& file,
   }
   return problem;
 }
+}  // namespace
 
 std::string solution_to_json(const HqpProblem& problem, const HqpSolution& solution) {
   json out;
