@@ -4,6 +4,7 @@
 #   ./setup.sh run    install the missing Debian packages, build, run the default deployment,
 #                     record it and write its replay page
 #   ./setup.sh test   install the missing Debian packages, build, run the whole test suite
+#                     (and the fuzz tests again in an ASan + UBSan build, build-asan)
 #   ./setup.sh bench  the same, Release build, then every benchmark
 #
 # BUILD_DIR (default: build) and JOBS (default: 2) may be set in the environment.
@@ -57,6 +58,11 @@ case "$what" in
     fi
     exit $status ;;
   test)
+    # The fuzz tests once more under AddressSanitizer + UBSan, in a build of their own.
+    cmake -S . -B "$build_dir-asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFOOTHOLD_SANITIZE=ON \
+      > "$build_dir-asan.configure.log" 2>&1 || { cat "$build_dir-asan.configure.log"; exit 1; }
+    cmake --build "$build_dir-asan" -j"$jobs" --target foothold_parser_fuzz_tests
+    "$build_dir-asan/bin/foothold_parser_fuzz_tests"
     exec ctest --test-dir "$build_dir" --output-on-failure -j1 ;;
   bench)
     exec cmake --build "$build_dir" --target bench ;;

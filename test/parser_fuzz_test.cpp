@@ -85,7 +85,8 @@ Counts fuzz(const std::string& base, const std::string& name, int cases, unsigne
       ++counts.rejected;
     }
     // Not a benchmark: a parser that takes seconds on a few-kB text is looping.
-    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5)) << "case " << i;
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5))
+        << "case " << i << ", input:\n" << text.substr(0, 600);
     ++counts.cases;
   }
   std::printf("%s: %d cases, %d accepted, %d rejected with a located error, 0 crashes\n", name.c_str(),

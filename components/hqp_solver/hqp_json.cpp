@@ -90,9 +90,12 @@ HqpProblem parse_problem(const std::string& text, const std::string& file, std::
   for (const auto& [key, value] : root.items())
     if (key != "num_variables" && key != "levels" && key != "solver")
       fail(file, "top level", "unknown field '" + key + "'; expected num_variables, levels, solver");
+  // Bounded before it sizes anything (and before it is narrowed to int): a typo such as
+  // 99999999999 must be an error, not a 20 GB allocation.
+  constexpr long kMaxVariables = 100000;
   if (!root.contains("num_variables") || !root["num_variables"].is_number_integer() ||
-      root["num_variables"].get<long>() <= 0)
-    fail(file, "num_variables", "expected a positive integer");
+      root["num_variables"].get<long>() <= 0 || root["num_variables"].get<long>() > kMaxVariables)
+    fail(file, "num_variables", "expected a positive integer, at most " + std::to_string(kMaxVariables));
   if (solver) *solver = root.value("solver", std::string());
   HqpProblem problem;
   problem.num_variables = root["num_variables"].get<int>();

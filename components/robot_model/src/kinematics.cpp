@@ -30,7 +30,9 @@ RobotData make_data(const RobotModel& model) {
   d.g = Eigen::VectorXd::Zero(nv);
   d.tau = Eigen::VectorXd::Zero(nv);
   d.vdot = Eigen::VectorXd::Zero(nv);
-  d.A_llt = Eigen::LLT<Eigen::MatrixXd>(nv);
+  // Sized by a factorisation, not by LLT(nv): that constructor leaves its `info` unset, and
+  // moving it reads the unset value (UBSan, found by the URDF fuzz test).
+  d.A_llt.compute(Eigen::MatrixXd::Identity(nv, nv));
   d.zero_nv = Eigen::VectorXd::Zero(nv);
   return d;
 }
