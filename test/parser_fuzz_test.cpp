@@ -17,6 +17,7 @@
 #include "foothold/runtime/mcap.hpp"
 #include "foothold/sim/scene.hpp"
 #include "hqp_json.hpp"
+#include "support/mcap_sample.hpp"
 
 namespace {
 
@@ -150,30 +151,6 @@ void write_file(const std::string& path, const std::string& bytes) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out << bytes;
 }
-/// A small recording: two channels, an attachment, metadata, 300 messages in small chunks.
-void write_sample(const std::string& path, foothold::runtime::mcap::Compression compression, int n,
-                  std::size_t chunk_size, bool crc) {
-  using namespace foothold::runtime::mcap;
-  Writer::Options options;
-  options.compression = compression;
-  options.chunk_size = chunk_size;
-  options.crc = crc;
-  Writer writer(path, options);
-  const auto schema = writer.add_schema("foothold::msg::RobotState", "omgidl", "struct RobotState {};");
-  const auto a = writer.add_channel(schema, "robot_state", "cdr", {{"k", "v"}});
-  const auto b = writer.add_channel(schema, "other", "cdr");
-  writer.add_attachment({1, 2, "robot.urdf", "application/xml", "<robot name=\"r\"/>"});
-  writer.add_metadata({"foothold.deployment", {{"period", "0.001"}, {"name", "test"}}});
-  std::mt19937 random(7);
-  for (int i = 0; i < n; ++i) {
-    std::string data(static_cast<std::size_t>(20 + random() % 200), '\0');
-    for (auto& c : data) c = static_cast<char>(random() % 4);
-    const std::uint64_t time = static_cast<std::uint64_t>(i) * 1000000u;
-    writer.write_message(i % 3 == 0 ? b : a, static_cast<std::uint32_t>(i), time, time,
-                         reinterpret_cast<const std::uint8_t*>(data.data()), data.size());
-  }
-  writer.close();
-}
 }  // namespace
 
 // Seeded, bounded mutation fuzzing: every mutated file is read completely or rejected with an
@@ -184,7 +161,9 @@ TEST(ParserFuzz, McapRecordings) {
   std::string bases[2];
   for (int with_crc = 0; with_crc < 2; ++with_crc) {
     const std::string path = temp("fuzz_base.mcap");
-    write_sample(path, with_crc ? foothold::runtime::mcap::Compression::zstd : foothold::runtime::mcap::Compression::none, 300, 2000, with_crc == 1);
+    foothold::test::write_sample(path, with_crc ? foothold::runtime::mcap::Compression::zstd
+                                                : foothold::runtime::mcap::Compression::none,
+                                 300, 2000, with_crc == 1);
     bases[with_crc] = read_text(path);
   }
   std::mt19937 random(2026);
