@@ -16,6 +16,7 @@
 #include <cstring>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <mutex>
 #include <random>
 #include <set>
@@ -33,6 +34,7 @@
 
 #include "foothold/messages.hpp"
 #include "foothold/runtime/executor.hpp"
+#include "foothold/runtime/security.hpp"
 #include "foothold/runtime/sample_printer.hpp"
 #include "foxglove_tap.hpp"
 #include "record_commands.hpp"
@@ -102,12 +104,16 @@ const CommandHelp kCommands[] = {
                "                              first topic and tick where two recordings differ", false},
     {"view", "view [-o PAGE.html] [--every N] FILE.mcap\n"
              "                              write a self-contained 3D replay page of a recording", false},
+    {"security", "security init DEPLOYMENT.xml DIR\n"
+                 "                              create a CA, one identity per process and one for\n"
+                 "                              the tools, and the signed DDS Security documents", false},
     {"hqp", "hqp solve [--solver NAME] FILE.json\n"
             "                              solve a hierarchical QP from a JSON file, print JSON", false},
 };
 const char* const kCommonHelp =
     "common options: --domain N (default 0), --transport localhost|shm|lan (default\n"
-    "localhost). Plugins are searched in $FOOTHOLD_PLUGIN_PATH, then the build folder.";
+    "localhost), --security DIR (join a secured deployment with DIR's 'tools' identity).\n"
+    "Plugins are searched in $FOOTHOLD_PLUGIN_PATH, then the build folder.";
 const char* const kExitHelp =
     "exit codes (run, launch, check): 0 completed, 1 error, 2 wrong command line, 3 a\n"
     "component ended the run with a verdict (a fall), 130 interrupted.";
@@ -172,7 +178,7 @@ Args parse_args(int argc, char** argv, int first, const std::set<std::string>& w
   return args;
 }
 
-const std::set<std::string> kCommonOptions = {"domain", "transport"};
+const std::set<std::string> kCommonOptions = {"domain", "transport", "security"};
 
 std::set<std::string> with_common(std::set<std::string> options) {
   options.insert(kCommonOptions.begin(), kCommonOptions.end());
@@ -180,9 +186,33 @@ std::set<std::string> with_common(std::set<std::string> options) {
 }
 
 std::unique_ptr<DdsNode> tool_node(const Args& args, const std::string& name) {
+  std::optional<SecurityIdentity> identity;
+  if (args.options.count("security")) identity = security_identity(args.option("security", ""), "tools");
   return std::make_unique<DdsNode>(static_cast<int>(args.number("domain", 0)),
                                    parse_transport(args.option("transport", "localhost")),
-                                   "foothold-tool/" + name);
+                                   "foothold-tool/" + name, false, identity ? &*identity : nullptr);
+}
+
+int command_security(const Args& args) {
+  if (args.positional.size() != 3 || args.positional[0] != "init")
+    throw std::invalid_argument("usage: foothold security init DEPLOYMENT.xml DIR");
+  const Deployment deployment = load_deployment(args.positional[1]);
+  const std::string& dir = args.positional[2];
+  create_security_credentials(deployment, dir);
+  std::printf("security: CA, governance and the identities");
+  for (const auto& name : security_identities(deployment)) std::printf(" '%s'", name.c_str());
+  std::printf(" of domain %d in %s\n", deployment.domain, dir.c_str());
+  return 0;
+}
+
+/// A secured deployment whose credentials are to be created: before any process starts, so
+/// that its processes do not each make a CA of their own.
+void prepare_security(const Deployment& deployment) {
+  if (deployment.security.dir.empty() || !deployment.security.create_missing) return;
+  const std::string dir = security_directory(deployment);
+  if (has_security_credentials(deployment, dir)) return;
+  std::fprintf(stderr, "security: no credentials in %s: creating test credentials there\n", dir.c_str());
+  create_security_credentials(deployment, dir);
 }
 
 int print_result(const RunResult& result, const Executor& executor) {
@@ -329,6 +359,7 @@ int command_launch(const Args& args, const char* self) {
       throw std::runtime_error("--record-dir '" + record_dir + "': cannot write there: " +
                                std::strerror(errno));
   }
+  prepare_security(deployment);
   std::map<pid_t, std::string> children;
   for (const auto& process : deployment.processes) {
     std::vector<std::string> words = {self, "run", "--process", process.name};
@@ -678,15 +709,17 @@ int command_components(const Args& args) {
     std::fprintf(stderr, "components: no executor status received\n");
     return 2;
   }
-  std::printf("%-12s %-14s %-24s %-8s %9s %9s %9s %9s %8s %6s  %s\n", "PROCESS", "COMPONENT",
-              "PLUGIN", "STATE", "PERIOD", "P50", "P99", "MAX", "OVERRUNS", "ERRORS", "MESSAGE");
+  std::printf("%-12s %-14s %-24s %-8s %9s %9s %9s %9s %8s %6s %8s  %s\n", "PROCESS", "COMPONENT",
+              "PLUGIN", "STATE", "PERIOD", "P50", "P99", "MAX", "OVERRUNS", "ERRORS", "REJECTED",
+              "MESSAGE");
   for (const auto& [key, s] : latest)
-    std::printf("%-12s %-14s %-24s %-8s %7.1fms %7.1fus %7.1fus %7.1fus %8llu %6llu  %s\n",
+    std::printf("%-12s %-14s %-24s %-8s %7.1fms %7.1fus %7.1fus %7.1fus %8llu %6llu %8llu  %s\n",
                 s.process().c_str(), s.component_name().c_str(), s.plugin().c_str(),
                 state_name(s.state()), s.period() * 1e3, s.update_p50() * 1e6,
                 s.update_p99() * 1e6, s.update_max() * 1e6,
                 static_cast<unsigned long long>(s.overruns()),
-                static_cast<unsigned long long>(s.errors()), s.message().c_str());
+                static_cast<unsigned long long>(s.errors()),
+                static_cast<unsigned long long>(s.rejected_samples()), s.message().c_str());
   return 0;
 }
 
@@ -764,6 +797,7 @@ int main(int argc, char** argv) {
       return command_walk(parse_args(argc, argv, 2,
                                      with_common({"forward", "lateral", "yaw-rate", "topic", "wait"}),
                                      {"stop"}));
+    if (command == "security") return command_security(parse_args(argc, argv, 2, {}, {}));
 #ifdef FOOTHOLD_WITH_HQP
     if (command == "hqp") return command_hqp(parse_args(argc, argv, 2, {"solver"}, {}));
 #endif

@@ -23,6 +23,8 @@ add_library(foothold_runtime SHARED
   src/mcap.cpp
   src/recorder.cpp
   src/recording.cpp
+  src/sample_check.cpp
+  src/security.cpp
   src/parameters.cpp
   src/plugin_loader.cpp
   src/sample_printer.cpp)

@@ -49,6 +49,11 @@ add_test(NAME system.accept_requests_false_refuses_tools
 add_test(NAME system.lost_peer_is_reported
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/lost_peer_test.sh
           $<TARGET_FILE:foothold> ${CMAKE_CURRENT_SOURCE_DIR}/deployments/pendulum_realtime.xml)
+add_test(NAME system.safe_command_on_controller_faults
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/command_loss_test.sh
+          $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_on_command.xml)
+set_tests_properties(system.safe_command_on_controller_faults PROPERTIES TIMEOUT 300
+  ENVIRONMENT "TRIALS=6")
 # The default deployment (what `./setup.sh run` runs): the paper's walk over the obstacles.
 add_test(NAME system.default_deployment_runs
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh $<TARGET_FILE:foothold> run
@@ -119,7 +124,7 @@ endif()
 
 # Mutation fuzzing of the text inputs (deployment, scene, URDF, HQP JSON).
 if(TARGET foothold_hqp_json)
-  add_executable(foothold_parser_fuzz_tests parser_fuzz_test.cpp)
+  add_executable(foothold_parser_fuzz_tests parser_fuzz_test.cpp cdr_fuzz_test.cpp)
   target_link_libraries(foothold_parser_fuzz_tests PRIVATE foothold::runtime foothold::scene
     foothold::robot_model foothold_hqp_json GTest::gtest_main)
   target_compile_options(foothold_parser_fuzz_tests PRIVATE ${FOOTHOLD_WARNINGS})

@@ -164,6 +164,13 @@ class HqpSolverComponent final : public Component {
       return std::snprintf(why, sizeof why, "sizes disagree: %zu rows of bounds, %zu upper, "
                            "%zu equality flags, %zu matrix entries for %d variables", rows,
                            in.upper().size(), in.equality().size(), in.a().size(), n), reject();
+    const std::size_t cols = static_cast<std::size_t>(n);
+    if (in.y0().size() != in.output_size() || in.y_matrix().size() != in.output_size() * cols ||
+        in.y0_2().size() != in.output2_size() || in.y_matrix_2().size() != in.output2_size() * cols)
+      return std::snprintf(why, sizeof why, "output maps: y0 %zu and y_matrix %zu values for %u "
+                           "outputs, y0_2 %zu and y_matrix_2 %zu for %u, of %d variables",
+                           in.y0().size(), in.y_matrix().size(), in.output_size(), in.y0_2().size(),
+                           in.y_matrix_2().size(), in.output2_size(), n), reject();
     problem_.num_variables = n;
     problem_.levels.resize(in.levels().size());
     for (std::size_t k = 0; k < in.levels().size(); ++k) {

@@ -2,7 +2,7 @@
 # and the thin plugin over it; the tests live in test/plant/, the benchmark in bench/.
 find_package(urdfdom REQUIRED)
 
-add_library(foothold_plant_core STATIC src/plant_core.cpp)
+add_library(foothold_plant_core STATIC src/plant_core.cpp src/command_loss.cpp)
 add_library(foothold::plant_core ALIAS foothold_plant_core)
 target_include_directories(foothold_plant_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(foothold_plant_core

@@ -9,10 +9,14 @@
 // At tick k the plant applies the latest valid command, integrates from t(k-1) to t(k) and
 // publishes the state of t(k); tick 0 publishes the initial state. A command with NaN/Inf or
 // of the wrong size (or in position mode: this plant has no servo) is not applied: the last
-// valid one is held, counted, and reported with UpdateStatus::warning. A fall (base below
+// valid one is held, counted, and reported with UpdateStatus::warning. When no valid command
+// arrived for `command_timeout` (and until the first one), the plant applies the safe command
+// `on_command_loss` (command_loss.hpp), says so on its status and counts it; commands apply
+// again as soon as valid ones arrive. A fall (base below
 // `fall_height`, or a non-foot shape touching the terrain) ends the run (stop_run) with the
 // verdict as message. The physics lives in PlantCore (plant_core.hpp), testable without DDS.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <sstream>
@@ -20,6 +24,7 @@
 
 #include <Simbody.h>
 
+#include "foothold/plant/command_loss.hpp"
 #include "foothold/plant/plant_core.hpp"
 #include "foothold/plugin.hpp"
 
@@ -71,6 +76,18 @@ class SimbodyPlant final : public Component {
                 "show the run in Simbody's visualizer (needs a display; off: headless)");
     d.parameter("visualizer_rate", visualizer_rate_, 30.0, "visualizer frames per simulated second",
                 {1.0, 1000.0});
+    d.parameter("on_command_loss", loss_kind_, "hold",
+                "safe command when no valid joint_command arrived for command_timeout, and before "
+                "the first one: hold (last torques + PD to the posture), damp, zero",
+                {"hold", "damp", "zero"});
+    d.parameter("command_timeout", loss_.timeout, 0.0025,
+                "s without a valid joint_command before the safe command applies (2.5 periods "
+                "at 1 kHz; raise it for a controller slower than the plant)", {0.0, 10.0});
+    d.parameter("safe_bandwidth", loss_.bandwidth, 20.0,
+                "Hz, of the safe command's joint PD: kp = I (2 pi f)^2, kd = 2 zeta I (2 pi f), "
+                "I the joint's inertia at the initial posture", {0.1, 200.0});
+    d.parameter("safe_damping_ratio", loss_.damping_ratio, 1.0, "zeta of the safe joint PD",
+                {0.0, 10.0});
     d.parameter("contact_report_margin", report_margin_, 0.01,
                 "points closer than this to the terrain are published on `contacts`, m", {0.0, 10.0});
   }
@@ -89,8 +106,13 @@ class SimbodyPlant final : public Component {
     if (!posture_.empty()) options_.initial_joints = plant::load_posture(context.resolve_path(posture_));
     const sim::Scene scene = sim::load_scene(context.resolve_path(scene_));
     core_ = std::make_unique<plant::PlantCore>(context.resolve_path(robot_), scene, options_);
-    command_buffer_.assign(static_cast<std::size_t>(core_->joint_count()), 0.0);
+    const auto joints = static_cast<std::size_t>(core_->joint_count());
+    command_buffer_.assign(joints, 0.0);
+    joint_q_.assign(joints, 0.0);
+    joint_qd_.assign(joints, 0.0);
     rejected_commands_ = 0;
+    loss_.kind = plant::parse_safe_command(loss_kind_);
+    watchdog_.configure(loss_, core_->joint_inertias());
     viewer_.reset();
     if (visualizer_) {
       // Opt-in only: the visualizer is a separate process (simbody-visualizer) fed from
@@ -117,7 +139,7 @@ class SimbodyPlant final : public Component {
   UpdateStatus update(const Tick& tick) noexcept override {
     UpdateStatus status = UpdateStatus::ok;
     if (tick.index > 0) {
-      status = apply_command();
+      status = apply_command(tick);
       try {
         core_->step_to(tick.time);
       } catch (const std::exception& error) {
@@ -147,25 +169,67 @@ class SimbodyPlant final : public Component {
  public:
 
  private:
-  UpdateStatus apply_command() noexcept {
+  UpdateStatus apply_command(const Tick& tick) noexcept {
+    UpdateStatus status = UpdateStatus::ok;
     const msg::JointCommand* command = command_.get();
-    if (!command || !command_.fresh()) return UpdateStatus::ok;   // hold the last torques
-    const auto& effort = command->effort();
-    const char* why = nullptr;
-    if (command->mode() != msg::COMMAND_EFFORT) why = "position mode (this plant takes efforts)";
-    else if (effort.size() != command_buffer_.size()) why = "wrong size";
-    for (std::size_t i = 0; !why && i < effort.size(); ++i)
-      if (!std::isfinite(effort[i])) why = "NaN or Inf value";
-    if (why) {
+    if (command && command_.fresh()) {
+      const char* why = invalid(*command);
+      if (!why) {
+        core_->set_torques(command->effort().data());
+        const double since = tick.time - watchdog_.last_command_time();
+        if (watchdog_.command_applied(tick.time)) {
+          report("joint_command back after %.1f ms without one: applying commands again (%llu "
+                 "command losses so far)", since * 1e3,
+                 static_cast<unsigned long long>(watchdog_.losses()));
+          return UpdateStatus::warning;
+        }
+        return UpdateStatus::ok;
+      }
       ++rejected_commands_;
-      report("joint command of tick %llu rejected (%s, %zu values for %zu joints): holding the "
+      report("joint_command of tick %llu rejected (%s, %zu values for %zu joints): holding the "
              "last valid one; %llu rejected so far",
-             static_cast<unsigned long long>(command_.sample_tick()), why, effort.size(),
+             static_cast<unsigned long long>(command_.sample_tick()), why, command->effort().size(),
              command_buffer_.size(), static_cast<unsigned long long>(rejected_commands_));
-      return UpdateStatus::warning;
+      status = UpdateStatus::warning;
     }
-    core_->set_torques(effort.data());
-    return UpdateStatus::ok;
+    if (!watchdog_.due(tick.time)) return status;   // a short gap: the last torques hold
+    read_joints();
+    if (!watchdog_.engaged()) {
+      watchdog_.engage(tick.time, joint_q_.data(), core_->applied_torques().data());
+      // The wall clock (Unix time) lets an operator or a test line this up with the fault.
+      const double now = std::chrono::duration<double>(
+                             std::chrono::system_clock::now().time_since_epoch()).count();
+      if (watchdog_.ever_commanded())
+        report("no valid joint_command for %.1f ms (since tick %llu): safe command '%s' from "
+               "t = %.3f s (wall clock %.6f s); %llu command losses so far",
+               (tick.time - watchdog_.last_command_time()) * 1e3,
+               static_cast<unsigned long long>(command_.sample_tick()),
+               plant::to_string(loss_.kind), tick.time, now,
+               static_cast<unsigned long long>(watchdog_.losses()));
+      else
+        report("no joint_command yet: safe command '%s' from t = %.3f s (wall clock %.6f s)",
+               plant::to_string(loss_.kind), tick.time, now);
+      status = UpdateStatus::warning;
+    }
+    watchdog_.safe_torques(joint_q_.data(), joint_qd_.data(), command_buffer_.data());
+    core_->set_torques(command_buffer_.data());
+    return status;
+  }
+
+  const char* invalid(const msg::JointCommand& command) const noexcept {
+    const auto& effort = command.effort();
+    if (command.mode() != msg::COMMAND_EFFORT) return "position mode (this plant takes efforts)";
+    if (effort.size() != command_buffer_.size()) return "wrong size";
+    for (double value : effort)
+      if (!std::isfinite(value)) return "NaN or Inf value";
+    return nullptr;
+  }
+
+  void read_joints() noexcept {
+    for (std::size_t j = 0; j < joint_q_.size(); ++j) {
+      joint_q_[j] = core_->joint_position(static_cast<int>(j));
+      joint_qd_[j] = core_->joint_velocity(static_cast<int>(j));
+    }
   }
 
   void publish_state() noexcept {
@@ -238,8 +302,11 @@ class SimbodyPlant final : public Component {
   double report_margin_ = 0.01;
   plant::PlantOptions options_;
   std::unique_ptr<plant::PlantCore> core_;
-  std::vector<double> command_buffer_;
+  std::vector<double> command_buffer_, joint_q_, joint_qd_;
   std::uint64_t rejected_commands_ = 0;
+  std::string loss_kind_;
+  plant::CommandLossOptions loss_;
+  plant::CommandWatchdog watchdog_;
 };
 
 }  // namespace foothold::components

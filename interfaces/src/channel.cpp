@@ -1,6 +1,7 @@
 #include "foothold/runtime/channel.hpp"
 
 #include <array>
+#include <atomic>
 
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -16,12 +17,31 @@
 
 #include "foothold/messages.hpp"
 #include "foothold/ports.hpp"
+#include "foothold/runtime/sample_check.hpp"
 
 namespace foothold::runtime {
 namespace {
 
 /// Samples received over DDS wait here until the tick that may see them (lockstep) comes.
 constexpr std::size_t kReceiveQueue = 16;
+
+/// The generated type support, except that a sample it cannot decode (a length beyond the
+/// payload, a boolean that is neither 0 nor 1: Fast CDR throws several exception types and the
+/// generated code catches only one) is dropped and counted instead of escaping into Fast DDS.
+template <class T>
+class CheckedTypeSupport final : public MessageTraits<T>::PubSubType {
+ public:
+  using Base = typename MessageTraits<T>::PubSubType;
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    try {
+      if (Base::deserialize(payload, data)) return true;
+    } catch (...) {
+    }
+    undecodable.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
+  static inline std::atomic<std::uint64_t> undecodable{0};
+};
 
 template <class T>
 class TypedChannel final : public Channel {
@@ -55,6 +75,11 @@ class TypedChannel final : public Channel {
       T& into = queue_[(head_ + queued_) % kReceiveQueue];
       if (reader.take_next_sample(&into, &info) != ReturnCode_t::RETCODE_OK) break;
       if (!info.valid_data) continue;
+      if (const char* why = check_sample(into)) {   // never reaches a component
+        ++rejected_samples_;
+        last_rejection_ = why;
+        continue;
+      }
       ++queued_;
     }
     int made_visible = 0;
@@ -68,7 +93,12 @@ class TypedChannel final : public Channel {
       --queued_;
       ++made_visible;
     }
+    arrivals_ += static_cast<std::uint64_t>(made_visible);
     return made_visible;
+  }
+
+  std::uint64_t undecodable_samples() const override {
+    return CheckedTypeSupport<T>::undecodable.load(std::memory_order_relaxed);
   }
 
   std::size_t serialized_size_newest() const override {
@@ -114,7 +144,7 @@ MessageType message_type() {
         return std::make_unique<TypedChannel<T>>(topic);
       },
       []() -> eprosima::fastdds::dds::TopicDataType* {
-        auto* support = new typename MessageTraits<T>::PubSubType();
+        auto* support = new CheckedTypeSupport<T>();
         // The TypeObjects stay local (foothold echo builds dynamic types from them) and are
         // not sent in discovery: Fast DDS 2.9 crashes while building dynamic types from
         // discovered TypeObjects that hold sequences of structs.

@@ -1,4 +1,5 @@
 #include "foothold/runtime/dds_node.hpp"
+#include "foothold/runtime/security.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -120,9 +121,24 @@ void apply_common(const QosSettings& settings, fdds::ReliabilityQosPolicy& relia
 
 }  // namespace
 
-DdsNode::DdsNode(int domain, Transport transport, const std::string& name, bool statistics) {
+DdsNode::DdsNode(int domain, Transport transport, const std::string& name, bool statistics,
+                 const SecurityIdentity* security) {
   fdds::DomainParticipantQos qos;
   qos.name(name);
+  if (security) {
+    // Fast DDS's builtin plugins (DDS Security 1.1): PKI-DH, Access-Permissions, AES-GCM-GMAC.
+    auto& p = qos.properties().properties();
+    p.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+    p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", "file:" + security->ca_certificate);
+    p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file:" + security->certificate);
+    p.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", "file:" + security->private_key);
+    p.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+    p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca",
+                   "file:" + security->ca_certificate);
+    p.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", "file:" + security->governance);
+    p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", "file:" + security->permissions);
+    p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  }
   if (statistics) {
     qos.properties().properties().emplace_back(
         "fastdds.statistics",
@@ -154,7 +170,12 @@ DdsNode::DdsNode(int domain, Transport transport, const std::string& name, bool 
       fdds::DomainParticipantFactory::get_instance()->create_participant(domain, qos);
   if (!participant_)
     throw std::runtime_error("DDS: cannot create a participant on domain " +
-                             std::to_string(domain));
+                             std::to_string(domain) +
+                             (security ? " with the security identity '" + security->name +
+                                             "' (" + security->certificate +
+                                             "): are the credentials from the same CA and "
+                                             "signed for this domain?"
+                                       : std::string()));
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (!publisher_ || !subscriber_) throw std::runtime_error("DDS: cannot create publisher");

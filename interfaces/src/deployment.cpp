@@ -186,9 +186,21 @@ class Parser {
         record_policy(*child, d.record);
         continue;
       }
+      if (std::string(child->Name()) == "security") {
+        // <security dir="DIR" create="false"/>: DDS Security for every participant.
+        only_attributes(*child, {"dir", "create"});
+        d.security.dir = required(*child, "dir");
+        if (d.security.dir.empty()) fail(child->GetLineNum(), "<security dir> is empty");
+        const std::string create = optional(*child, "create", "false");
+        if (create != "true" && create != "false")
+          fail(child->GetLineNum(), "<security create> '" + create + "': expected true or false");
+        d.security.create_missing = create == "true";
+        d.security.line = child->GetLineNum();
+        continue;
+      }
       if (std::string(child->Name()) != "process")
         fail(child->GetLineNum(), "unknown element <" + std::string(child->Name()) +
-                                      "> in <deployment>; expected <process> or <record>");
+                                      "> in <deployment>; expected <process>, <record> or <security>");
       only_attributes(*child, {"name", "priority", "cpu"});
       ProcessConfig process;
       process.line = child->GetLineNum();

@@ -1,9 +1,11 @@
 #include "foothold/runtime/executor.hpp"
+#include "foothold/runtime/security.hpp"
 
 #include <sched.h>
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <optional>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
@@ -31,6 +33,9 @@ struct Executor::BoundInput {
   std::uint64_t writer_divisor = 1;
   bool remote = false;       // the writer is in another process (or outside the deployment)
   bool waited = false;       // lockstep waits for the expected tick
+  std::uint64_t arrivals_seen = 0;      // Channel::arrivals() at the previous update
+  std::uint64_t rejected_seen = 0;      // channel counts already reported
+  std::uint64_t undecodable_seen = 0;
 };
 
 struct Executor::BoundOutput {
@@ -54,6 +59,7 @@ struct Executor::Instance {
   DurationHistogram update_time;
   std::uint64_t updates = 0;
   std::uint64_t errors = 0;
+  std::uint64_t rejected_samples = 0;   // dropped on its inputs (sample_check.hpp, bad CDR)
   ConfigureContext context;
 };
 
@@ -369,9 +375,21 @@ void Executor::setup() {
   if (options_.use_dds) {
     // Participants first: Fast DDS threads inherit the scheduling of their creator, so they
     // must exist before the loop thread asks for real-time priority.
+    std::optional<SecurityIdentity> identity;
+    if (!deployment_.security.dir.empty()) {
+      const std::string dir = security_directory(deployment_);
+      if (deployment_.security.create_missing && !has_security_credentials(deployment_, dir)) {
+        notice("security: no credentials in " + dir + ": creating test credentials there (a CA "
+               "of their own; use `foothold security init` with your CA for a real robot)");
+        create_security_credentials(deployment_, dir);
+      }
+      // Merged processes share one participant: the first process's identity.
+      identity = security_identity(
+          dir, options_.process.empty() ? deployment_.processes.front().name : options_.process);
+    }
     dds_ = std::make_unique<DdsNode>(deployment_.domain, deployment_.transport,
                                      "foothold/" + deployment_.name + "/" + process_label_,
-                                     deployment_.statistics);
+                                     deployment_.statistics, identity ? &*identity : nullptr);
   }
   build_graph();
   if (!options_.record_path.empty()) open_recording_file();
@@ -486,11 +504,10 @@ bool Executor::gather_inputs(Instance& instance, std::uint64_t tick) {
     const bool has_expected = tick >= delay;
     const std::uint64_t target = has_expected ? tick - delay : 0;
     const std::uint64_t expected = (target / input.writer_divisor) * input.writer_divisor;
-    int arrived = 0;
     if (input.remote && input.channel->dds_reader) {
       // Ticks only mean the same thing across processes in lockstep.
       const bool respect_ticks = lockstep && input.waited;
-      arrived = input.channel->receive(*input.channel->dds_reader, target, respect_ticks);
+      input.channel->receive(*input.channel->dds_reader, target, respect_ticks);
       if (lockstep && input.waited && has_expected) {
         const auto start = std::chrono::steady_clock::now();
         std::uint64_t newest = 0;
@@ -517,6 +534,7 @@ bool Executor::gather_inputs(Instance& instance, std::uint64_t tick) {
         }
       }
     }
+    if (input.remote) count_rejections(instance, input);
     std::uint64_t found = 0;
     const void* sample = nullptr;
     if (has_expected) {
@@ -526,13 +544,42 @@ bool Executor::gather_inputs(Instance& instance, std::uint64_t tick) {
     }
     if (input.remote && (!lockstep || !input.waited)) {
       // Unsynchronised input: its ticks are the writer's own; "fresh" means "arrived since
-      // the previous update".
-      input.declaration.port->set_current(sample, found, arrived > 0 ? found : found + 1);
+      // this input's previous update" (another reader of the channel may have received it).
+      const bool arrived = input.channel->arrivals() != input.arrivals_seen;
+      input.arrivals_seen = input.channel->arrivals();
+      input.declaration.port->set_current(sample, found, arrived ? found : found + 1);
     } else {
       input.declaration.port->set_current(sample, found, expected);
     }
   }
   return true;
+}
+
+void Executor::count_rejections(Instance& instance, BoundInput& input) {
+  const Channel& channel = *input.channel;
+  const std::uint64_t rejected = channel.rejected_samples();
+  const std::uint64_t undecodable = channel.undecodable_samples();
+  if (rejected == input.rejected_seen && undecodable == input.undecodable_seen) return;
+  const std::uint64_t added = (rejected - input.rejected_seen) + (undecodable - input.undecodable_seen);
+  // Said on the first rejection of an input and then at every power of ten, so that a
+  // flood of bad samples cannot turn the tick thread into a logger.
+  const std::uint64_t before = input.rejected_seen + input.undecodable_seen;
+  bool say = before == 0;
+  for (std::uint64_t decade = 10; decade <= before + added && !say; decade *= 10)
+    say = decade > before;
+  if (say) {
+    std::string what = rejected != input.rejected_seen
+                           ? std::string("rejected a sample (") + channel.last_rejection() + ")"
+                           : "dropped a sample whose CDR could not be decoded (type " +
+                                 channel.type_name() + ")";
+    notice("topic '" + input.topic + "' read by '" + instance.config->name + "': " + what +
+           "; " + std::to_string(rejected) + " rejected, " + std::to_string(undecodable) +
+           " undecodable so far");
+  }
+  input.rejected_seen = rejected;
+  input.undecodable_seen = undecodable;
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  instance.rejected_samples += added;
 }
 
 void Executor::publish_outputs(Instance& instance) {
@@ -824,6 +871,7 @@ void Executor::publish_status() {
     status.update_max(report.update_max);
     status.overruns(overruns_.load());
     status.errors(report.errors);
+    status.rejected_samples(report.rejected_samples);
     status.message(report.message.substr(0, 255));
     writer->write(&status);
   }
@@ -858,6 +906,7 @@ std::vector<ComponentReport> Executor::reports() const {
     report.divisor = instance->config->divisor;
     report.updates = instance->updates;
     report.errors = instance->errors;
+    report.rejected_samples = instance->rejected_samples;
     report.update_p50 = instance->update_time.quantile(0.5);
     report.update_p99 = instance->update_time.quantile(0.99);
     report.update_max = instance->update_time.max();

@@ -316,12 +316,14 @@ TEST(PlantStand, NanCommandIsNotAppliedButCountedAndReported) {
 }
 
 TEST(PlantStand, AFallStopsTheRunWithAVerdict) {
-  // Nothing holds the robot: it collapses, and the plant ends the run naming what happened.
+  // Nothing holds the robot (no controller, and a safe command of zero torque): it
+  // collapses, and the plant ends the run naming what happened.
   const std::string xml =
       "<deployment name=\"fall\" period=\"0.001\" mode=\"lockstep\" duration=\"5\" root=\"..\">\n"
       "<process name=\"p\">\n"
       "<component name=\"plant\" plugin=\"simbody_plant\">"
-      "<param name=\"rotor_inertia\" value=\"0.05\"/><param name=\"joint_damping\" value=\"2\"/></component>\n"
+      "<param name=\"rotor_inertia\" value=\"0.05\"/><param name=\"joint_damping\" value=\"2\"/>"
+      "<param name=\"on_command_loss\" value=\"zero\"/></component>\n"
       "</process>\n</deployment>";
   Executor executor(parse_deployment(xml, "fall.xml", test::source("deploy")), local_options());
   executor.setup();

@@ -241,6 +241,16 @@ PlantCore::PlantCore(const std::string& urdf_path, const sim::Scene& scene,
     joint_q_.push_back(bodies[static_cast<std::size_t>(joint.body)].getFirstQIndex(state));
   }
   place_initially();
+  {
+    // Sizes the safe command's gains (command_loss.hpp): the inertia a joint's torque meets
+    // when every other coordinate, the floating base included, is free, 1 / (A^-1)_jj. The
+    // diagonal A_jj (every other coordinate locked) overstates it tenfold for the chest yaw
+    // (the upper body against the light waist), and a PD sized on it chatters at 1 kHz.
+    const Eigen::MatrixXd inverse = robot_->massMatrix().inverse();
+    joint_inertia_.resize(torque_.size());
+    for (std::size_t j = 0; j < torque_.size(); ++j)
+      joint_inertia_[j] = 1.0 / inverse(6 + static_cast<Eigen::Index>(j), 6 + static_cast<Eigen::Index>(j));
+  }
 
   if (options_.integrator == Integrator::runge_kutta_merson) {
     integrator_ = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(system);

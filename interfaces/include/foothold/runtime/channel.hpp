@@ -49,6 +49,17 @@ class Channel {
   virtual std::size_t serialize_newest_into(std::uint8_t* out, std::size_t capacity) = 0;
 
   // DDS endpoints, owned by the DdsNode; null when the topic stays in-process.
+  /// Samples received over DDS and dropped before any component saw them: they failed
+  /// check_sample() (sample_check.hpp), the reason of the last one is kept. Tick thread only.
+  std::uint64_t rejected_samples() const { return rejected_samples_; }
+  /// Samples received over DDS and made visible so far: each reader of the channel compares
+  /// it with the count it saw at its previous update to know whether a new one arrived.
+  std::uint64_t arrivals() const { return arrivals_; }
+  const char* last_rejection() const { return last_rejection_; }
+  /// Samples of this channel's type that Fast DDS could not decode at all (malformed CDR),
+  /// counted by the type support of every participant of the process.
+  virtual std::uint64_t undecodable_samples() const = 0;
+
   eprosima::fastdds::dds::DataWriter* dds_writer = nullptr;
   eprosima::fastdds::dds::DataReader* dds_reader = nullptr;
   /// Readers matched to dds_writer (kept by the writer's listener).
@@ -57,6 +68,11 @@ class Channel {
  private:
   std::string topic_;
   std::string type_name_;
+
+ protected:
+  std::uint64_t rejected_samples_ = 0;
+  std::uint64_t arrivals_ = 0;
+  const char* last_rejection_ = "";
 };
 
 /// Everything the runtime needs to know about one topic type.

@@ -22,6 +22,8 @@ class DataReaderListener;
 
 namespace foothold::runtime {
 
+struct SecurityIdentity;
+
 enum class Transport {
   localhost,   ///< UDP on 127.0.0.1 + shared memory; nothing leaves the machine (default)
   shm,         ///< shared memory only (no UDP at all)
@@ -57,7 +59,10 @@ class DdsNode {
   /// `statistics`, Fast DDS publishes its statistics topics (latency, throughput, resent
   /// data, discovery, ...) for eProsima's Fast DDS Monitor; the FASTDDS_STATISTICS
   /// environment variable works as well.
-  DdsNode(int domain, Transport transport, const std::string& name, bool statistics = false);
+  /// With `security`, the participant authenticates, is access-controlled and encrypts with
+  /// that identity's files (security.hpp); it then meets only participants of the same CA.
+  DdsNode(int domain, Transport transport, const std::string& name, bool statistics = false,
+          const SecurityIdentity* security = nullptr);
   ~DdsNode();
   DdsNode(const DdsNode&) = delete;
   DdsNode& operator=(const DdsNode&) = delete;

@@ -63,6 +63,15 @@ struct RecordPolicy {
   }
 };
 
+/// <security dir="DIR" create="true|false"/>: every participant of the deployment
+/// authenticates (PKI-DH), is access-controlled (signed governance and permissions) and
+/// encrypts (AES-GCM-GMAC), with the credentials in DIR (security.hpp). `dir` empty: off.
+struct SecurityConfig {
+  std::string dir;              ///< relative: to the deployment's root directory
+  bool create_missing = false;  ///< create test credentials in DIR when there are none
+  int line = 0;
+};
+
 struct Deployment {
   std::string file;             ///< where it was read from ("" if built in code)
   std::string name;
@@ -79,6 +88,7 @@ struct Deployment {
   std::string root_directory;   ///< relative parameter paths resolve against it
   std::vector<ProcessConfig> processes;
   RecordPolicy record;
+  SecurityConfig security;
 
   const ComponentConfig* find_component(const std::string& name) const;
   const ProcessConfig* find_process(const std::string& name) const;

@@ -78,6 +78,7 @@ struct ComponentReport {
   int divisor = 1;
   std::uint64_t updates = 0;
   std::uint64_t errors = 0;
+  std::uint64_t rejected_samples = 0;   ///< dropped on its DDS inputs (sample_check.hpp)
   double update_p50 = 0, update_p99 = 0, update_max = 0;  // s
   std::string message;
 };
@@ -144,6 +145,7 @@ class Executor {
                           bool ignore_unknown_parameters, std::string* notes);
   void wait_for_peers();
   bool gather_inputs(Instance& instance, std::uint64_t tick);
+  void count_rejections(Instance& instance, BoundInput& input);
   void publish_outputs(Instance& instance);
   void apply_due_swap(std::uint64_t tick);
   void service_loop();

@@ -158,6 +158,9 @@ class PlantCore {
   void set_torques(const double* torque);
   const std::vector<double>& applied_torques() const { return torque_; }
   const std::vector<double>& effort_limits() const { return effort_limit_; }
+  /// The inertia each joint's torque meets at the initial posture when every other coordinate
+  /// (the floating base included) is free, 1 / (A^-1)_jj, rotor inertia included; kg m^2 or kg.
+  const std::vector<double>& joint_inertias() const { return joint_inertia_; }
 
   /// Integrates to `time` (s, >= time()). Throws std::runtime_error when Simbody fails or the
   /// simulation diverged (the message says which knob to turn).
@@ -205,7 +208,7 @@ class PlantCore {
   std::unique_ptr<model::RobotModel> model_;
   std::unique_ptr<model::SimbodyRobot> robot_;
   sim::Terrain terrain_;
-  std::vector<double> torque_, effort_limit_, damping_;
+  std::vector<double> torque_, effort_limit_, damping_, joint_inertia_;
   std::vector<ContactPoint> points_;
   std::vector<ContactSample> samples_;
   std::vector<Eigen::Vector3d> anchors_;      // per point, world
