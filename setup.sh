@@ -17,6 +17,8 @@ jobs=${JOBS:-2}
 packages=(build-essential cmake pkg-config
   libeigen3-dev libfastrtps-dev libfastcdr-dev fastddsgen liburdfdom-dev libsimbody-dev libfcl-dev
   libtinyxml2-dev nlohmann-json3-dev libzstd-dev zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev
+  # DDS Security credentials (`foothold security init`, deploy/walk_flat_secure.xml)
+  openssl
   # test-only: schema check, private network namespace for DDS tests, bc for timings,
   # Cyclone DDS as the other vendor of the interop test, scipy as the independent QP oracle
   libxml2-utils iproute2 util-linux bc cyclonedds-dev cyclonedds-tools python3-scipy

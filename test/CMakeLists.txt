@@ -54,6 +54,12 @@ add_test(NAME system.safe_command_on_controller_faults
           $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_on_command.xml)
 set_tests_properties(system.safe_command_on_controller_faults PROPERTIES TIMEOUT 300
   ENVIRONMENT "TRIALS=6")
+# DDS Security; with the Cyclone DDS peer (test/cyclone) as a stranger too when it is built.
+add_test(NAME system.security_keeps_strangers_out
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/security_test.sh
+          $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_flat_secure.xml
+          $<$<TARGET_EXISTS:cyclone_peer>:$<TARGET_FILE:cyclone_peer>>)
+set_tests_properties(system.security_keeps_strangers_out PROPERTIES TIMEOUT 180)
 # The default deployment (what `./setup.sh run` runs): the paper's walk over the obstacles.
 add_test(NAME system.default_deployment_runs
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh $<TARGET_FILE:foothold> run

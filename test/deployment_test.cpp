@@ -64,6 +64,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadDeployment{"param without value", wrap("<process name=\"p\">\n<component name=\"a\" plugin=\"x\">\n<param name=\"kp\"/>\n</component>\n</process>"), 4, "needs attribute 'value'"},
         BadDeployment{"reserved topic", wrap("<process name=\"p\">\n<component name=\"a\" plugin=\"x\">\n<remap port=\"s\" topic=\"foothold/status\"/>\n</component>\n</process>"), 4, "reserved"},
         BadDeployment{"bad component name", wrap("<process name=\"p\">\n<component name=\"a b\" plugin=\"x\"/>\n</process>"), 3, "letters, digits"},
+        BadDeployment{"security without dir", wrap("<security/>\n" + kPlant), 2, "needs attribute 'dir'"},
+        BadDeployment{"security create not boolean", wrap("<security dir=\"s\" create=\"yes\"/>\n" + kPlant), 2, "expected true or false"},
         BadDeployment{"no process", "<deployment name=\"t\"/>", 1, "has no <process>"}),
     [](const ::testing::TestParamInfo<BadDeployment>& param_info) {
       std::string name = param_info.param.what;
@@ -145,5 +147,25 @@ TEST(ShippedDeployments, AreValidAndWire) {
     options.verbose = false;
     Executor executor(load_deployment(std::string(FOOTHOLD_SOURCE_DIR) + "/" + file), options);
     EXPECT_NO_THROW(executor.setup()) << file;
+  }
+}
+
+// A secured deployment whose credentials are missing (and not to be created) fails before any
+// participant exists, naming the missing file and the command that makes them.
+TEST(SecuredDeployment, MissingCredentialsAreNamed) {
+  Deployment deployment = parse_deployment(
+      "<deployment name=\"t\" period=\"0.001\">\n<security dir=\"no/such/dir\"/>\n" + kPlant +
+          "\n</deployment>\n",
+      "secure.xml", "/tmp");
+  ExecutorOptions options;
+  options.verbose = false;
+  Executor executor(deployment, options);
+  try {
+    executor.setup();
+    FAIL() << "a secured deployment started without credentials";
+  } catch (const std::runtime_error& error) {
+    const std::string what = error.what();
+    EXPECT_NE(what.find("/tmp/no/such/dir/ca.cert.pem is missing"), std::string::npos) << what;
+    EXPECT_NE(what.find("foothold security init"), std::string::npos) << what;
   }
 }

@@ -129,14 +129,14 @@ DdsNode::DdsNode(int domain, Transport transport, const std::string& name, bool 
     // Fast DDS's builtin plugins (DDS Security 1.1): PKI-DH, Access-Permissions, AES-GCM-GMAC.
     auto& p = qos.properties().properties();
     p.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
-    p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", "file:" + security->ca_certificate);
-    p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file:" + security->certificate);
-    p.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", "file:" + security->private_key);
+    p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", "file://" + security->ca_certificate);
+    p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file://" + security->certificate);
+    p.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", "file://" + security->private_key);
     p.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
     p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca",
-                   "file:" + security->ca_certificate);
-    p.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", "file:" + security->governance);
-    p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", "file:" + security->permissions);
+                   "file://" + security->ca_certificate);
+    p.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", "file://" + security->governance);
+    p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", "file://" + security->permissions);
     p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
   }
   if (statistics) {
