@@ -37,6 +37,7 @@
 #include "foothold/runtime/security.hpp"
 #include "foothold/runtime/sample_printer.hpp"
 #include "foxglove_tap.hpp"
+#include "campaign.hpp"
 #include "record_commands.hpp"
 
 #ifdef FOOTHOLD_WITH_HQP
@@ -84,11 +85,17 @@ struct CommandHelp {
 };
 const CommandHelp kCommands[] = {
     {"run", "run [--process NAME] [--record FILE.mcap [--record-all]] [--ticks N] [--quiet]\n"
-            "      [--no-progress] DEPLOYMENT.xml\n"
-            "      run a deployment (all its processes in this one executor, or one of them)", false},
-    {"launch", "launch [--record-dir DIR] [--quiet] DEPLOYMENT.xml\n"
+            "      [--no-progress] [--set NAME=VALUE]... [--domain N] DEPLOYMENT.xml\n"
+            "      run a deployment (all its processes in this one executor, or one of them);\n"
+            "      --set overrides an <arg> of the deployment or a COMPONENT.PARAMETER", false},
+    {"launch", "launch [--record-dir DIR] [--quiet] [--set NAME=VALUE]... DEPLOYMENT.xml\n"
                "      one executor process per <process>, started and stopped together", false},
     {"check", "check DEPLOYMENT.xml        validate a deployment (parse, load plugins, wire)", false},
+    {"campaign", "campaign [--jobs N] [--csv FILE] [--set NAME=VALUES]... DEPLOYMENT.xml\n"
+                 "      run a deployment once per value of the swept --set (a..b, or v1,v2,...;\n"
+                 "      several swept sets go together), N runs at a time (default 2): progress,\n"
+                 "      a table (result, end time, cause of a fall, CoM RMS, worst solver update)\n"
+                 "      and the success rate; the table as CSV (default campaign.csv)", false},
     {"swap", "swap [--at-tick N] [--wait S] COMPONENT PLUGIN\n"
              "      replace a running component's implementation between two ticks", true},
     {"stop", "stop [--wait S]             stop every executor on the domain", true},
@@ -138,6 +145,7 @@ bool command_usage(const std::string& name) {
 
 struct Args {
   std::vector<std::string> positional;
+  std::vector<std::string> sets;   // --set NAME=VALUE, repeatable
   std::map<std::string, std::string> options;
   std::set<std::string> flags;
 
@@ -163,7 +171,10 @@ Args parse_args(int argc, char** argv, int first, const std::set<std::string>& w
     std::string word = argv[i];
     if (word.rfind("--", 0) == 0) {
       const std::string name = word.substr(2);
-      if (with_value.count(name)) {
+      if (name == "set" && with_value.count(name)) {
+        if (i + 1 >= argc) throw std::invalid_argument("--set needs NAME=VALUE");
+        args.sets.push_back(argv[++i]);
+      } else if (with_value.count(name)) {
         if (i + 1 >= argc) throw std::invalid_argument(word + " needs a value");
         args.options[name] = argv[++i];
       } else if (flags.count(name)) {
@@ -227,12 +238,18 @@ int print_result(const RunResult& result, const Executor& executor) {
                  result.period_error.quantile(0.99) * 1e6, result.period_error.max() * 1e6);
   std::fprintf(stderr, "\n");
   if (!result.verdict.empty()) std::fprintf(stderr, "verdict: %s\n", result.verdict.c_str());
-  for (const auto& report : executor.reports())
-    std::fprintf(stderr, "  %-16s %-24s %-8s updates %-8llu p50 %7.1f us  p99 %7.1f us  max %7.1f us%s%s\n",
+  for (const auto& report : executor.reports()) {
+    char inputs[96] = "";
+    if (report.rejected_samples || report.skipped_samples)
+      std::snprintf(inputs, sizeof inputs, "  inputs: %llu rejected, %llu skipped",
+                    static_cast<unsigned long long>(report.rejected_samples),
+                    static_cast<unsigned long long>(report.skipped_samples));
+    std::fprintf(stderr, "  %-16s %-24s %-8s updates %-8llu p50 %7.1f us  p99 %7.1f us  max %7.1f us%s%s%s\n",
                  report.name.c_str(), report.plugin.c_str(), to_string(report.state),
                  static_cast<unsigned long long>(report.updates), report.update_p50 * 1e6,
-                 report.update_p99 * 1e6, report.update_max * 1e6,
+                 report.update_p99 * 1e6, report.update_max * 1e6, inputs,
                  report.message.empty() ? "" : "  ", report.message.c_str());
+  }
   if (result.failed) {
     std::fprintf(stderr, "FAILED: %s\n", result.failure.c_str());
     return kExitError;
@@ -312,9 +329,16 @@ class ProgressLine {
   bool done_ = false;
 };
 
+DeploymentOverrides overrides_of(const Args& args) {
+  DeploymentOverrides overrides;
+  for (const auto& assignment : args.sets) overrides.add(assignment);
+  return overrides;
+}
+
 int command_run(const Args& args, bool check_only) {
   if (args.positional.size() != 1) throw std::invalid_argument("run needs one deployment file");
-  Deployment deployment = load_deployment(args.positional[0]);
+  Deployment deployment = load_deployment(args.positional[0], overrides_of(args));
+  if (args.options.count("domain")) deployment.domain = static_cast<int>(args.number("domain", 0));
   ExecutorOptions options;
   options.process = args.option("process", "");
   options.record_path = args.option("record", "");
@@ -345,7 +369,7 @@ int command_run(const Args& args, bool check_only) {
 int command_launch(const Args& args, const char* self) {
   if (args.positional.size() != 1)
     throw std::invalid_argument("launch needs one deployment file");
-  const Deployment deployment = load_deployment(args.positional[0]);
+  const Deployment deployment = load_deployment(args.positional[0], overrides_of(args));
   const std::string record_dir = args.option("record-dir", "");
   if (!record_dir.empty()) {
     // Every process records into the folder: make it now, and fail before any process starts.
@@ -368,6 +392,10 @@ int command_launch(const Args& args, const char* self) {
       words.push_back(record_dir + "/" + process.name + ".mcap");
     }
     if (args.flags.count("quiet")) words.push_back("--quiet");
+    for (const auto& assignment : args.sets) {
+      words.push_back("--set");
+      words.push_back(assignment);
+    }
     words.push_back("--no-progress");   // one terminal, several processes: no live lines
     words.push_back(args.positional[0]);
     const pid_t pid = fork();
@@ -767,11 +795,11 @@ int main(int argc, char** argv) {
   }
   try {
     if (command == "run")
-      return command_run(parse_args(argc, argv, 2, {"process", "record", "ticks"}, {"quiet", "record-all", "no-progress"}),
+      return command_run(parse_args(argc, argv, 2, {"process", "record", "ticks", "set", "domain"}, {"quiet", "record-all", "no-progress"}),
                          false);
-    if (command == "check") return command_run(parse_args(argc, argv, 2, {}, {"quiet"}), true);
+    if (command == "check") return command_run(parse_args(argc, argv, 2, {"set"}, {"quiet"}), true);
     if (command == "launch")
-      return command_launch(parse_args(argc, argv, 2, {"record-dir"}, {"quiet"}), argv[0]);
+      return command_launch(parse_args(argc, argv, 2, {"record-dir", "set"}, {"quiet"}), argv[0]);
     if (command == "swap")
       return command_swap(parse_args(argc, argv, 2, with_common({"at-tick", "wait"}), {}));
     if (command == "stop") return command_stop(parse_args(argc, argv, 2, with_common({"wait"}), {}));
@@ -798,6 +826,7 @@ int main(int argc, char** argv) {
                                      with_common({"forward", "lateral", "yaw-rate", "topic", "wait"}),
                                      {"stop"}));
     if (command == "security") return command_security(parse_args(argc, argv, 2, {}, {}));
+    if (command == "campaign") return tools::command_campaign(std::vector<std::string>(argv + 2, argv + argc));
 #ifdef FOOTHOLD_WITH_HQP
     if (command == "hqp") return command_hqp(parse_args(argc, argv, 2, {"solver"}, {}));
 #endif

@@ -13,6 +13,9 @@
        controller's topics at 100 Hz and the HQP problem at 10 Hz: every sample of the walk
        would be ~0.6 GB (floating-point samples compress about 1.2x), this is ~37 MB.
        The record-all option ignores it. -->
+  <!-- The obstacles' seed, for both the plant and the detector: foothold run with
+       set seed=5 walks another course; foothold campaign with set seed=1..100 walks many. -->
+  <arg name="seed" value="1"/>
   <record every="10">
     <topic name="robot_state" every="1"/>
     <topic name="hqp_problem" every="100"/>
@@ -21,6 +24,7 @@
     <component name="plant" plugin="simbody_plant">
       <param name="robot" value="sim/robots/hrp2/hrp2.urdf"/>
       <param name="scene" value="sim/scenes/random_obstacles.xml"/>
+      <param name="scene_seed" value="$(seed)"/>
       <param name="posture" value="sim/robots/hrp2/half_sitting.txt"/>
       <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
       <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
@@ -42,6 +46,7 @@
     <component name="detector" plugin="fcl_contact_detector">
       <param name="sole_grid" value="5 3"/>
       <param name="scene" value="sim/scenes/random_obstacles.xml"/>
+      <param name="scene_seed" value="$(seed)"/>
     </component>
     <!-- The controller's model has the plant's rotor inertias and joint damping (the same
          lists), so the torques of eq. (8) realise the accelerations it plans. -->

@@ -60,6 +60,10 @@ add_test(NAME system.security_keeps_strangers_out
           $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_flat_secure.xml
           $<$<TARGET_EXISTS:cyclone_peer>:$<TARGET_FILE:cyclone_peer>>)
 set_tests_properties(system.security_keeps_strangers_out PROPERTIES TIMEOUT 180)
+add_test(NAME system.campaign_table_and_csv
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/campaign_test.sh
+          $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/stand_flat.xml)
+set_tests_properties(system.campaign_table_and_csv PROPERTIES TIMEOUT 120)
 # The default deployment (what `./setup.sh run` runs): the paper's walk over the obstacles.
 add_test(NAME system.default_deployment_runs
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh $<TARGET_FILE:foothold> run

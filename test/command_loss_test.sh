@@ -80,6 +80,7 @@ for trial in $(seq 1 "$trials"); do
   restart_at=$(date +%s.%N)
   if [ $fault = kill ]; then wait $control 2>/dev/null; start_control; else kill -CONT $control; fi
   wait_for_commands "$restart_at" || fail "trial $trial: the controller did not take over again"
+  echo "          $(plant_message | sed -n 's/^joint_command back after \([0-9.]*\) ms.*/commands back after \1 ms without (the restart included)/p')"
 done
 sorted=$(printf '%s\n' "${delays[@]}" | sort -g)
 median=$(sed -n "$(( (trials + 1) / 2 ))p" <<< "$sorted")
@@ -96,10 +97,18 @@ echo "walked from x = $x0 m to x = $x1 m"
 grep -q "verdict\|fall:" "$work/sim.err" "$work/sim.out" && fail "the robot fell"
 
 # The plant killed: the controller says so and stops commanding.
+before=$(wc -l < "$work/control.err")   # what the controller said before (a SIGSTOP trial may
+                                        # have made it see the plant's lease expire)
 kill -9 $sim
-sleep 2.5
-grep -q "topic 'robot_state': writer" "$work/control.err" || fail "the controller did not report the lost plant"
-grep "topic 'robot_state': writer" "$work/control.err" | head -1
+killed_at=$(date +%s.%N)
+lost_notice() { tail -n +$((before + 1)) "$work/control.err" | grep -m1 "topic 'robot_state': writer"; }
+for _ in $(seq 1 50); do
+  [ -n "$(lost_notice)" ] && break
+  sleep 0.1
+done
+[ -n "$(lost_notice)" ] || fail "the controller did not report the lost plant within 5 s"
+printf 'plant killed: the controller reported it %.1f s later: %s\n' \
+  "$(echo "$(date +%s.%N) - $killed_at" | bc)" "$(lost_notice)"
 if timeout 2 "$foothold" echo --count 1 --wait 1 joint_command > "$work/after.txt" 2>&1 &&
    grep -q '^---' "$work/after.txt"; then
   fail "the controller still commands after the plant is gone"

@@ -66,6 +66,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadDeployment{"bad component name", wrap("<process name=\"p\">\n<component name=\"a b\" plugin=\"x\"/>\n</process>"), 3, "letters, digits"},
         BadDeployment{"security without dir", wrap("<security/>\n" + kPlant), 2, "needs attribute 'dir'"},
         BadDeployment{"security create not boolean", wrap("<security dir=\"s\" create=\"yes\"/>\n" + kPlant), 2, "expected true or false"},
+        BadDeployment{"unknown arg in a value", wrap("<process name=\"p\">\n<component name=\"a\" plugin=\"x\">\n<param name=\"k\" value=\"$(gain)\"/>\n</component>\n</process>"), 4, "no <arg name=\"gain\">"},
+        BadDeployment{"lone dollar", wrap("<process name=\"p\">\n<component name=\"a\" plugin=\"x\">\n<param name=\"k\" value=\"5$\"/>\n</component>\n</process>"), 4, "a '$' is $(ARG) or $$"},
+        BadDeployment{"arg twice", wrap("<arg name=\"s\" value=\"1\"/>\n<arg name=\"s\" value=\"2\"/>\n" + kPlant), 3, "arg 's' is defined twice"},
         BadDeployment{"no process", "<deployment name=\"t\"/>", 1, "has no <process>"}),
     [](const ::testing::TestParamInfo<BadDeployment>& param_info) {
       std::string name = param_info.param.what;
@@ -168,4 +171,34 @@ TEST(SecuredDeployment, MissingCredentialsAreNamed) {
     EXPECT_NE(what.find("/tmp/no/such/dir/ca.cert.pem is missing"), std::string::npos) << what;
     EXPECT_NE(what.find("foothold security init"), std::string::npos) << what;
   }
+}
+
+// <arg> values reach the parameters that use them; --set overrides args and parameters, and
+// names what the file does not have.
+TEST(DeploymentArgs, AreSubstitutedAndOverridden) {
+  const std::string xml = wrap(
+      "<arg name=\"gain\" value=\"200\"/>\n<process name=\"p\">\n"
+      "<component name=\"a\" plugin=\"x\">\n<param name=\"kp\" value=\"$(gain) $(gain)\"/>\n"
+      "<param name=\"note\" value=\"$$5\"/>\n</component>\n</process>");
+  EXPECT_EQ(parse_deployment(xml, "t.xml", "/tmp").find_component("a")->parameters.at("kp").value, "200 200");
+  EXPECT_EQ(parse_deployment(xml, "t.xml", "/tmp").find_component("a")->parameters.at("note").value, "$5");
+  DeploymentOverrides overrides;
+  overrides.add("gain=50");
+  overrides.add("a.kd=3");
+  const Deployment d = parse_deployment(xml, "t.xml", "/tmp", overrides);
+  EXPECT_EQ(d.find_component("a")->parameters.at("kp").value, "50 50");
+  EXPECT_EQ(d.find_component("a")->parameters.at("kd").value, "3");
+  DeploymentOverrides unknown_arg;
+  unknown_arg.add("gian=1");
+  EXPECT_THROW(parse_deployment(xml, "t.xml", "/tmp", unknown_arg), DeploymentError);
+  DeploymentOverrides unknown_component;
+  unknown_component.add("b.kp=1");
+  try {
+    parse_deployment(xml, "t.xml", "/tmp", unknown_component);
+    FAIL() << "an unknown component was accepted";
+  } catch (const DeploymentError& error) {
+    EXPECT_NE(std::string(error.what()).find("--set b.kp=1: no component 'b'"), std::string::npos) << error.what();
+  }
+  EXPECT_THROW(DeploymentOverrides().add("=3"), std::invalid_argument);
+  EXPECT_THROW(DeploymentOverrides().add("a.b.c=3"), std::invalid_argument);
 }

@@ -23,6 +23,9 @@ class FclContactDetector final : public Component {
     d.output(contacts_out_, "detected_contacts");
     d.parameter("robot", robot_, "sim/robots/hrp2/hrp2.urdf", "URDF of the robot");
     d.parameter("scene", scene_, "sim/scenes/flat.xml", "terrain scene file");
+    d.parameter("scene_seed", scene_seed_, -1,
+                "seed of the scene's random obstacles (-1: the file's); give the plant and the "
+                "detector the same", {-1, 1000000000000000});
     d.parameter("feet", feet_, "RLEG_LINK5 LLEG_LINK5", "foot links (the second mirrors the first)");
     d.parameter("sole_box", sole_box_, {}, "sole box of the first foot in its frame: centre x y z, size x y z, m (mirrored in y for "
                 "the second; empty: the foot's URDF collision box, as the plant reads it)", {-10.0, 10.0});
@@ -70,7 +73,7 @@ class FclContactDetector final : public Component {
     if (grid_[0] * grid_[1] * static_cast<double>(feet.size()) > 32)
       throw std::invalid_argument("parameter 'sole_grid': more than 32 sole points in all (the capacity of a ContactSet)");
     detector_ = std::make_unique<contacts::ContactDetector>(
-        sim::load_scene(context.resolve_path(scene_)), std::move(feet), settings_);
+        sim::load_scene(context.resolve_path(scene_), sim::SceneOverrides{scene_seed_}), std::move(feet), settings_);
     q_.setZero(model_->nq());
     poses_.assign(frames_.size(), Eigen::Isometry3d::Identity());
   }
@@ -125,6 +128,7 @@ class FclContactDetector final : public Component {
   InputPort<msg::RobotState> state_in_;
   OutputPort<msg::ContactSet> contacts_out_;
   std::string robot_, scene_, feet_;
+  std::int64_t scene_seed_ = -1;
   std::vector<double> sole_box_, grid_;
   contacts::DetectorSettings settings_;
   std::unique_ptr<model::RobotModel> model_;

@@ -38,6 +38,9 @@ class SimbodyPlant final : public Component {
     d.output(contacts_, "contacts");
     d.parameter("robot", robot_, "sim/robots/hrp2/hrp2.urdf", "URDF of the robot (relative: to the deployment root)");
     d.parameter("scene", scene_, "sim/scenes/flat.xml", "terrain scene file (sim/scenes/README.md)");
+    d.parameter("scene_seed", scene_seed_, -1,
+                "seed of the scene's random obstacles (-1: the file's); give the plant and the "
+                "detector the same", {-1, 1000000000000000});
     d.parameter("posture", posture_, "sim/robots/hrp2/half_sitting.txt",
                 "initial joint angles file, 'joint angle' per line (empty: all zero)");
     d.parameter("feet", feet_, "RLEG_LINK5 LLEG_LINK5", "foot links (their collision box is the sole)");
@@ -104,7 +107,7 @@ class SimbodyPlant final : public Component {
     options_.initial_base_xy = {base_xy_[0], base_xy_[1]};
     options_.initial_joints.clear();
     if (!posture_.empty()) options_.initial_joints = plant::load_posture(context.resolve_path(posture_));
-    const sim::Scene scene = sim::load_scene(context.resolve_path(scene_));
+    const sim::Scene scene = sim::load_scene(context.resolve_path(scene_), sim::SceneOverrides{scene_seed_});
     core_ = std::make_unique<plant::PlantCore>(context.resolve_path(robot_), scene, options_);
     const auto joints = static_cast<std::size_t>(core_->joint_count());
     command_buffer_.assign(joints, 0.0);
@@ -300,6 +303,7 @@ class SimbodyPlant final : public Component {
   std::string robot_, scene_, posture_, feet_, integrator_;
   std::vector<double> base_xy_, sole_grid_;
   double report_margin_ = 0.01;
+  std::int64_t scene_seed_ = -1;
   plant::PlantOptions options_;
   std::unique_ptr<plant::PlantCore> core_;
   std::vector<double> command_buffer_, joint_q_, joint_qd_;

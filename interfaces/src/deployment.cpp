@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -18,7 +19,8 @@ using tinyxml2::XMLElement;
 
 class Parser {
  public:
-  explicit Parser(std::string file) : file_(std::move(file)) {}
+  Parser(std::string file, const DeploymentOverrides& overrides)
+      : file_(std::move(file)), overrides_(overrides) {}
 
   [[noreturn]] void fail(int line, const std::string& message) const {
     throw DeploymentError(file_, line, message);
@@ -126,7 +128,8 @@ class Parser {
         if (config.parameters.count(name))
           fail(child->GetLineNum(), "parameter '" + name + "' of component '" + config.name +
                                         "' is given twice");
-        config.parameters[name] = {child->Attribute("value"), child->GetLineNum()};
+        config.parameters[name] = {substitute(child->Attribute("value"), child->GetLineNum()),
+                                   child->GetLineNum()};
       } else if (tag == "remap") {
         only_attributes(*child, {"port", "topic"});
         const std::string port = required(*child, "port");
@@ -144,7 +147,7 @@ class Parser {
     return config;
   }
 
-  Deployment deployment(const XMLElement& root, const std::string& root_directory) const {
+  Deployment deployment(const XMLElement& root, const std::string& root_directory) {
     if (std::string(root.Name()) != "deployment")
       fail(root.GetLineNum(), "the root element is <" + std::string(root.Name()) +
                                   ">; expected <deployment>");
@@ -180,8 +183,10 @@ class Parser {
     d.root_directory = std::filesystem::weakly_canonical(
         std::filesystem::path(root_directory) / relative_root).string();
 
+    read_args(root);
     std::set<std::string> component_names;
     for (auto* child = root.FirstChildElement(); child; child = child->NextSiblingElement()) {
+      if (std::string(child->Name()) == "arg") continue;   // read_args
       if (std::string(child->Name()) == "record") {
         record_policy(*child, d.record);
         continue;
@@ -200,7 +205,7 @@ class Parser {
       }
       if (std::string(child->Name()) != "process")
         fail(child->GetLineNum(), "unknown element <" + std::string(child->Name()) +
-                                      "> in <deployment>; expected <process>, <record> or <security>");
+                                      "> in <deployment>; expected <arg>, <record>, <security> or <process>");
       only_attributes(*child, {"name", "priority", "cpu"});
       ProcessConfig process;
       process.line = child->GetLineNum();
@@ -226,7 +231,69 @@ class Parser {
     }
     if (d.processes.empty())
       fail(root.GetLineNum(), "deployment '" + d.name + "' has no <process>");
+    apply_parameter_overrides(d);
     return d;
+  }
+
+  // <arg name="seed" value="1"/>: a value that parameters use as $(seed), which the command
+  // line may override (--set seed=5).
+  void read_args(const XMLElement& root) {
+    for (auto* child = root.FirstChildElement("arg"); child; child = child->NextSiblingElement("arg")) {
+      only_attributes(*child, {"name", "value"});
+      const std::string name = required(*child, "name");
+      check_name(*child, name, "arg");
+      if (!child->Attribute("value")) fail(child->GetLineNum(), "<arg name=\"" + name + "\"> needs attribute 'value'");
+      if (args_.count(name)) fail(child->GetLineNum(), "arg '" + name + "' is defined twice");
+      args_[name] = child->Attribute("value");
+    }
+    for (const auto& [name, value] : overrides_.args) {
+      if (!args_.count(name)) {
+        std::string known;
+        for (const auto& [n, v] : args_) known += (known.empty() ? "" : ", ") + n;
+        fail(0, "--set " + name + "=" + value + ": the deployment has no <arg name=\"" + name +
+                    "\"> (its args: " + (known.empty() ? "none" : known) +
+                    "; a component parameter is COMPONENT.PARAMETER)");
+      }
+      args_[name] = value;
+    }
+  }
+
+  // "$(name)" in a parameter value is the arg's value; "$$" is a '$'.
+  std::string substitute(const std::string& text, int line) const {
+    std::string out;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+      if (text[i] != '$') {
+        out += text[i];
+      } else if (i + 1 < text.size() && text[i + 1] == '$') {
+        out += '$';
+        ++i;
+      } else if (i + 1 < text.size() && text[i + 1] == '(') {
+        const std::size_t end = text.find(')', i);
+        if (end == std::string::npos) fail(line, "'" + text + "': $( without its )");
+        const std::string name = text.substr(i + 2, end - i - 2);
+        auto found = args_.find(name);
+        if (found == args_.end()) fail(line, "'" + text + "': no <arg name=\"" + name + "\">");
+        out += found->second;
+        i = end;
+      } else {
+        fail(line, "'" + text + "': a '$' is $(ARG) or $$");
+      }
+    }
+    return out;
+  }
+
+  // --set COMPONENT.PARAMETER=VALUE, after the file is read.
+  void apply_parameter_overrides(Deployment& d) const {
+    for (const auto& [key, value] : overrides_.parameters) {
+      const auto dot = key.find('.');
+      const std::string component = key.substr(0, dot), parameter = key.substr(dot + 1);
+      ComponentConfig* config = nullptr;
+      for (auto& process : d.processes)
+        for (auto& c : process.components)
+          if (c.name == component) config = &c;
+      if (!config) fail(0, "--set " + key + "=" + value + ": no component '" + component + "'");
+      config->parameters[parameter] = {value, 0};
+    }
   }
 
   // <record every="N"><topic name="T" every="M"/>...</record>: which ticks a recording keeps.
@@ -248,6 +315,8 @@ class Parser {
 
  private:
   std::string file_;
+  const DeploymentOverrides& overrides_;
+  std::map<std::string, std::string> args_;
 };
 
 }  // namespace
@@ -270,8 +339,24 @@ std::uint64_t Deployment::tick_count() const {
   return static_cast<std::uint64_t>(std::llround(duration / period));
 }
 
+void DeploymentOverrides::add(const std::string& assignment) {
+  const auto equals = assignment.find('=');
+  if (equals == std::string::npos || equals == 0)
+    throw std::invalid_argument("--set '" + assignment + "': expected NAME=VALUE (an <arg> of the "
+                                "deployment, or COMPONENT.PARAMETER)");
+  const std::string name = assignment.substr(0, equals), value = assignment.substr(equals + 1);
+  const auto dot = name.find('.');
+  if (dot == std::string::npos) {
+    args[name] = value;
+  } else {
+    if (dot == 0 || dot + 1 == name.size() || name.find('.', dot + 1) != std::string::npos)
+      throw std::invalid_argument("--set '" + assignment + "': expected COMPONENT.PARAMETER=VALUE");
+    parameters[name] = value;
+  }
+}
+
 Deployment parse_deployment(const std::string& xml, const std::string& file_name,
-                            const std::string& root_directory) {
+                            const std::string& root_directory, const DeploymentOverrides& overrides) {
   tinyxml2::XMLDocument document;
   if (document.Parse(xml.c_str(), xml.size()) != tinyxml2::XML_SUCCESS) {
     const char* detail = document.ErrorStr();
@@ -280,17 +365,17 @@ Deployment parse_deployment(const std::string& xml, const std::string& file_name
   }
   const XMLElement* root = document.RootElement();
   if (!root) throw DeploymentError(file_name, 1, "empty document; expected <deployment>");
-  return Parser(file_name).deployment(*root, root_directory);
+  return Parser(file_name, overrides).deployment(*root, root_directory);
 }
 
-Deployment load_deployment(const std::string& path) {
+Deployment load_deployment(const std::string& path, const DeploymentOverrides& overrides) {
   std::ifstream in(path);
   if (!in) throw DeploymentError(path, 0, "cannot read the deployment file");
   std::stringstream text;
   text << in.rdbuf();
   const std::string directory =
       std::filesystem::absolute(std::filesystem::path(path)).parent_path().string();
-  return parse_deployment(text.str(), path, directory);
+  return parse_deployment(text.str(), path, directory, overrides);
 }
 
 }  // namespace foothold::runtime

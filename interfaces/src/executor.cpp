@@ -34,6 +34,8 @@ struct Executor::BoundInput {
   bool remote = false;       // the writer is in another process (or outside the deployment)
   bool waited = false;       // lockstep waits for the expected tick
   std::uint64_t arrivals_seen = 0;      // Channel::arrivals() at the previous update
+  bool has_last_tick = false;           // the writer's tick of the last sample this input saw
+  std::uint64_t last_tick = 0;
   std::uint64_t rejected_seen = 0;      // channel counts already reported
   std::uint64_t undecodable_seen = 0;
 };
@@ -60,6 +62,7 @@ struct Executor::Instance {
   std::uint64_t updates = 0;
   std::uint64_t errors = 0;
   std::uint64_t rejected_samples = 0;   // dropped on its inputs (sample_check.hpp, bad CDR)
+  std::uint64_t skipped_samples = 0;    // written by another process, newer ones read first
   ConfigureContext context;
 };
 
@@ -547,6 +550,7 @@ bool Executor::gather_inputs(Instance& instance, std::uint64_t tick) {
       // this input's previous update" (another reader of the channel may have received it).
       const bool arrived = input.channel->arrivals() != input.arrivals_seen;
       input.arrivals_seen = input.channel->arrivals();
+      if (arrived && sample) count_skipped(instance, input, found);
       input.declaration.port->set_current(sample, found, arrived ? found : found + 1);
     } else {
       input.declaration.port->set_current(sample, found, expected);
@@ -580,6 +584,18 @@ void Executor::count_rejections(Instance& instance, BoundInput& input) {
   input.undecodable_seen = undecodable;
   std::lock_guard<std::mutex> lock(stats_mutex_);
   instance.rejected_samples += added;
+}
+
+void Executor::count_skipped(Instance& instance, BoundInput& input, std::uint64_t tick) {
+  // Only the writers of the deployment number their samples by the period they run at; a
+  // restarted writer starts again from 0.
+  if (!writer_process_.count(input.topic)) return;
+  if (input.has_last_tick && tick > input.last_tick + input.writer_divisor) {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    instance.skipped_samples += (tick - input.last_tick) / input.writer_divisor - 1;
+  }
+  input.has_last_tick = true;
+  input.last_tick = tick;
 }
 
 void Executor::publish_outputs(Instance& instance) {
@@ -907,6 +923,7 @@ std::vector<ComponentReport> Executor::reports() const {
     report.updates = instance->updates;
     report.errors = instance->errors;
     report.rejected_samples = instance->rejected_samples;
+    report.skipped_samples = instance->skipped_samples;
     report.update_p50 = instance->update_time.quantile(0.5);
     report.update_p99 = instance->update_time.quantile(0.99);
     report.update_max = instance->update_time.max();

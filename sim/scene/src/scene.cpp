@@ -115,7 +115,8 @@ struct RandomObstacles {
 
 }  // namespace
 
-Scene parse_scene(const std::string& xml, const std::string& source_name) {
+Scene parse_scene(const std::string& xml, const std::string& source_name,
+                  const SceneOverrides& overrides) {
   Reader r(source_name);
   tinyxml2::XMLDocument document;
   if (document.Parse(xml.c_str(), xml.size()) != tinyxml2::XML_SUCCESS)
@@ -214,7 +215,8 @@ Scene parse_scene(const std::string& xml, const std::string& source_name) {
       spec.footprint[1] = foot[1];
       spec.height[0] = height[0];
       spec.height[1] = height[1];
-      spec.seed = static_cast<std::uint64_t>(seed);
+      spec.seed = overrides.seed >= 0 ? static_cast<std::uint64_t>(overrides.seed)
+                                      : static_cast<std::uint64_t>(seed);
       spec.friction = r.friction(e, 0.8);
       random.push_back(spec);
     } else {
@@ -249,12 +251,12 @@ Scene parse_scene(const std::string& xml, const std::string& source_name) {
   return scene;
 }
 
-Scene load_scene(const std::string& path) {
+Scene load_scene(const std::string& path, const SceneOverrides& overrides) {
   std::ifstream in(path);
   if (!in) throw SceneError(path + ":0: cannot open the scene file");
   std::stringstream text;
   text << in.rdbuf();
-  return parse_scene(text.str(), path);
+  return parse_scene(text.str(), path, overrides);
 }
 
 }  // namespace foothold::sim

@@ -96,11 +96,23 @@ struct Deployment {
   std::uint64_t tick_count() const;
 };
 
+/// What the command line changes in a deployment (`--set NAME=VALUE`): the value of an
+/// `<arg name="NAME">` (used by parameters as `$(NAME)`), or of a component's parameter
+/// (NAME = COMPONENT.PARAMETER).
+struct DeploymentOverrides {
+  std::map<std::string, std::string> args;
+  std::map<std::string, std::string> parameters;   ///< "component.parameter" -> value
+  /// Sorts "NAME=VALUE" into args or parameters; throws std::invalid_argument when malformed.
+  void add(const std::string& assignment);
+};
+
 /// Parses and validates a deployment file. Throws DeploymentError (file:line and what was
-/// expected) on malformed XML, unknown elements or attributes, bad values, duplicate names.
-Deployment load_deployment(const std::string& path);
+/// expected) on malformed XML, unknown elements or attributes, bad values, duplicate names,
+/// and overrides of args or components the file does not have.
+Deployment load_deployment(const std::string& path, const DeploymentOverrides& overrides = {});
 /// The same, from text (`file_name` is used in messages).
 Deployment parse_deployment(const std::string& xml, const std::string& file_name,
-                            const std::string& root_directory);
+                            const std::string& root_directory,
+                            const DeploymentOverrides& overrides = {});
 
 }  // namespace foothold::runtime

@@ -79,6 +79,9 @@ struct ComponentReport {
   std::uint64_t updates = 0;
   std::uint64_t errors = 0;
   std::uint64_t rejected_samples = 0;   ///< dropped on its DDS inputs (sample_check.hpp)
+  /// Realtime inputs from another process: samples of the writer's ticks this component never
+  /// saw because a newer one had arrived first (a late tick here or a burst there).
+  std::uint64_t skipped_samples = 0;
   double update_p50 = 0, update_p99 = 0, update_max = 0;  // s
   std::string message;
 };
@@ -146,6 +149,7 @@ class Executor {
   void wait_for_peers();
   bool gather_inputs(Instance& instance, std::uint64_t tick);
   void count_rejections(Instance& instance, BoundInput& input);
+  void count_skipped(Instance& instance, BoundInput& input, std::uint64_t tick);
   void publish_outputs(Instance& instance);
   void apply_due_swap(std::uint64_t tick);
   void service_loop();

@@ -39,9 +39,16 @@ struct Scene {
   std::vector<TerrainBox> boxes;
 };
 
+/// What a reader of a scene may change in it without editing the file.
+struct SceneOverrides {
+  /// >= 0: the seed of every <random_obstacles> (campaigns over seeds); < 0: the file's.
+  long long seed = -1;
+};
+
 /// Reads a scene file. Throws SceneError("file:line: what; expected what").
-Scene load_scene(const std::string& path);
+Scene load_scene(const std::string& path, const SceneOverrides& overrides = {});
 /// Parses scene XML text; `source_name` stands for the file name in messages.
-Scene parse_scene(const std::string& xml, const std::string& source_name);
+Scene parse_scene(const std::string& xml, const std::string& source_name,
+                  const SceneOverrides& overrides = {});
 
 }  // namespace foothold::sim
