@@ -80,7 +80,11 @@ for trial in $(seq 1 "$trials"); do
   restart_at=$(date +%s.%N)
   if [ $fault = kill ]; then wait $control 2>/dev/null; start_control; else kill -CONT $control; fi
   wait_for_commands "$restart_at" || fail "trial $trial: the controller did not take over again"
-  echo "          $(plant_message | sed -n 's/^joint_command back after \([0-9.]*\) ms.*/commands back after \1 ms without (the restart included)/p')"
+  # The status keeps the latest event only: a short gap after the restart replaces the figure.
+  back=$(plant_message | sed -n 's/^joint_command back after \([0-9.]*\) ms.*/\1/p')
+  if [ -n "$back" ] && (( $(echo "$back > 50" | bc) )); then
+    echo "          commands back after $back ms without one ($fault: the restart or the continue included)"
+  fi
 done
 sorted=$(printf '%s\n' "${delays[@]}" | sort -g)
 median=$(sed -n "$(( (trials + 1) / 2 ))p" <<< "$sorted")
