@@ -85,10 +85,13 @@ struct CommandHelp {
 };
 const CommandHelp kCommands[] = {
     {"run", "run [--process NAME] [--record FILE.mcap [--record-all]] [--ticks N] [--quiet]\n"
-            "      [--no-progress] [--set NAME=VALUE]... [--domain N] DEPLOYMENT.xml\n"
+            "      [--no-progress] [--set NAME=VALUE]... [--isolate C1,C2] [--mode lockstep|realtime]\n"
+            "      [--domain N] DEPLOYMENT.xml\n"
             "      run a deployment (all its processes in this one executor, or one of them);\n"
-            "      --set overrides an <arg> of the deployment or a COMPONENT.PARAMETER", false},
-    {"launch", "launch [--record-dir DIR] [--quiet] [--set NAME=VALUE]... DEPLOYMENT.xml\n"
+            "      --set overrides an <arg> of the deployment or a COMPONENT.PARAMETER;\n"
+            "      --isolate moves components to processes of their own (named after them)", false},
+    {"launch", "launch [--record-dir DIR] [--quiet] [--set NAME=VALUE]... [--isolate C1,C2]\n"
+               "      [--mode lockstep|realtime] DEPLOYMENT.xml\n"
                "      one executor process per <process>, started and stopped together", false},
     {"check", "check DEPLOYMENT.xml        validate a deployment (parse, load plugins, wire)", false},
     {"campaign", "campaign [--jobs N] [--csv FILE] [--set NAME=VALUES]... DEPLOYMENT.xml\n"
@@ -249,6 +252,12 @@ int print_result(const RunResult& result, const Executor& executor) {
                  static_cast<unsigned long long>(report.updates), report.update_p50 * 1e6,
                  report.update_p99 * 1e6, report.update_max * 1e6, inputs,
                  report.message.empty() ? "" : "  ", report.message.c_str());
+    const double period = executor.deployment().period;
+    for (const auto& age : report.input_ages)
+      std::fprintf(stderr, "    %-14s age of the sample used: p50 %7.1f us p99 %7.1f us max %8.1f us "
+                   "(%.1f, %.1f, %.1f ticks; %llu updates)\n", age.topic.c_str(), age.p50 * 1e6,
+                   age.p99 * 1e6, age.max * 1e6, age.p50 / period, age.p99 / period, age.max / period,
+                   static_cast<unsigned long long>(age.samples));
   }
   if (result.failed) {
     std::fprintf(stderr, "FAILED: %s\n", result.failure.c_str());
@@ -331,7 +340,11 @@ class ProgressLine {
 
 DeploymentOverrides overrides_of(const Args& args) {
   DeploymentOverrides overrides;
+  overrides.mode = args.option("mode", "");
   for (const auto& assignment : args.sets) overrides.add(assignment);
+  std::stringstream isolated(args.option("isolate", ""));
+  for (std::string name; std::getline(isolated, name, ',');)
+    if (!name.empty()) overrides.isolate.push_back(name);
   return overrides;
 }
 
@@ -396,6 +409,11 @@ int command_launch(const Args& args, const char* self) {
       words.push_back("--set");
       words.push_back(assignment);
     }
+    for (const char* option : {"isolate", "mode"})
+      if (args.options.count(option)) {
+        words.push_back(std::string("--") + option);
+        words.push_back(args.option(option, ""));
+      }
     words.push_back("--no-progress");   // one terminal, several processes: no live lines
     words.push_back(args.positional[0]);
     const pid_t pid = fork();
@@ -795,11 +813,11 @@ int main(int argc, char** argv) {
   }
   try {
     if (command == "run")
-      return command_run(parse_args(argc, argv, 2, {"process", "record", "ticks", "set", "domain"}, {"quiet", "record-all", "no-progress"}),
+      return command_run(parse_args(argc, argv, 2, {"process", "record", "ticks", "set", "domain", "isolate", "mode"}, {"quiet", "record-all", "no-progress"}),
                          false);
-    if (command == "check") return command_run(parse_args(argc, argv, 2, {"set"}, {"quiet"}), true);
+    if (command == "check") return command_run(parse_args(argc, argv, 2, {"set", "isolate", "mode"}, {"quiet"}), true);
     if (command == "launch")
-      return command_launch(parse_args(argc, argv, 2, {"record-dir", "set"}, {"quiet"}), argv[0]);
+      return command_launch(parse_args(argc, argv, 2, {"record-dir", "set", "isolate", "mode"}, {"quiet"}), argv[0]);
     if (command == "swap")
       return command_swap(parse_args(argc, argv, 2, with_common({"at-tick", "wait"}), {}));
     if (command == "stop") return command_stop(parse_args(argc, argv, 2, with_common({"wait"}), {}));

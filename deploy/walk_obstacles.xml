@@ -16,6 +16,8 @@
   <!-- The obstacles' seed, for both the plant and the detector: foothold run with
        set seed=5 walks another course; foothold campaign with set seed=1..100 walks many. -->
   <arg name="seed" value="1"/>
+  <!-- The HQP solver plugin: hqp_hcod or hqp_cascade (set solver=hqp_cascade). -->
+  <arg name="solver" value="hqp_hcod"/>
   <record every="10">
     <topic name="robot_state" every="1"/>
     <topic name="hqp_problem" every="100"/>
@@ -61,7 +63,7 @@
       <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
       <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
     </component>
-    <component name="solver" plugin="hqp_hcod"/>
+    <component name="solver" plugin="$(solver)"/>
     <component name="recorder" plugin="walk_recorder">
       <param name="output" value="build/walk_obstacles"/>
       <param name="duration_hint" value="26"/>

@@ -13,9 +13,11 @@
 #include <limits>
 #include <memory>
 #include <random>
+#include <regex>
 #include <thread>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
@@ -350,6 +352,8 @@ bool wait_for(Condition done, double seconds) {
 }  // namespace
 
 TEST(CdrFuzz, EveryMalformedSampleOnEveryTopicIsDeliveredSaneOrCountedAsRejected) {
+  // Fast DDS logs each oversized payload it refuses; the test counts them itself.
+  eprosima::fastdds::dds::Log::SetCategoryFilter(std::regex("^(?!RTPS_READER_HISTORY).*"));
   Deployment deployment;
   deployment.name = "cdr_fuzz";
   deployment.domain = kDomain;
@@ -429,6 +433,7 @@ TEST(CdrFuzz, EveryMalformedSampleOnEveryTopicIsDeliveredSaneOrCountedAsRejected
                          "joint_position)"), std::string::npos) << notices;
   EXPECT_NE(notices.find("topic 'fuzz_hqp_problem' read by 'probe': rejected a sample"),
             std::string::npos) << notices;
+  eprosima::fastdds::dds::Log::SetCategoryFilter(std::regex(".*"));
   std::printf("CDR fuzz: %d samples sent on 8 topics: %d delivered, %llu rejected, %d longer "
               "than their type's largest sample dropped by Fast DDS on reception, %d lost\n", sent,
               seen->delivered(), static_cast<unsigned long long>(rejected()), dropped_oversized, lost);

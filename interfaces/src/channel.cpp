@@ -80,6 +80,7 @@ class TypedChannel final : public Channel {
         last_rejection_ = why;
         continue;
       }
+      source_ns_[(head_ + queued_) % kReceiveQueue] = info.source_timestamp.to_ns();
       ++queued_;
     }
     int made_visible = 0;
@@ -89,6 +90,7 @@ class TypedChannel final : public Channel {
       T& slot = slots_.writable();
       std::swap(slot, next);  // buffers change hands: no copy, no allocation
       slots_.commit(slot.tick());
+      newest_source_ns_ = source_ns_[head_];
       head_ = (head_ + 1) % kReceiveQueue;
       --queued_;
       ++made_visible;
@@ -131,6 +133,7 @@ class TypedChannel final : public Channel {
  private:
   TopicSlots<T> slots_;
   std::array<T, kReceiveQueue> queue_;
+  std::array<std::int64_t, kReceiveQueue> source_ns_{};   // source timestamps of queue_
   std::size_t head_ = 0;
   std::size_t queued_ = 0;
   typename MessageTraits<T>::PubSubType support_;

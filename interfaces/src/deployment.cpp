@@ -106,7 +106,7 @@ class Parser {
     config.line = element.GetLineNum();
     config.name = required(element, "name");
     check_name(element, config.name, "component");
-    config.plugin = required(element, "plugin");
+    config.plugin = substitute(required(element, "plugin"), config.line);
     config.divisor = static_cast<int>(integer(element, "divisor", 1, 1, 1000000));
     if (element.Attribute("period")) {
       if (element.Attribute("divisor"))
@@ -159,7 +159,7 @@ class Parser {
     d.name = required(root, "name");
     check_name(root, d.name, "deployment");
     d.period = positive_real(root, "period", 0.001, false);
-    const std::string mode = optional(root, "mode", "lockstep");
+    const std::string mode = overrides_.mode.empty() ? optional(root, "mode", "lockstep") : overrides_.mode;
     if (mode == "lockstep") d.mode = RunMode::lockstep;
     else if (mode == "realtime") d.mode = RunMode::realtime;
     else fail(root.GetLineNum(), "mode '" + mode + "': expected lockstep or realtime");
@@ -231,6 +231,7 @@ class Parser {
     }
     if (d.processes.empty())
       fail(root.GetLineNum(), "deployment '" + d.name + "' has no <process>");
+    apply_isolation(d);
     apply_parameter_overrides(d);
     return d;
   }
@@ -280,6 +281,34 @@ class Parser {
       }
     }
     return out;
+  }
+
+  // --isolate COMPONENT: the component leaves its <process> for one of its own, named after
+  // it, with the same scheduling; the wiring is unchanged (its topics now cross processes).
+  void apply_isolation(Deployment& d) const {
+    for (const auto& name : overrides_.isolate) {
+      ProcessConfig* from = nullptr;
+      for (auto& process : d.processes)
+        for (auto& c : process.components)
+          if (c.name == name) from = &process;
+      if (!from) fail(0, "--isolate " + name + ": no component '" + name + "'");
+      if (from->components.size() == 1) continue;   // alone already
+      if (d.find_process(name))
+        fail(0, "--isolate " + name + ": a process is already named '" + name + "'");
+      ProcessConfig own;
+      own.name = name;
+      own.priority = from->priority;
+      own.cpu = from->cpu;
+      own.line = from->line;
+      for (auto c = from->components.begin(); c != from->components.end(); ++c)
+        if (c->name == name) {
+          own.components.push_back(*c);
+          own.components.back().process = name;
+          from->components.erase(c);
+          break;
+        }
+      d.processes.push_back(std::move(own));
+    }
   }
 
   // --set COMPONENT.PARAMETER=VALUE, after the file is read.

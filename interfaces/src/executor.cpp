@@ -34,6 +34,7 @@ struct Executor::BoundInput {
   bool remote = false;       // the writer is in another process (or outside the deployment)
   bool waited = false;       // lockstep waits for the expected tick
   std::uint64_t arrivals_seen = 0;      // Channel::arrivals() at the previous update
+  DurationHistogram age;                // realtime, from another process: age of the sample used
   bool has_last_tick = false;           // the writer's tick of the last sample this input saw
   std::uint64_t last_tick = 0;
   std::uint64_t rejected_seen = 0;      // channel counts already reported
@@ -454,12 +455,98 @@ void Executor::setup() {
     }
     instance->state = LifecycleState::active;
   }
+  if (dds_ && deployment_.mode == RunMode::realtime) agree_start();
   service_running_ = true;
   service_thread_ = std::thread([this] { service_loop(); });
 }
 
+namespace {
+std::int64_t unix_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+}  // namespace
+
+void Executor::announce_start(std::int64_t unix_ns, const char* state) {
+  msg::ExecutorRequest request;
+  request.kind(msg::REQUEST_START);
+  request.client(peer_client_name());
+  request.at_tick(static_cast<std::uint64_t>(unix_ns));
+  request.plugin(state);
+  static_cast<fdds::DataWriter*>(request_writer_)->write(&request);
+}
+
+void Executor::agree_start() {
+  // A process with peers in other processes starts its tick 0 when they do: each proposes an
+  // instant a little ahead, and the latest proposal wins once every process has been heard;
+  // a process that joins executors already running takes their instant, on their tick grid.
+  if (options_.process.empty() || (writer_process_.empty() && remote_reader_processes_.empty()))
+    return;   // one executor runs the whole deployment, or this process talks to no other
+  wait_for_peers();
+  std::set<std::string> others;
+  for (const auto& p : deployment_.processes)
+    if (p.name != process_label_) others.insert(p.name);
+  const std::string prefix = "foothold-executor/" + deployment_.name + "/";
+  const std::int64_t proposal = unix_now_ns() + 300'000'000;   // ahead of the slowest word
+  std::map<std::string, std::int64_t> proposals;
+  std::int64_t agreed = 0;
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration<double>(deployment_.lockstep_timeout);
+  for (;;) {
+    announce_start(proposal, "proposal");
+    std::vector<msg::ExecutorRequest> pending;
+    {
+      std::lock_guard<std::mutex> lock(request_mutex_);
+      pending.swap(requests_);
+    }
+    for (const auto& request : pending) {
+      const std::string client = request.client().to_string();
+      if (request.kind() != msg::REQUEST_START || client.rfind(prefix, 0) != 0) {
+        std::lock_guard<std::mutex> lock(request_mutex_);
+        requests_.push_back(request);   // for the service thread
+        continue;
+      }
+      const auto at = static_cast<std::int64_t>(request.at_tick());
+      if (request.plugin().to_string() == "agreed") agreed = at;
+      else proposals[client.substr(prefix.size())] = at;
+    }
+    bool heard_all = true;
+    for (const auto& name : others) heard_all = heard_all && proposals.count(name);
+    if (agreed || heard_all) break;
+    if (std::chrono::steady_clock::now() > deadline) {
+      std::string missing;
+      for (const auto& name : others)
+        if (!proposals.count(name)) missing += " " + name;
+      throw std::runtime_error("realtime start: no word from process(es)" + missing + " within " +
+                               std::to_string(deployment_.lockstep_timeout) +
+                               " s; are all processes of the deployment running?");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::int64_t start = agreed;
+  if (!start) {
+    start = proposal;
+    for (const auto& [name, at] : proposals) start = std::max(start, at);
+  }
+  agreed_start_unix_ns_ = start;
+  has_agreed_start_ = true;
+  // The others may not have heard our proposal yet: say the outcome, which they adopt.
+  announce_start(start, "agreed");
+  notice(agreed ? "realtime start: joining the running processes on their tick grid"
+                : "realtime start agreed with" +
+                      [&] {
+                        std::string names;
+                        for (const auto& name : others) names += " " + name;
+                        return names;
+                      }() +
+                      ": tick 0 in " +
+                      std::to_string((start - unix_now_ns()) / 1'000'000) + " ms");
+}
+
 void Executor::wait_for_peers() {
-  // In lockstep no sample may be lost: wait until every cross-process edge is matched.
+  // In lockstep no sample may be lost, and in real time every process starts with its peers:
+  // wait until every cross-process edge is matched.
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::duration<double>(deployment_.lockstep_timeout);
   for (;;) {
@@ -481,7 +568,8 @@ void Executor::wait_for_peers() {
     }
     if (missing.empty()) return;
     if (std::chrono::steady_clock::now() > deadline)
-      throw std::runtime_error("lockstep: the peers of topics" + missing + " did not appear "
+      throw std::runtime_error(std::string(deployment_.mode == RunMode::lockstep ? "lockstep" : "realtime start") +
+                               ": the peers of topics" + missing + " did not appear "
                                "within " + std::to_string(deployment_.lockstep_timeout) +
                                " s; are all processes of the deployment running?");
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -551,6 +639,15 @@ bool Executor::gather_inputs(Instance& instance, std::uint64_t tick) {
       const bool arrived = input.channel->arrivals() != input.arrivals_seen;
       input.arrivals_seen = input.channel->arrivals();
       if (arrived && sample) count_skipped(instance, input, found);
+      if (sample && !lockstep && writer_process_.count(input.topic)) {
+        const std::int64_t written = input.channel->newest_source_time_ns();
+        const std::int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                     std::chrono::system_clock::now().time_since_epoch()).count();
+        if (written > 0 && now >= written) {
+          std::lock_guard<std::mutex> lock(stats_mutex_);
+          input.age.add(now - written);
+        }
+      }
       input.declaration.port->set_current(sample, found, arrived ? found : found + 1);
     } else {
       input.declaration.port->set_current(sample, found, expected);
@@ -816,6 +913,14 @@ std::string Executor::peer_client_name() const {
 }
 
 void Executor::handle_request(const msg::ExecutorRequest& request) {
+  if (request.kind() == msg::REQUEST_START) {
+    // A process of this deployment that starts (or restarts) asks when tick 0 was.
+    const std::string prefix = "foothold-executor/" + deployment_.name + "/";
+    if (has_agreed_start_ && request.client().to_string().rfind(prefix, 0) == 0 &&
+        request.plugin().to_string() == "proposal")
+      announce_start(agreed_start_unix_ns_, "agreed");
+    return;
+  }
   const std::string component = request.component_name().to_string();
   // accept_requests="false": only the deployment's own executors (a stop that ends a
   // multi-process run together) are heard. The client name is not authenticated: without DDS
@@ -924,6 +1029,10 @@ std::vector<ComponentReport> Executor::reports() const {
     report.errors = instance->errors;
     report.rejected_samples = instance->rejected_samples;
     report.skipped_samples = instance->skipped_samples;
+    for (const auto& input : instance->inputs)
+      if (input.age.count() > 0)
+        report.input_ages.push_back({input.topic, input.age.count(), input.age.quantile(0.5),
+                                     input.age.quantile(0.99), input.age.max()});
     report.update_p50 = instance->update_time.quantile(0.5);
     report.update_p99 = instance->update_time.quantile(0.99);
     report.update_max = instance->update_time.max();
@@ -1005,9 +1114,20 @@ RunResult Executor::run() {
 
   running_ = true;
   const std::int64_t period_ns = static_cast<std::int64_t>(deployment_.period * 1e9 + 0.5);
-  const std::int64_t start_ns = clock_->now_ns();
-  std::int64_t deadline_ns = start_ns;
+  std::int64_t start_ns = clock_->now_ns();
   std::uint64_t tick = first_tick;
+  if (realtime && has_agreed_start_ && first_tick == 0) {
+    // The agreed instant of tick 0 on this machine's monotonic clock; a process that comes
+    // after it (a restart) skips the ticks already past and keeps the grid.
+    const std::int64_t zero = start_ns + (agreed_start_unix_ns_ - unix_now_ns());
+    const std::int64_t past = start_ns - zero;
+    const std::uint64_t skipped = past > 0 ? static_cast<std::uint64_t>(past / period_ns + 1) : 0;
+    tick = skipped;
+    start_ns = zero + static_cast<std::int64_t>(skipped) * period_ns;
+    if (skipped) notice("realtime start: joined at tick " + std::to_string(skipped));
+  }
+  std::int64_t deadline_ns = start_ns;
+  const std::uint64_t start_tick = tick;
   result.stopped_by = "duration";
   try {
     for (; end_tick == 0 || tick < end_tick; ++tick) {
@@ -1091,7 +1211,7 @@ RunResult Executor::run() {
   } catch (const std::exception& error) {
     fail(result, error.what());
   }
-  result.ticks = tick - first_tick;
+  result.ticks = tick - start_tick;
   next_tick_ = tick;
   tick_ = tick;
   running_ = false;

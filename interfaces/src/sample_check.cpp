@@ -175,7 +175,7 @@ const char* check_sample(const msg::ComponentStatus& s) {
 
 const char* check_sample(const msg::ExecutorRequest& s) {
   Check c;
-  c.require(in_range(s.kind(), msg::REQUEST_STOP), "kind out of range");
+  c.require(in_range(s.kind(), msg::REQUEST_START), "kind out of range");
   return c.why;
 }
 

@@ -62,6 +62,41 @@ TEST(Scene, RandomObstaclesAreReproducibleFromTheSeed) {
   EXPECT_NE(a.boxes[0].position, c.boxes[0].position);
 }
 
+// A seed override (scene_seed) replaces the file's seed; tilted tops keep the untilted
+// course's positions and heights, their normals lean by the drawn roll and pitch.
+TEST(Scene, SeedOverrideAndTiltedTops) {
+  const std::string flat_tops =
+      "<scene><ground/><random_obstacles count='20' area='0 0 1 1' footprint='0.1 0.2' "
+      "height='0.01 0.02' seed='3'/></scene>";
+  std::string tilted_tops = flat_tops;
+  tilted_tops.replace(tilted_tops.find("seed="), 0, "tilt='0.12 0.2' ");
+  const auto flat = parse_scene(flat_tops, "flat.xml");
+  const auto tilted = parse_scene(tilted_tops, "tilted.xml");
+  const auto other = parse_scene(flat_tops, "flat.xml", foothold::sim::SceneOverrides{4});
+  EXPECT_NE(flat.boxes[0].position, other.boxes[0].position);
+  EXPECT_EQ(parse_scene(flat_tops, "flat.xml", foothold::sim::SceneOverrides{3}).boxes[0].position, flat.boxes[0].position);
+  for (std::size_t i = 0; i < flat.boxes.size(); ++i) {
+    const foothold::sim::TerrainBox& f = flat.boxes[i];
+    const foothold::sim::TerrainBox& t = tilted.boxes[i];
+    const Eigen::Vector3d top_centre = t.position + t.orientation * Eigen::Vector3d(0, 0, t.size.z() / 2);
+    EXPECT_NEAR(top_centre.x(), f.position.x(), 1e-12);
+    EXPECT_NEAR(top_centre.y(), f.position.y(), 1e-12);
+    EXPECT_NEAR(top_centre.z(), f.size.z(), 1e-12) << "the top's centre is at the drawn height";
+    const Eigen::Vector3d normal = t.orientation * Eigen::Vector3d::UnitZ();
+    const double lean = std::acos(normal.z());
+    EXPECT_GE(lean, 0.12 - 1e-9);
+    EXPECT_LE(lean, std::hypot(0.2, 0.2) + 1e-3);
+    // The box reaches below the ground under its whole top.
+    for (double sx : {-0.5, 0.5})
+      for (double sy : {-0.5, 0.5}) {
+        const Eigen::Vector3d bottom = t.position + t.orientation * Eigen::Vector3d(sx * t.size.x(), sy * t.size.y(), -t.size.z() / 2);
+        EXPECT_LT(bottom.z(), 0.0);
+      }
+  }
+  EXPECT_THROW(parse_scene(flat_tops.substr(0, flat_tops.find("seed=")) + "tilt='0.3 0.1' seed='3'/></scene>", "bad.xml"),
+               SceneError);
+}
+
 TEST(Scene, BoxesRampsAndOrientations) {
   const auto scene = parse_scene(
       "<scene name='s'>\n<ground height='0.1' friction='0.5'/>\n"

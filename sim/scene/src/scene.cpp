@@ -111,6 +111,8 @@ struct RandomObstacles {
   std::uint64_t seed;
   double friction;
   std::string prefix;
+  bool tilted;
+  double tilt[2];      // |roll| and |pitch| range of the tops, rad
 };
 
 }  // namespace
@@ -190,7 +192,7 @@ Scene parse_scene(const std::string& xml, const std::string& source_name,
       box.friction = r.friction(e, 0.8);
       scene.boxes.push_back(box);
     } else if (kind == "random_obstacles") {
-      r.check_attributes(e, {"name", "count", "area", "footprint", "height", "seed", "friction"});
+      r.check_attributes(e, {"name", "count", "area", "footprint", "height", "seed", "friction", "tilt"});
       RandomObstacles spec{};
       spec.element = e;
       spec.prefix = unique_name(e, "obstacle");
@@ -218,6 +220,14 @@ Scene parse_scene(const std::string& xml, const std::string& source_name,
       spec.seed = overrides.seed >= 0 ? static_cast<std::uint64_t>(overrides.seed)
                                       : static_cast<std::uint64_t>(seed);
       spec.friction = r.friction(e, 0.8);
+      spec.tilted = e->Attribute("tilt") != nullptr;
+      if (spec.tilted) {
+        const auto tilt = r.numbers(e, "tilt", 2);
+        r.require(tilt[0] >= 0 && tilt[0] <= tilt[1] && tilt[1] < 0.5, e,
+                  "tilt is \"min max\" rad with 0 <= min <= max < 0.5");
+        spec.tilt[0] = tilt[0];
+        spec.tilt[1] = tilt[1];
+      }
       random.push_back(spec);
     } else {
       r.fail(e, "unknown element <" + kind +
@@ -231,6 +241,11 @@ Scene parse_scene(const std::string& xml, const std::string& source_name,
   for (const auto& spec : random) {
     std::mt19937_64 generator(spec.seed);
     auto uniform = [&generator](double lo, double hi) { return lo + (hi - lo) * unit_uniform(generator); };
+    // Tilts come from a stream of their own, so that a seed keeps its course when tilted.
+    std::mt19937_64 tilt_generator(spec.seed ^ 0x7469'6c74'5f74'6f70ull);
+    auto tilt_uniform = [&tilt_generator](double lo, double hi) {
+      return lo + (hi - lo) * unit_uniform(tilt_generator);
+    };
     for (std::int64_t i = 0; i < spec.count; ++i) {
       TerrainBox box;
       box.line = spec.element->GetLineNum();
@@ -244,6 +259,17 @@ Scene parse_scene(const std::string& xml, const std::string& source_name,
       box.size = {sx, sy, h};
       box.position = {x, y, scene.ground_height + h / 2};
       box.orientation = from_rpy(0, 0, yaw);
+      if (spec.tilted) {
+        const double roll = tilt_uniform(spec.tilt[0], spec.tilt[1]) * (tilt_uniform(0, 1) < 0.5 ? -1 : 1);
+        const double pitch = tilt_uniform(spec.tilt[0], spec.tilt[1]) * (tilt_uniform(0, 1) < 0.5 ? -1 : 1);
+        box.orientation = from_rpy(roll, pitch, yaw);
+        // The top's centre stays h above the ground; the box reaches below the ground under
+        // its whole top (the part under the ground is hidden by it).
+        const double depth = sx * std::abs(std::sin(pitch)) + sy * std::abs(std::sin(roll)) + 0.01;
+        box.size.z() = h + depth;
+        const Eigen::Vector3d top(x, y, scene.ground_height + h);
+        box.position = top - box.orientation * Eigen::Vector3d(0, 0, box.size.z() / 2);
+      }
       box.friction = spec.friction;
       scene.boxes.push_back(box);
     }

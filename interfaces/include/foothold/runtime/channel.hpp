@@ -56,6 +56,9 @@ class Channel {
   /// it with the count it saw at its previous update to know whether a new one arrived.
   std::uint64_t arrivals() const { return arrivals_; }
   const char* last_rejection() const { return last_rejection_; }
+  /// When the writer wrote the newest sample received over DDS (its source timestamp, Unix
+  /// time in ns; 0 when none): what the age of a sample from another process is measured by.
+  std::int64_t newest_source_time_ns() const { return newest_source_ns_; }
   /// Samples of this channel's type that Fast DDS could not decode at all (malformed CDR),
   /// counted by the type support of every participant of the process.
   virtual std::uint64_t undecodable_samples() const = 0;
@@ -72,6 +75,7 @@ class Channel {
  protected:
   std::uint64_t rejected_samples_ = 0;
   std::uint64_t arrivals_ = 0;
+  std::int64_t newest_source_ns_ = 0;
   const char* last_rejection_ = "";
 };
 

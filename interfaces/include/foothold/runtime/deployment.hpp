@@ -96,12 +96,17 @@ struct Deployment {
   std::uint64_t tick_count() const;
 };
 
-/// What the command line changes in a deployment (`--set NAME=VALUE`): the value of an
-/// `<arg name="NAME">` (used by parameters as `$(NAME)`), or of a component's parameter
-/// (NAME = COMPONENT.PARAMETER).
+/// What the command line changes in a deployment: `--set NAME=VALUE`, the value of an
+/// `<arg name="NAME">` (used as `$(NAME)` by parameters and plugin names), or of a
+/// component's parameter (NAME = COMPONENT.PARAMETER); `--isolate NAME`, a component run in
+/// a process of its own.
 struct DeploymentOverrides {
   std::map<std::string, std::string> args;
   std::map<std::string, std::string> parameters;   ///< "component.parameter" -> value
+  /// Components moved to a <process> of their own, named after them (`--isolate NAME`).
+  std::vector<std::string> isolate;
+  /// "lockstep" or "realtime" instead of the file's mode (`--mode`); empty: the file's.
+  std::string mode;
   /// Sorts "NAME=VALUE" into args or parameters; throws std::invalid_argument when malformed.
   void add(const std::string& assignment);
 };

@@ -82,6 +82,14 @@ struct ComponentReport {
   /// Realtime inputs from another process: samples of the writer's ticks this component never
   /// saw because a newer one had arrived first (a late tick here or a burst there).
   std::uint64_t skipped_samples = 0;
+  /// Realtime inputs from another process: the age of the sample each update used, from its
+  /// writer's write to the update (wall clock; ticks = age / period).
+  struct InputAge {
+    std::string topic;
+    std::uint64_t samples = 0;
+    double p50 = 0, p99 = 0, max = 0;   // s
+  };
+  std::vector<InputAge> input_ages;
   double update_p50 = 0, update_p99 = 0, update_max = 0;  // s
   std::string message;
 };
@@ -202,6 +210,13 @@ class Executor {
   void* request_reader_ = nullptr;
   void* request_writer_ = nullptr;
   std::unique_ptr<void, void (*)(void*)> request_listener_{nullptr, nullptr};
+
+  // Realtime start across processes: tick 0 at one instant agreed with the deployment's
+  // other executors (or the running ones' tick grid, for a process that joins late).
+  void agree_start();
+  void announce_start(std::int64_t unix_ns, const char* state);
+  bool has_agreed_start_ = false;
+  std::int64_t agreed_start_unix_ns_ = 0;
 
   // Recording (MCAP, see recording.hpp).
   void open_recording_file();
