@@ -68,6 +68,10 @@ add_test(NAME system.isolated_solver_records_like_one_process
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/isolate_test.sh
           $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_flat.xml)
 set_tests_properties(system.isolated_solver_records_like_one_process PROPERTIES TIMEOUT 240)
+add_test(NAME system.realtime_walk_in_two_and_three_processes
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/realtime_split_test.sh
+          $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_obstacles.xml)
+set_tests_properties(system.realtime_walk_in_two_and_three_processes PROPERTIES TIMEOUT 240)
 # The default deployment (what `./setup.sh run` runs): the paper's walk over the obstacles.
 add_test(NAME system.default_deployment_runs
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh $<TARGET_FILE:foothold> run

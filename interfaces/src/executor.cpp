@@ -533,15 +533,18 @@ void Executor::agree_start() {
   has_agreed_start_ = true;
   // The others may not have heard our proposal yet: say the outcome, which they adopt.
   announce_start(start, "agreed");
-  notice(agreed ? "realtime start: joining the running processes on their tick grid"
+  const std::int64_t ahead_ms = (start - unix_now_ns()) / 1'000'000;
+  notice(agreed ? (ahead_ms >= 0 ? "realtime start as agreed by the other processes: tick 0 in " +
+                                       std::to_string(ahead_ms) + " ms"
+                                 : std::string("realtime start: joining the running processes on "
+                                               "their tick grid"))
                 : "realtime start agreed with" +
                       [&] {
                         std::string names;
                         for (const auto& name : others) names += " " + name;
                         return names;
                       }() +
-                      ": tick 0 in " +
-                      std::to_string((start - unix_now_ns()) / 1'000'000) + " ms");
+                      ": tick 0 in " + std::to_string(ahead_ms) + " ms");
 }
 
 void Executor::wait_for_peers() {
