@@ -86,25 +86,11 @@ WalkRun run_walk(const std::string& deployment_file, std::uint64_t ticks,
   return run;
 }
 
-/// The shipped obstacle scene with another seed, written next to the build.
-std::string scene_with_seed(int seed) {
-  std::ifstream in(test::source("sim/scenes/random_obstacles.xml"));
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string xml = text.str();
-  const std::string key = "seed=\"1\"";
-  const auto at = xml.find(key);
-  EXPECT_NE(at, std::string::npos);
-  xml.replace(at, key.size(), "seed=\"" + std::to_string(seed) + "\"");
-  const std::string path = ::testing::TempDir() + "/foothold_obstacles_" + std::to_string(seed) + ".xml";
-  std::ofstream(path) << xml;
-  return path;
-}
-
-std::function<void(Deployment&)> use_scene(const std::string& scene) {
-  return [scene](Deployment& d) {
-    find(d, "plant")->parameters["scene"] = {scene, 0};
-    find(d, "detector")->parameters["scene"] = {scene, 0};
+/// The obstacle course of another seed, for the plant and the detector alike.
+std::function<void(Deployment&)> use_seed(int seed) {
+  return [seed](Deployment& d) {
+    find(d, "plant")->parameters["scene_seed"] = {std::to_string(seed), 0};
+    find(d, "detector")->parameters["scene_seed"] = {std::to_string(seed), 0};
   };
 }
 
@@ -180,7 +166,7 @@ int walk_obstacle_seeds(bool swap_solver) {
   unsigned long long one_point = 0, two_point = 0;
   for (int seed = 1; seed <= 10; ++seed) {
     msg::ExecutorReply reply;
-    const WalkRun run = run_walk("walk_obstacles.xml", 26000, use_scene(scene_with_seed(seed)),
+    const WalkRun run = run_walk("walk_obstacles.xml", 26000, use_seed(seed),
                                  swap_solver ? swap_solver_to_cascade_at(13000, reply) : nullptr);
     EXPECT_FALSE(run.result.failed) << "seed " << seed << ": " << run.result.failure;
     if (swap_solver) {
