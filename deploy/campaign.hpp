@@ -7,7 +7,7 @@
 
 namespace foothold::tools {
 
-/// `arguments`: what follows "campaign"; `self`: this executable (the runs are its `run`).
+/// `arguments`: what follows "campaign"; each run is this executable's `run`.
 /// Returns 0 when every run completed, 3 when some ended with a verdict, 1 on errors.
 int command_campaign(const std::vector<std::string>& arguments);
 

@@ -219,16 +219,6 @@ int command_security(const Args& args) {
   return 0;
 }
 
-/// A secured deployment whose credentials are to be created: before any process starts, so
-/// that its processes do not each make a CA of their own.
-void prepare_security(const Deployment& deployment) {
-  if (deployment.security.dir.empty() || !deployment.security.create_missing) return;
-  const std::string dir = security_directory(deployment);
-  if (has_security_credentials(deployment, dir)) return;
-  std::fprintf(stderr, "security: no credentials in %s: creating test credentials there\n", dir.c_str());
-  create_security_credentials(deployment, dir);
-}
-
 int print_result(const RunResult& result, const Executor& executor) {
   std::fprintf(stderr, "run: %llu ticks (%.3f s simulated), stopped by %s",
                static_cast<unsigned long long>(result.ticks),
@@ -396,7 +386,10 @@ int command_launch(const Args& args, const char* self) {
       throw std::runtime_error("--record-dir '" + record_dir + "': cannot write there: " +
                                std::strerror(errno));
   }
-  prepare_security(deployment);
+  // Before any process starts, so that they do not each make a CA of their own.
+  if (create_missing_security_credentials(deployment))
+    std::fprintf(stderr, "security: no credentials in %s: created test credentials there\n",
+                 security_directory(deployment).c_str());
   std::map<pid_t, std::string> children;
   for (const auto& process : deployment.processes) {
     std::vector<std::string> words = {self, "run", "--process", process.name};

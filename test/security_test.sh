@@ -24,7 +24,7 @@ rm -rf "$credentials"   # test credentials only: made again below
 launch=$!
 secure=(--security "$credentials")
 for _ in $(seq 1 50); do [ -f "$credentials/tools.permissions.p7s" ] && break; sleep 0.1; done
-grep -q "security: no credentials in $credentials: creating test credentials" "$work/launch.err" ||
+grep -q "security: no credentials in $credentials: created test credentials" "$work/launch.err" ||
   fail "the missing credentials were not created and announced"
 
 # An authenticated tool sees the walk.

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <utility>
 #include <sstream>
 
 namespace foothold::runtime {
@@ -316,10 +317,7 @@ class Parser {
     for (const auto& [key, value] : overrides_.parameters) {
       const auto dot = key.find('.');
       const std::string component = key.substr(0, dot), parameter = key.substr(dot + 1);
-      ComponentConfig* config = nullptr;
-      for (auto& process : d.processes)
-        for (auto& c : process.components)
-          if (c.name == component) config = &c;
+      ComponentConfig* config = d.find_component(component);
       if (!config) fail(0, "--set " + key + "=" + value + ": no component '" + component + "'");
       config->parameters[parameter] = {value, 0};
     }
@@ -355,6 +353,10 @@ const ComponentConfig* Deployment::find_component(const std::string& component) 
     for (const auto& c : process.components)
       if (c.name == component) return &c;
   return nullptr;
+}
+
+ComponentConfig* Deployment::find_component(const std::string& component) {
+  return const_cast<ComponentConfig*>(std::as_const(*this).find_component(component));
 }
 
 const ProcessConfig* Deployment::find_process(const std::string& process) const {

@@ -382,11 +382,9 @@ void Executor::setup() {
     std::optional<SecurityIdentity> identity;
     if (!deployment_.security.dir.empty()) {
       const std::string dir = security_directory(deployment_);
-      if (deployment_.security.create_missing && !has_security_credentials(deployment_, dir)) {
-        notice("security: no credentials in " + dir + ": creating test credentials there (a CA "
+      if (create_missing_security_credentials(deployment_))
+        notice("security: no credentials in " + dir + ": created test credentials there (a CA "
                "of their own; use `foothold security init` with your CA for a real robot)");
-        create_security_credentials(deployment_, dir);
-      }
       // Merged processes share one participant: the first process's identity.
       identity = security_identity(
           dir, options_.process.empty() ? deployment_.processes.front().name : options_.process);
@@ -534,17 +532,14 @@ void Executor::agree_start() {
   // The others may not have heard our proposal yet: say the outcome, which they adopt.
   announce_start(start, "agreed");
   const std::int64_t ahead_ms = (start - unix_now_ns()) / 1'000'000;
-  notice(agreed ? (ahead_ms >= 0 ? "realtime start as agreed by the other processes: tick 0 in " +
-                                       std::to_string(ahead_ms) + " ms"
-                                 : std::string("realtime start: joining the running processes on "
-                                               "their tick grid"))
-                : "realtime start agreed with" +
-                      [&] {
-                        std::string names;
-                        for (const auto& name : others) names += " " + name;
-                        return names;
-                      }() +
-                      ": tick 0 in " + std::to_string(ahead_ms) + " ms");
+  std::string peers;
+  for (const auto& name : others) peers += " " + name;
+  if (!agreed)
+    notice("realtime start agreed with" + peers + ": tick 0 in " + std::to_string(ahead_ms) + " ms");
+  else if (ahead_ms >= 0)
+    notice("realtime start as agreed by the other processes: tick 0 in " + std::to_string(ahead_ms) + " ms");
+  else
+    notice("realtime start: joining the running processes on their tick grid");
 }
 
 void Executor::wait_for_peers() {

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <stdexcept>
 
@@ -149,8 +150,9 @@ std::string security_directory(const Deployment& deployment) {
 }
 
 void create_security_credentials(const Deployment& deployment, const std::string& dir) {
-  if (system(("mkdir -p " + quoted(dir)).c_str()) != 0)
-    throw std::runtime_error("security: cannot create " + dir);
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error) throw std::runtime_error("security: cannot create " + dir + ": " + error.message());
   const std::string ca_key = join(dir, "ca.key.pem"), ca_cert = join(dir, "ca.cert.pem");
   // ECDSA P-256 keys and certificates: what Fast DDS's PKI-DH plugin accepts.
   openssl("ecparam -name prime256v1 -genkey -noout -out " + quoted(ca_key));
@@ -176,6 +178,18 @@ void create_security_credentials(const Deployment& deployment, const std::string
             " -inkey " + quoted(ca_key));
   }
   std::remove(join(dir, "ca.cert.srl").c_str());
+}
+
+}  // namespace foothold::runtime
+
+namespace foothold::runtime {
+
+bool create_missing_security_credentials(const Deployment& deployment) {
+  if (deployment.security.dir.empty() || !deployment.security.create_missing) return false;
+  const std::string dir = security_directory(deployment);
+  if (has_security_credentials(deployment, dir)) return false;
+  create_security_credentials(deployment, dir);
+  return true;
 }
 
 }  // namespace foothold::runtime

@@ -91,6 +91,7 @@ struct Deployment {
   SecurityConfig security;
 
   const ComponentConfig* find_component(const std::string& name) const;
+  ComponentConfig* find_component(const std::string& name);
   const ProcessConfig* find_process(const std::string& name) const;
   /// Number of ticks to run (0: until stopped).
   std::uint64_t tick_count() const;

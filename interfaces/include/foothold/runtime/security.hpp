@@ -42,4 +42,7 @@ void create_security_credentials(const Deployment& deployment, const std::string
 /// The deployment's credentials folder, resolved against its root ("" when security is off).
 std::string security_directory(const Deployment& deployment);
 
+/// `<security create="true">` and the credentials missing: creates them and returns true.
+bool create_missing_security_credentials(const Deployment& deployment);
+
 }  // namespace foothold::runtime
