@@ -86,12 +86,13 @@ struct CommandHelp {
 const CommandHelp kCommands[] = {
     {"run", "run [--process NAME] [--record FILE.mcap [--record-all]] [--ticks N] [--quiet]\n"
             "      [--no-progress] [--set NAME=VALUE]... [--isolate C1,C2] [--mode lockstep|realtime]\n"
-            "      [--domain N] DEPLOYMENT.xml\n"
+            "      [--transport localhost|shm|lan] [--domain N] DEPLOYMENT.xml\n"
             "      run a deployment (all its processes in this one executor, or one of them);\n"
             "      --set overrides an <arg> of the deployment or a COMPONENT.PARAMETER;\n"
-            "      --isolate moves components to processes of their own (named after them)", false},
+            "      --isolate moves components to processes of their own (named after them);\n"
+            "      --mode and --transport replace the file's (lan: processes on other machines)", false},
     {"launch", "launch [--record-dir DIR] [--quiet] [--set NAME=VALUE]... [--isolate C1,C2]\n"
-               "      [--mode lockstep|realtime] DEPLOYMENT.xml\n"
+               "      [--mode lockstep|realtime] [--transport localhost|shm|lan] DEPLOYMENT.xml\n"
                "      one executor process per <process>, started and stopped together", false},
     {"check", "check DEPLOYMENT.xml        validate a deployment (parse, load plugins, wire)", false},
     {"campaign", "campaign [--jobs N] [--csv FILE] [--set NAME=VALUES]... DEPLOYMENT.xml\n"
@@ -232,11 +233,12 @@ int print_result(const RunResult& result, const Executor& executor) {
   std::fprintf(stderr, "\n");
   if (!result.verdict.empty()) std::fprintf(stderr, "verdict: %s\n", result.verdict.c_str());
   for (const auto& report : executor.reports()) {
-    char inputs[96] = "";
-    if (report.rejected_samples || report.skipped_samples)
-      std::snprintf(inputs, sizeof inputs, "  inputs: %llu rejected, %llu skipped",
+    char inputs[128] = "";
+    if (report.rejected_samples || report.superseded_samples || report.lost_samples)
+      std::snprintf(inputs, sizeof inputs, "  inputs: %llu rejected, %llu superseded, %llu lost",
                     static_cast<unsigned long long>(report.rejected_samples),
-                    static_cast<unsigned long long>(report.skipped_samples));
+                    static_cast<unsigned long long>(report.superseded_samples),
+                    static_cast<unsigned long long>(report.lost_samples));
     std::fprintf(stderr, "  %-16s %-24s %-8s updates %-8llu p50 %7.1f us  p99 %7.1f us  max %7.1f us%s%s%s\n",
                  report.name.c_str(), report.plugin.c_str(), to_string(report.state),
                  static_cast<unsigned long long>(report.updates), report.update_p50 * 1e6,
@@ -331,6 +333,7 @@ class ProgressLine {
 DeploymentOverrides overrides_of(const Args& args) {
   DeploymentOverrides overrides;
   overrides.mode = args.option("mode", "");
+  overrides.transport = args.option("transport", "");
   for (const auto& assignment : args.sets) overrides.add(assignment);
   std::stringstream isolated(args.option("isolate", ""));
   for (std::string name; std::getline(isolated, name, ',');)
@@ -402,7 +405,7 @@ int command_launch(const Args& args, const char* self) {
       words.push_back("--set");
       words.push_back(assignment);
     }
-    for (const char* option : {"isolate", "mode"})
+    for (const char* option : {"isolate", "mode", "transport"})
       if (args.options.count(option)) {
         words.push_back(std::string("--") + option);
         words.push_back(args.option(option, ""));
@@ -806,11 +809,11 @@ int main(int argc, char** argv) {
   }
   try {
     if (command == "run")
-      return command_run(parse_args(argc, argv, 2, {"process", "record", "ticks", "set", "domain", "isolate", "mode"}, {"quiet", "record-all", "no-progress"}),
+      return command_run(parse_args(argc, argv, 2, {"process", "record", "ticks", "set", "domain", "isolate", "mode", "transport"}, {"quiet", "record-all", "no-progress"}),
                          false);
-    if (command == "check") return command_run(parse_args(argc, argv, 2, {"set", "isolate", "mode"}, {"quiet"}), true);
+    if (command == "check") return command_run(parse_args(argc, argv, 2, {"set", "isolate", "mode", "transport"}, {"quiet"}), true);
     if (command == "launch")
-      return command_launch(parse_args(argc, argv, 2, {"record-dir", "set", "isolate", "mode"}, {"quiet"}), argv[0]);
+      return command_launch(parse_args(argc, argv, 2, {"record-dir", "set", "isolate", "mode", "transport"}, {"quiet"}), argv[0]);
     if (command == "swap")
       return command_swap(parse_args(argc, argv, 2, with_common({"at-tick", "wait"}), {}));
     if (command == "stop") return command_stop(parse_args(argc, argv, 2, with_common({"wait"}), {}));

@@ -28,6 +28,8 @@
     <component name="pattern_generator" plugin="herdt_pattern_generator">
       <param name="com_height" value="0.8085"/>
       <param name="initial_right_foot" value="0.0093 -0.095 0"/>
+      <!-- A restarted controller plans from where the robot stands, not from its start. -->
+      <param name="initial_feet" value="measured"/>
     </component>
     <component name="detector" plugin="fcl_contact_detector">
       <param name="sole_grid" value="5 3"/>

@@ -72,6 +72,12 @@ add_test(NAME system.realtime_walk_in_two_and_three_processes
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/realtime_split_test.sh
           $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_obstacles.xml)
 set_tests_properties(system.realtime_walk_in_two_and_three_processes PROPERTIES TIMEOUT 240)
+# Two "hosts" (network namespaces joined by a veth pair), transport lan: creates its own
+# namespaces, so it does not run under netns_run.sh.
+add_test(NAME system.walk_over_two_hosts
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/two_hosts_test.sh
+          $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_obstacles.xml)
+set_tests_properties(system.walk_over_two_hosts PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 # The default deployment (what `./setup.sh run` runs): the paper's walk over the obstacles.
 add_test(NAME system.default_deployment_runs
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh $<TARGET_FILE:foothold> run

@@ -5,6 +5,8 @@
 #    command (the plant stamps the instant it did, on the wall clock, in its status); the
 #    controller is then restarted (or continued) and must take the robot over again;
 #  - the robot never falls, and walks on command after the last restart;
+#  - walked away from its start and stopped, the controller restarted plans from the measured
+#    feet: the robot stays where it stands and walks on from there;
 #  - the plant killed: the controller reports the lost writer and stops commanding.
 # Prints the fault-to-safe-command times (median, worst).
 set -uo pipefail
@@ -98,6 +100,38 @@ sleep 6
 x1=$(base_x)
 echo "walked from x = $x0 m to x = $x1 m"
 (( $(echo "$x1 - $x0 > 0.15" | bc -l) )) || fail "the robot did not walk on command"
+grep -q "verdict\|fall:" "$work/sim.err" "$work/sim.out" && fail "the robot fell"
+
+# Stopped away from its start, the controller killed and restarted: its pattern generator
+# (initial_feet = measured) plans from where the robot stands, so the robot stays there and
+# walks on from there.
+"$foothold" walk --stop > /dev/null || fail "stop command not delivered"
+sleep 5
+x_stopped=$(base_x)
+kill -9 $control
+wait $control 2>/dev/null
+restart_at=$(date +%s.%N)
+start_control
+wait_for_commands "$restart_at" || fail "the controller did not take over after the walk"
+sleep 2
+started=$("$foothold" components --wait 2 2>/dev/null | grep -m1 -o "started from the measured feet.*")
+[ -n "$started" ] || fail "the restarted generator did not start from the measured feet"
+echo "restarted at x = $x_stopped m, the generator $started"
+com_gap=$(timeout 5 "$foothold" echo --count 1 walking_status 2>/dev/null | awk '
+  /^com_measured:/ { gsub(/[][,]/, " "); mx = $2; my = $3 }
+  /^com_reference:/ { gsub(/[][,]/, " "); rx = $2; ry = $3 }
+  END { if (mx == "" || rx == "") print "none"; else printf "%.4f", sqrt((mx - rx)^2 + (my - ry)^2) }')
+echo "CoM reference to measured CoM after the restart: $com_gap m"
+[ "$com_gap" != none ] && (( $(echo "$com_gap < 0.03" | bc -l) )) ||
+  fail "the generator's CoM is $com_gap m from the measured one after the restart"
+x_restarted=$(base_x)
+(( $(echo "($x_restarted - $x_stopped)^2 < 0.03^2" | bc -l) )) ||
+  fail "the robot moved from x = $x_stopped to $x_restarted m at the restart"
+"$foothold" walk --forward 0.1 > /dev/null || fail "walk command not delivered"
+sleep 6
+x_walked=$(base_x)
+echo "walked on from x = $x_restarted m to x = $x_walked m"
+(( $(echo "$x_walked - $x_restarted > 0.15" | bc -l) )) || fail "the robot did not walk on after the restart"
 grep -q "verdict\|fall:" "$work/sim.err" "$work/sim.out" && fail "the robot fell"
 
 # The plant killed: the controller says so and stops commanding.

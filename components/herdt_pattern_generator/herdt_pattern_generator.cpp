@@ -2,7 +2,12 @@
 // component (core: include/foothold/walking/pattern_generator.hpp).
 //
 // Ports:  walking_command (in, WalkingCommand, asynchronous, may be absent: the robot
-//         stands)  ->  walking_reference (out, WalkingReference, every update).
+//         stands), walking_status (in, WalkingStatus, delay 1, asynchronous: read only with
+//         initial_feet = measured)  ->  walking_reference (out, WalkingReference).
+// initial_feet = measured: the first plan starts from the feet and the CoM that the task
+// stack measures (walking_status), not from initial_right_foot, so that a controller
+// restarted after the robot walked away from its start plans from where the robot stands.
+// Until a walking_status has come nothing is published (the stack holds its stance).
 // The component's period is the generator's control period; `sampling_period` must be a
 // whole multiple of it. Bad input: a command beyond the limits is clamped (reported once per
 // episode, status warning); a non-finite command is ignored, the last valid one holds, and
@@ -49,6 +54,7 @@ class HerdtPatternGeneratorComponent final : public Component {
   void declare(Declarations& d) override {
     const PatternGeneratorParameters p;  // the defaults
     d.input(command_in_, "walking_command", InputOptions{0, false});
+    d.input(status_in_, "walking_status", InputOptions{1, false});
     d.output(reference_out_, "walking_reference");
     d.parameter("sampling_period", p_.sampling_period, p.sampling_period,
                 "MPC sample T, s (a whole multiple of the component period)", {1e-3, 1.0});
@@ -117,6 +123,10 @@ class HerdtPatternGeneratorComponent final : public Component {
                 {1e-9, 1.0});
     d.parameter("initial_right_foot", initial_right_foot_, {0.0, -p.standing_feet_distance / 2, 0.0},
                 "standing right sole: x y (m) yaw (rad); the left one beside it", {-1e3, 1e3}, 3);
+    d.parameter("initial_feet", initial_feet_, "configured",
+                "where the first plan starts: configured (initial_right_foot) or measured (the "
+                "feet and CoM of the first walking_status: a restart away from the start)",
+                {"configured", "measured"});
   }
 
   void configure(const ConfigureContext& context) override {
@@ -143,7 +153,11 @@ class HerdtPatternGeneratorComponent final : public Component {
   UpdateStatus update(const Tick& tick) noexcept override {
     UpdateStatus status = UpdateStatus::ok;
     if (!started_at_tick_) {  // the generator's clock starts with the component's
-      generator_->reset(initial_right_, tick.time);
+      if (initial_feet_ == "measured") {
+        if (!start_from_measured(tick.time)) return UpdateStatus::warning;
+      } else {
+        generator_->reset(initial_right_, tick.time);
+      }
       started_at_tick_ = true;
     }
     const msg::WalkingCommand* command = command_in_.get();
@@ -205,12 +219,48 @@ class HerdtPatternGeneratorComponent final : public Component {
   void deactivate() override { started_at_tick_ = false; }
 
  private:
+  /// Resets the generator on the measured feet and CoM of the newest walking_status; false
+  /// (and said once) while there is none or it is not usable.
+  bool start_from_measured(double time) {
+    const msg::WalkingStatus* s = status_in_.get();
+    const auto sole = [](const msg::Pose& ankle, FootPose& out) {
+      const auto& p = ankle.position();
+      const auto& o = ankle.orientation();   // (w, x, y, z)
+      // The sole frame is below the ankle frame: the same x, y and yaw on a foot that stands.
+      out.position = Eigen::Vector2d(p[0], p[1]);
+      out.yaw = std::atan2(2 * (o[0] * o[3] + o[1] * o[2]), 1 - 2 * (o[2] * o[2] + o[3] * o[3]));
+      return std::isfinite(out.position.x()) && std::isfinite(out.position.y()) &&
+             std::isfinite(out.yaw);
+    };
+    FootPose left, right;
+    if (!s || !sole(s->left().measured(), left) || !sole(s->right().measured(), right) ||
+        !std::isfinite(s->com_measured()[0]) || !std::isfinite(s->com_measured()[1])) {
+      if (!waiting_reported_)
+        report("initial_feet = measured: waiting for a walking_status with the measured feet");
+      waiting_reported_ = true;
+      return false;
+    }
+    generator_->reset(left, right, time);
+    generator_->set_com_state(Eigen::Vector3d(s->com_measured()[0], 0.0, 0.0),
+                              Eigen::Vector3d(s->com_measured()[1], 0.0, 0.0));
+    report("started from the measured feet: right (%.3f, %.3f) m yaw %.3f rad, left (%.3f, "
+           "%.3f) m yaw %.3f rad; CoM (%.3f, %.3f) m",
+           right.position.x(), right.position.y(), right.yaw, left.position.x(),
+           left.position.y(), left.yaw, s->com_measured()[0], s->com_measured()[1]);
+    waiting_reported_ = false;
+    return true;
+  }
+
+
   InputPort<msg::WalkingCommand> command_in_;
+  InputPort<msg::WalkingStatus> status_in_;
   OutputPort<msg::WalkingReference> reference_out_;
   PatternGeneratorParameters p_;
   std::int64_t horizon_ = 16, velocity_window_ = 16, stopping_steps_ = 1,
                qp_max_iterations_ = 200;
   std::vector<double> right_sole_, reachability_, initial_right_foot_;
+  std::string initial_feet_;
+  bool waiting_reported_ = false;
   FootPose initial_right_;
   std::optional<HerdtPatternGenerator> generator_;
   bool started_at_tick_ = false;

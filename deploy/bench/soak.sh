@@ -3,7 +3,7 @@
 # processes, for SOAK_SECONDS (default 600): standing, then walking and turning on command,
 # standing again, walking again. Prints the resident memory of both processes after the
 # warm-up and at the end, the overruns and missed deadlines of each loop, the samples each
-# side skipped or rejected, and the plant's command losses. Not a CI test (10 minutes):
+# side lost, superseded or rejected, and the plant's command losses. Not a CI test (10 minutes):
 #   deploy/bench/soak.sh [build/bin/foothold]
 set -uo pipefail
 cd "$(dirname "$0")/../.."

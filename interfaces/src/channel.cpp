@@ -69,34 +69,64 @@ class TypedChannel final : public Channel {
   int receive(eprosima::fastdds::dds::DataReader& reader, std::uint64_t visible_tick,
               bool respect_ticks) override {
     // Take what arrived (bounded by the queue: the rest stays in the reader's history, which
-    // in lockstep back-pressures the writer through reliable KEEP_ALL QoS).
+    // in lockstep back-pressures the writer through reliable KEEP_ALL QoS). Without ticks to
+    // respect (real time) the queue is emptied into the slots as often as it fills, so that
+    // after a stall the component sees the newest sample, not the 16th oldest.
     eprosima::fastdds::dds::SampleInfo info;
-    while (queued_ < kReceiveQueue) {
-      T& into = queue_[(head_ + queued_) % kReceiveQueue];
-      if (reader.take_next_sample(&into, &info) != ReturnCode_t::RETCODE_OK) break;
-      if (!info.valid_data) continue;
-      if (const char* why = check_sample(into)) {   // never reaches a component
-        ++rejected_samples_;
-        last_rejection_ = why;
-        continue;
-      }
-      source_ns_[(head_ + queued_) % kReceiveQueue] = info.source_timestamp.to_ns();
-      ++queued_;
-    }
     int made_visible = 0;
-    while (queued_ > 0) {
-      T& next = queue_[head_];
-      if (respect_ticks && next.tick() > visible_tick) break;
-      T& slot = slots_.writable();
-      std::swap(slot, next);  // buffers change hands: no copy, no allocation
-      slots_.commit(slot.tick());
-      newest_source_ns_ = source_ns_[head_];
-      head_ = (head_ + 1) % kReceiveQueue;
-      --queued_;
-      ++made_visible;
+    for (bool taken = true; taken;) {
+      taken = false;
+      while (queued_ < kReceiveQueue) {
+        T& into = queue_[(head_ + queued_) % kReceiveQueue];
+        if (reader.take_next_sample(&into, &info) != ReturnCode_t::RETCODE_OK) break;
+        taken = true;
+        if (!info.valid_data) continue;
+        count_gap(info);
+        if (const char* why = check_sample(into)) {   // never reaches a component
+          ++rejected_samples_;
+          last_rejection_ = why;
+          continue;
+        }
+        source_ns_[(head_ + queued_) % kReceiveQueue] = info.source_timestamp.to_ns();
+        ++queued_;
+      }
+      while (queued_ > 0) {
+        T& next = queue_[head_];
+        if (respect_ticks && next.tick() > visible_tick) break;
+        T& slot = slots_.writable();
+        std::swap(slot, next);  // buffers change hands: no copy, no allocation
+        slots_.commit(slot.tick());
+        newest_source_ns_ = source_ns_[head_];
+        head_ = (head_ + 1) % kReceiveQueue;
+        --queued_;
+        ++made_visible;
+      }
+      if (respect_ticks) break;
     }
     arrivals_ += static_cast<std::uint64_t>(made_visible);
     return made_visible;
+  }
+
+  /// Counts the sequence numbers skipped since this writer's previous sample. A few writers
+  /// are followed at once (one per process that writes the topic: a restarted writer is a new
+  /// one), in a fixed table: no allocation.
+  void count_gap(const eprosima::fastdds::dds::SampleInfo& info) {
+    const auto& guid = info.sample_identity.writer_guid();
+    const std::uint64_t sequence = info.sample_identity.sequence_number().to64long();
+    WriterSequence* entry = nullptr;
+    for (auto& w : writers_)
+      if (w.used && w.guid == guid) entry = &w;
+    if (!entry) {   // a new writer takes a free entry, else the one heard from least recently
+      entry = &writers_[0];
+      for (auto& w : writers_)
+        if (!w.used || w.heard < entry->heard) entry = &w;
+      entry->used = true;
+      entry->guid = guid;
+      entry->last = sequence - 1;   // what came before this reader matched is not a loss
+    }
+    if (sequence > entry->last + 1) lost_samples_ += sequence - entry->last - 1;
+    if (sequence > entry->last) entry->last = sequence;
+    entry->heard = ++heard_;
   }
 
   std::uint64_t undecodable_samples() const override {
@@ -136,6 +166,14 @@ class TypedChannel final : public Channel {
   std::array<std::int64_t, kReceiveQueue> source_ns_{};   // source timestamps of queue_
   std::size_t head_ = 0;
   std::size_t queued_ = 0;
+  struct WriterSequence {
+    bool used = false;
+    eprosima::fastrtps::rtps::GUID_t guid;
+    std::uint64_t last = 0;    // the newest sequence number received from it
+    std::uint64_t heard = 0;   // when, in received samples
+  };
+  std::array<WriterSequence, 4> writers_{};
+  std::uint64_t heard_ = 0;
   typename MessageTraits<T>::PubSubType support_;
 };
 

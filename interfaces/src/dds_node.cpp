@@ -102,8 +102,11 @@ void apply_common(const QosSettings& settings, fdds::ReliabilityQosPolicy& relia
         limits.max_samples_per_instance = 64;
         reliability.max_blocking_time = to_duration(settings.lockstep_timeout);
       } else {
+        // The newest sample is what a realtime reader uses, but every sample is delivered:
+        // a history of 32 periods on both sides rides out a stall of the reader's tick thread
+        // (the 10-minute soak's worst is about 22 ms) without a sample being replaced unread.
         history.kind = fdds::KEEP_LAST_HISTORY_QOS;
-        history.depth = 1;
+        history.depth = 32;
         if (settings.writer_period > 0.0 && !settings.foreign_writer)
           deadline.period = to_duration(std::max(0.05, 20.0 * settings.writer_period));
       }

@@ -167,7 +167,9 @@ class Parser {
     d.duration = positive_real(root, "duration", 0.0, true);
     d.domain = static_cast<int>(integer(root, "domain", 0, 0, 232));
     try {
-      d.transport = parse_transport(optional(root, "transport", "localhost"));
+      d.transport = parse_transport(overrides_.transport.empty()
+                                        ? optional(root, "transport", "localhost")
+                                        : overrides_.transport);
     } catch (const std::invalid_argument& error) {
       fail(root.GetLineNum(), error.what());
     }

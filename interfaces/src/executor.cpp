@@ -35,8 +35,7 @@ struct Executor::BoundInput {
   bool waited = false;       // lockstep waits for the expected tick
   std::uint64_t arrivals_seen = 0;      // Channel::arrivals() at the previous update
   DurationHistogram age;                // realtime, from another process: age of the sample used
-  bool has_last_tick = false;           // the writer's tick of the last sample this input saw
-  std::uint64_t last_tick = 0;
+  std::uint64_t lost_seen = 0;          // Channel::lost_samples() at the previous update
   std::uint64_t rejected_seen = 0;      // channel counts already reported
   std::uint64_t undecodable_seen = 0;
 };
@@ -63,7 +62,8 @@ struct Executor::Instance {
   std::uint64_t updates = 0;
   std::uint64_t errors = 0;
   std::uint64_t rejected_samples = 0;   // dropped on its inputs (sample_check.hpp, bad CDR)
-  std::uint64_t skipped_samples = 0;    // written by another process, newer ones read first
+  std::uint64_t superseded_samples = 0; // arrived from another process, a newer one used
+  std::uint64_t lost_samples = 0;       // written by another process, never arrived
   ConfigureContext context;
 };
 
@@ -634,9 +634,10 @@ bool Executor::gather_inputs(Instance& instance, std::uint64_t tick) {
     if (input.remote && (!lockstep || !input.waited)) {
       // Unsynchronised input: its ticks are the writer's own; "fresh" means "arrived since
       // this input's previous update" (another reader of the channel may have received it).
-      const bool arrived = input.channel->arrivals() != input.arrivals_seen;
+      const std::uint64_t arrivals = input.channel->arrivals() - input.arrivals_seen;
+      const bool arrived = arrivals > 0;
       input.arrivals_seen = input.channel->arrivals();
-      if (arrived && sample) count_skipped(instance, input, found);
+      count_losses(instance, input, arrivals);
       if (sample && !lockstep && writer_process_.count(input.topic)) {
         const std::int64_t written = input.channel->newest_source_time_ns();
         const std::int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -648,6 +649,7 @@ bool Executor::gather_inputs(Instance& instance, std::uint64_t tick) {
       }
       input.declaration.port->set_current(sample, found, arrived ? found : found + 1);
     } else {
+      if (input.remote) count_losses(instance, input, 0);   // lockstep: every sample is used
       input.declaration.port->set_current(sample, found, expected);
     }
   }
@@ -681,16 +683,13 @@ void Executor::count_rejections(Instance& instance, BoundInput& input) {
   instance.rejected_samples += added;
 }
 
-void Executor::count_skipped(Instance& instance, BoundInput& input, std::uint64_t tick) {
-  // Only the writers of the deployment number their samples by the period they run at; a
-  // restarted writer starts again from 0.
-  if (!writer_process_.count(input.topic)) return;
-  if (input.has_last_tick && tick > input.last_tick + input.writer_divisor) {
-    std::lock_guard<std::mutex> lock(stats_mutex_);
-    instance.skipped_samples += (tick - input.last_tick) / input.writer_divisor - 1;
-  }
-  input.has_last_tick = true;
-  input.last_tick = tick;
+void Executor::count_losses(Instance& instance, BoundInput& input, std::uint64_t arrivals) {
+  const std::uint64_t lost = input.channel->lost_samples() - input.lost_seen;
+  input.lost_seen = input.channel->lost_samples();
+  if (arrivals <= 1 && lost == 0) return;
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  if (arrivals > 1) instance.superseded_samples += arrivals - 1;   // the newest one is used
+  instance.lost_samples += lost;
 }
 
 void Executor::publish_outputs(Instance& instance) {
@@ -1026,7 +1025,8 @@ std::vector<ComponentReport> Executor::reports() const {
     report.updates = instance->updates;
     report.errors = instance->errors;
     report.rejected_samples = instance->rejected_samples;
-    report.skipped_samples = instance->skipped_samples;
+    report.superseded_samples = instance->superseded_samples;
+    report.lost_samples = instance->lost_samples;
     for (const auto& input : instance->inputs)
       if (input.age.count() > 0)
         report.input_ages.push_back({input.topic, input.age.count(), input.age.quantile(0.5),

@@ -233,10 +233,17 @@ Box2d HerdtPatternGenerator::double_support_box(const FootPose& left,
 }
 
 void HerdtPatternGenerator::reset(const FootPose& right_foot, double time) {
+  FootPose left;
+  left.yaw = right_foot.yaw;
+  left.position = right_foot.position +
+                  rotate(right_foot.yaw, Eigen::Vector2d(0.0, parameters_.standing_feet_distance));
+  reset(left, right_foot, time);
+}
+
+void HerdtPatternGenerator::reset(const FootPose& left_foot, const FootPose& right_foot,
+                                  double time) {
+  left_ = left_foot;
   right_ = right_foot;
-  left_.yaw = right_foot.yaw;
-  left_.position = right_foot.position +
-                   rotate(right_foot.yaw, Eigen::Vector2d(0.0, parameters_.standing_feet_distance));
   const Eigen::Vector2d com =
       (box_center_world(Foot::left, left_) + box_center_world(Foot::right, right_)) / 2.0;
   state_x_ << com.x(), 0.0, 0.0;
@@ -245,7 +252,7 @@ void HerdtPatternGenerator::reset(const FootPose& right_foot, double time) {
   mode_ = Mode::standing;
   support_foot_ = Foot::right;
   interval_elapsed_ = interval_length_ = interval_ds_samples_ = 0;
-  heading_ = right_foot.yaw;
+  heading_ = standing_heading();
   for (auto& step : planned_) step = right_;
   start_time_ = time_ = time;
   ticks_ = 0;
@@ -259,6 +266,13 @@ void HerdtPatternGenerator::reset(const FootPose& right_foot, double time) {
   previous_solution_.setZero();
   sample_ = WalkingSample{};
   fill_sample();
+}
+
+double HerdtPatternGenerator::standing_heading() const {
+  // Parallel feet (every stop ends so): exactly their yaw, so that nothing moves by round-off.
+  if (left_.yaw == right_.yaw) return right_.yaw;
+  return std::atan2(std::sin(left_.yaw) + std::sin(right_.yaw),
+                    std::cos(left_.yaw) + std::cos(right_.yaw));
 }
 
 CommandResult HerdtPatternGenerator::set_command(const VelocityCommand& command) {
@@ -358,7 +372,7 @@ void HerdtPatternGenerator::start_sample() {
         interval_ds_samples_ = start_ds_samples_;
         interval_length_ = start_ds_samples_ + ss_samples_;
         first_interval_ = true;
-        heading_ = right_.yaw;
+        heading_ = standing_heading();
         have_last_rows_ = false;
       }
       break;

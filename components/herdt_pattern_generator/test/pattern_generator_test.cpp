@@ -160,6 +160,36 @@ TEST(pattern_generator, standing_keeps_feet_still_and_zmp_centred) {
   EXPECT_TRUE(run.landings.empty());
 }
 
+// A controller restarted where the robot stands (feet measured, not side by side at the
+// standing distance, yaws a little apart): the plan starts there, stands still, then walks
+// on from there in the feet's mean heading.
+TEST(pattern_generator, starts_from_measured_feet_and_walks_on_from_them) {
+  HerdtPatternGenerator pg{PatternGeneratorParameters{}};
+  const FootPose left{Vector2d(1.52, 0.71), 0.52}, right{Vector2d(1.60, 0.52), 0.48};
+  pg.reset(left, right, 7.0);
+  const Vector2d com(1.57, 0.63);
+  pg.set_com_state(Eigen::Vector3d(com.x(), 0, 0), Eigen::Vector3d(com.y(), 0, 0));
+  const WalkRun standing = simulate(pg, [](double) { return VelocityCommand{0, 0, 0, true}; }, 1.0);
+  for (const WalkingSample& s : standing.samples) {
+    EXPECT_EQ(s.left_foot.pose.position, left.position);
+    EXPECT_EQ(s.right_foot.pose.position, right.position);
+    EXPECT_EQ(s.left_foot.pose.yaw, left.yaw);
+    EXPECT_GE(s.time, 7.0);
+  }
+  // The CoM starts where it was measured and settles between the feet without a jump.
+  EXPECT_LT((standing.samples.front().com_position.head<2>() - com).norm(), 1e-3);
+  for (std::size_t k = 1; k < standing.samples.size(); ++k)
+    EXPECT_LT((standing.samples[k].com_position - standing.samples[k - 1].com_position).norm(), 1e-3);
+  const WalkRun run = simulate(pg, [](double) { return walk(0.2); }, 6.0);
+  ASSERT_GE(run.landings.size(), 4u);
+  const Landing& last = run.landings.back();
+  const double heading = 0.5;   // the mean of the two yaws
+  const Vector2d moved = last.pose.position - (last.foot == Foot::left ? left : right).position;
+  EXPECT_GT(moved.norm(), 0.6);
+  EXPECT_LT(std::abs(std::atan2(moved.y(), moved.x()) - heading), 0.15);
+  EXPECT_NEAR(last.pose.yaw, heading, 1e-6);
+}
+
 TEST(pattern_generator, walks_straight_at_the_reference_velocity) {
   HerdtPatternGenerator pg{PatternGeneratorParameters{}};
   const WalkRun run = simulate(pg, [](double) { return walk(0.2); }, 10.0);

@@ -55,6 +55,10 @@ class Channel {
   /// Samples received over DDS and made visible so far: each reader of the channel compares
   /// it with the count it saw at its previous update to know whether a new one arrived.
   std::uint64_t arrivals() const { return arrivals_; }
+  /// Samples that writers in other processes wrote and that never reached this reader: gaps
+  /// in each writer's sequence numbers (a sample the writer's or the reader's history
+  /// replaced before it was taken). Rejected samples arrived, so they are not lost.
+  std::uint64_t lost_samples() const { return lost_samples_; }
   const char* last_rejection() const { return last_rejection_; }
   /// When the writer wrote the newest sample received over DDS (its source timestamp, Unix
   /// time in ns; 0 when none): what the age of a sample from another process is measured by.
@@ -75,6 +79,7 @@ class Channel {
  protected:
   std::uint64_t rejected_samples_ = 0;
   std::uint64_t arrivals_ = 0;
+  std::uint64_t lost_samples_ = 0;
   std::int64_t newest_source_ns_ = 0;
   const char* last_rejection_ = "";
 };

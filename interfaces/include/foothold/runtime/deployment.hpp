@@ -108,6 +108,8 @@ struct DeploymentOverrides {
   std::vector<std::string> isolate;
   /// "lockstep" or "realtime" instead of the file's mode (`--mode`); empty: the file's.
   std::string mode;
+  /// "localhost", "shm" or "lan" instead of the file's transport (`--transport`); empty: the file's.
+  std::string transport;
   /// Sorts "NAME=VALUE" into args or parameters; throws std::invalid_argument when malformed.
   void add(const std::string& assignment);
 };

@@ -79,9 +79,12 @@ struct ComponentReport {
   std::uint64_t updates = 0;
   std::uint64_t errors = 0;
   std::uint64_t rejected_samples = 0;   ///< dropped on its DDS inputs (sample_check.hpp)
-  /// Realtime inputs from another process: samples of the writer's ticks this component never
-  /// saw because a newer one had arrived first (a late tick here or a burst there).
-  std::uint64_t skipped_samples = 0;
+  /// Realtime inputs from another process: samples that arrived but were not used because a
+  /// newer one arrived before the same update (a late tick here or a burst there).
+  std::uint64_t superseded_samples = 0;
+  /// Inputs from another process: samples their writers wrote that never reached this process
+  /// (gaps in the writers' sequence numbers).
+  std::uint64_t lost_samples = 0;
   /// Realtime inputs from another process: the age of the sample each update used, from its
   /// writer's write to the update (wall clock; ticks = age / period).
   struct InputAge {
@@ -157,7 +160,7 @@ class Executor {
   void wait_for_peers();
   bool gather_inputs(Instance& instance, std::uint64_t tick);
   void count_rejections(Instance& instance, BoundInput& input);
-  void count_skipped(Instance& instance, BoundInput& input, std::uint64_t tick);
+  void count_losses(Instance& instance, BoundInput& input, std::uint64_t arrivals);
   void publish_outputs(Instance& instance);
   void apply_due_swap(std::uint64_t tick);
   void service_loop();

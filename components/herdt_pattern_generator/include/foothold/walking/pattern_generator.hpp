@@ -155,6 +155,10 @@ class HerdtPatternGenerator {
   /// `right_foot`, the left one `standing_feet_distance` to its left with the same yaw; the
   /// CoM at rest above the middle of the two ZMP boxes.
   void reset(const FootPose& right_foot, double time = 0.0);
+  /// Standing in double support at `time` (s) on feet where they are (e.g. measured after a
+  /// controller restart): heading the mean of their yaws, the CoM at rest above the middle
+  /// of the two ZMP boxes (set_com_state() moves it where it is measured).
+  void reset(const FootPose& left_foot, const FootPose& right_foot, double time);
 
   /// The command used from the next MPC sample on. Clamped to the limits; a non-finite
   /// command is ignored (the last valid one holds) and counted.
@@ -209,6 +213,7 @@ class HerdtPatternGenerator {
   FootPose step_pose(int step) const;  // 0: support foot, j: planned step j
   Foot step_foot(int step) const;
   FootPose parking_pose() const;       // the stopping step, beside the support foot
+  double standing_heading() const;     // the mean yaw of the feet on the ground
   /// Rectangle spanned by two parallel feet, in the right foot's frame (inside their hull).
   Box2d double_support_box(const FootPose& left, const FootPose& right) const;
   void fixed_pair(FootPose& left, FootPose& right) const;  // feet of a double_fixed instant
