@@ -11,8 +11,8 @@ foreach(kind IN ITEMS constant_effort bad_abi no_symbol)
 endforeach()
 
 add_executable(foothold_framework_tests deployment_test.cpp dds_node_test.cpp executor_test.cpp
-  plugin_test.cpp)
-target_link_libraries(foothold_framework_tests PRIVATE foothold::runtime GTest::gtest_main)
+  plugin_test.cpp saved_state_io_test.cpp)
+target_link_libraries(foothold_framework_tests PRIVATE foothold::runtime Eigen3::Eigen GTest::gtest_main)
 target_compile_options(foothold_framework_tests PRIVATE ${FOOTHOLD_WARNINGS} -Wno-mismatched-new-delete)
 target_compile_definitions(foothold_framework_tests PRIVATE
   FOOTHOLD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -72,6 +72,15 @@ add_test(NAME system.realtime_walk_in_two_and_three_processes
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/realtime_split_test.sh
           $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_obstacles.xml)
 set_tests_properties(system.realtime_walk_in_two_and_three_processes PROPERTIES TIMEOUT 240)
+# Every walking component swapped mid-walk for the same plugin rebuilt: the walk records as
+# if nothing happened (state handed over), in one process and across processes (the plant).
+add_test(NAME system.each_component_swaps_mid_walk_with_its_state
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/swap_each_test.sh
+          $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_obstacles.xml
+          $<TARGET_FILE_DIR:foothold_simbody_plant>
+          pattern_generator=herdt_pattern_generator detector=fcl_contact_detector
+          stack=dynamic_task_stack plant=simbody_plant)
+set_tests_properties(system.each_component_swaps_mid_walk_with_its_state PROPERTIES TIMEOUT 300)
 # Two "hosts" (network namespaces joined by a veth pair), transport lan: creates its own
 # namespaces, so it does not run under netns_run.sh.
 add_test(NAME system.walk_over_two_hosts

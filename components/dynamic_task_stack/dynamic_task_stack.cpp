@@ -18,6 +18,7 @@
 #include "foothold/model/robot_model.hpp"
 #include "foothold/model/sole.hpp"
 #include "foothold/plugin.hpp"
+#include "foothold/saved_state_io.hpp"
 #include "foothold/stack/walking_stack.hpp"
 
 namespace foothold::components {
@@ -147,6 +148,28 @@ class DynamicTaskStack final : public Component {
     stale_ = static_cast<unsigned long long>(stale_ticks_);   // nothing received yet
     stale_count_ = 0;
     contacts_.reserve(msg::CONTACT_SET_CAPACITY);   // no allocation in update() for any set
+  }
+
+  // The walk goes on where it was: the stack's state machine and the last reference (same
+  // robot and parameters expected: the sizes are checked).
+  bool save_state(SavedState& state) const override {
+    StateWriter out(state, "dynamic_task_stack", 1);
+    stack_->save_state(out);
+    out.value(target_);
+    out.value(have_target_);
+    out.value(stale_);
+    out.value(stale_count_);
+    return true;
+  }
+  bool restore_state(const SavedState& state) override {
+    StateReader in(state, "dynamic_task_stack", 1);
+    if (!in.valid()) return false;
+    stack_->restore_state(in);
+    in.value(target_);
+    in.value(have_target_);
+    in.value(stale_);
+    in.value(stale_count_);
+    return true;
   }
 
   UpdateStatus update(const Tick& tick) noexcept override {

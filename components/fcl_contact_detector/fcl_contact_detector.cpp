@@ -13,6 +13,7 @@
 #include "foothold/model/robot_model.hpp"
 #include "foothold/model/sole.hpp"
 #include "foothold/plugin.hpp"
+#include "foothold/saved_state_io.hpp"
 
 namespace foothold::components {
 
@@ -80,6 +81,24 @@ class FclContactDetector final : public Component {
 
   void activate() override {
     contacts_out_.preallocate([](msg::ContactSet& c) { c.points().reserve(msg::CONTACT_SET_CAPACITY); });
+  }
+
+  // The hysteresis of the touching set: a replacement (the same scene and soles) continues
+  // exactly where this one was.
+  bool save_state(SavedState& state) const override {
+    StateWriter out(state, "fcl_contact_detector", 1);
+    out.vector(detector_->touching_points());
+    out.vector(detector_->touching_edge_ends());
+    return true;
+  }
+  bool restore_state(const SavedState& state) override {
+    StateReader in(state, "fcl_contact_detector", 1);
+    if (!in.valid()) return false;
+    std::vector<char> points = detector_->touching_points(), edges = detector_->touching_edge_ends();
+    in.vector(points);
+    in.vector(edges);
+    detector_->set_touching(points, edges);
+    return true;
   }
 
   UpdateStatus update(const Tick&) noexcept override {

@@ -20,6 +20,7 @@
 #include <string>
 
 #include "foothold/plugin.hpp"
+#include "foothold/saved_state_io.hpp"
 #include "foothold/walking/pattern_generator.hpp"
 
 namespace foothold::components {
@@ -144,8 +145,13 @@ class HerdtPatternGeneratorComponent final : public Component {
   }
 
   void activate() override {
-    generator_->reset(initial_right_, 0.0);
-    failure_reported_ = 0;
+    if (restored_) {   // a swap: restore_state() came first, the walk goes on
+      restored_ = false;
+      started_at_tick_ = true;
+    } else {
+      generator_->reset(initial_right_, 0.0);
+      failure_reported_ = 0;
+    }
     reference_out_.preallocate(
         [](msg::WalkingReference& r) { r.next_steps().reserve(walking::kMaxPreviewedSteps); });
   }
@@ -218,6 +224,24 @@ class HerdtPatternGeneratorComponent final : public Component {
 
   void deactivate() override { started_at_tick_ = false; }
 
+  // The walk goes on where it was: the generator's whole state (same parameters expected:
+  // the horizon sizes are checked) and the component's bookkeeping.
+  bool save_state(SavedState& state) const override {
+    if (!generator_ || !started_at_tick_) return false;
+    StateWriter out(state, "herdt_pattern_generator", 1);
+    generator_->save_state(out);
+    out.value(failure_reported_);
+    return true;
+  }
+  bool restore_state(const SavedState& state) override {
+    StateReader in(state, "herdt_pattern_generator", 1);
+    if (!in.valid()) return false;
+    generator_->restore_state(in);
+    in.value(failure_reported_);
+    restored_ = true;
+    return true;
+  }
+
  private:
   /// Resets the generator on the measured feet and CoM of the newest walking_status; false
   /// (and said once) while there is none or it is not usable.
@@ -264,6 +288,7 @@ class HerdtPatternGeneratorComponent final : public Component {
   FootPose initial_right_;
   std::optional<HerdtPatternGenerator> generator_;
   bool started_at_tick_ = false;
+  bool restored_ = false;   // restore_state() before activate()
   std::uint64_t failure_reported_ = 0;
 };
 

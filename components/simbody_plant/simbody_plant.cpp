@@ -27,6 +27,7 @@
 #include "foothold/plant/command_loss.hpp"
 #include "foothold/plant/plant_core.hpp"
 #include "foothold/plugin.hpp"
+#include "foothold/saved_state_io.hpp"
 
 namespace foothold::components {
 
@@ -162,6 +163,24 @@ class SimbodyPlant final : public Component {
   }
 
   std::uint64_t rejected_commands() const { return rejected_commands_; }
+
+  // The robot goes on where it is: the Simbody state, the contact laws' memory, the torques
+  // held and the command watchdog (same robot, scene and options expected: sizes checked).
+  bool save_state(SavedState& state) const override {
+    StateWriter out(state, "simbody_plant", 1);
+    core_->save_state(out);
+    watchdog_.save_state(out);
+    out.value(rejected_commands_);
+    return true;
+  }
+  bool restore_state(const SavedState& state) override {
+    StateReader in(state, "simbody_plant", 1);
+    if (!in.valid()) return false;
+    core_->restore_state(in);
+    watchdog_.restore_state(in);
+    in.value(rejected_commands_);
+    return true;
+  }
 
  private:
   bool visualizer_ = false;

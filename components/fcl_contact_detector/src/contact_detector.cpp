@@ -213,4 +213,16 @@ int ContactDetector::touching(int foot) const {
   return count;
 }
 
+void ContactDetector::set_touching(const std::vector<char>& points,
+                                   const std::vector<char>& edge_ends) {
+  if (points.size() != touching_.size() || edge_ends.size() != touching_edges_.size())
+    throw std::invalid_argument("touching state of " + std::to_string(points.size()) +
+                                " points and " + std::to_string(edge_ends.size()) +
+                                " edge ends, this detector has " +
+                                std::to_string(touching_.size()) + " and " +
+                                std::to_string(touching_edges_.size()));
+  touching_ = points;
+  touching_edges_ = edge_ends;
+}
+
 }  // namespace foothold::contacts

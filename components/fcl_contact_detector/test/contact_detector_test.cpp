@@ -186,6 +186,25 @@ TEST(ContactDetector, HysteresisKeepsAContactUntilTheReleaseDistance) {
   EXPECT_EQ(detector.touching(0), 0);          // released
 }
 
+// What a runtime swap hands over: a replacement given the touching set goes on holding the
+// contact in the hysteresis band, where a fresh one would not see it.
+TEST(ContactDetector, HandedOverTouchingSetKeepsTheHysteresis) {
+  DetectorSettings settings;
+  settings.touch_distance = 0.002;
+  settings.release_distance = 0.005;
+  ContactDetector detector(flat_ground(), {right_foot()}, settings);
+  detector.update({ankle_at(0, 0, 0.105 + 0.0015)});
+  ASSERT_EQ(detector.touching(0), 4);
+  ContactDetector fresh(flat_ground(), {right_foot()}, settings);
+  ContactDetector replacement(flat_ground(), {right_foot()}, settings);
+  replacement.set_touching(detector.touching_points(), detector.touching_edge_ends());
+  for (ContactDetector* d : {&detector, &fresh, &replacement}) d->update({ankle_at(0, 0, 0.105 + 0.004)});
+  EXPECT_EQ(detector.touching(0), 4);
+  EXPECT_EQ(replacement.touching(0), 4);
+  EXPECT_EQ(fresh.touching(0), 0);
+  EXPECT_THROW(replacement.set_touching({1, 0}, {}), std::invalid_argument);
+}
+
 TEST(ContactDetector, BadSettingsAreRejected) {
   DetectorSettings settings;
   settings.release_distance = 0.001;   // below touch_distance

@@ -453,6 +453,42 @@ void PlantCore::euler_step(double h) {
   }
 }
 
+void PlantCore::get_qu(std::vector<double>& q, std::vector<double>& u) const {
+  const SimTK::State& s = state();
+  q.resize(static_cast<std::size_t>(s.getNQ()));
+  u.resize(static_cast<std::size_t>(s.getNU()));
+  for (int i = 0; i < s.getNQ(); ++i) q[static_cast<std::size_t>(i)] = s.getQ()[i];
+  for (int i = 0; i < s.getNU(); ++i) u[static_cast<std::size_t>(i)] = s.getU()[i];
+}
+
+void PlantCore::set_state(const std::vector<double>& q, const std::vector<double>& u,
+                          double time) {
+  const SimTK::State& now = state();
+  if (static_cast<int>(q.size()) != now.getNQ() || static_cast<int>(u.size()) != now.getNU())
+    throw PlantError("saved plant state of " + std::to_string(q.size()) + " q and " +
+                     std::to_string(u.size()) + " u, this robot has " +
+                     std::to_string(now.getNQ()) + " and " + std::to_string(now.getNU()));
+  if (!std::isfinite(time)) throw PlantError("saved plant state: non-finite time");
+  // The compiled setters, as in euler_step (Debian's inline State mutators are unsafe).
+  const auto write = [&](SimTK::State& into) {
+    for (const auto& body : robot_->mobilizedBodies()) {
+      for (int i = 0; i < body.getNumQ(into); ++i)
+        body.setOneQ(into, i, q[static_cast<std::size_t>(body.getFirstQIndex(into) + i)]);
+      for (int i = 0; i < body.getNumU(into); ++i)
+        body.setOneU(into, i, u[static_cast<std::size_t>(body.getFirstUIndex(into) + i)]);
+    }
+  };
+  write(robot_->state());
+  if (integrator_) {   // a fresh start of the integrator from that state
+    SimTK::State restarted = integrator_->getState();
+    write(restarted);
+    restarted.setTime(time);
+    integrator_->initialize(restarted);
+  } else {
+    time_ = time;
+  }
+}
+
 void PlantCore::step_to(double t) {
   const double start = time();
   if (t <= start) return;

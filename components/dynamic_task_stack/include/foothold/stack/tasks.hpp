@@ -43,6 +43,10 @@ class InterpolationTask {
                             double time_left);
   void reset() { previous_.setZero(); }
 
+  /// The value held below hold_below (a runtime swap hands it over).
+  template <class Self, class Archive>
+  static void state_fields(Self& task, Archive& a) { a.value(task.previous_); }
+
  private:
   double hold_below_;
   Eigen::Vector3d previous_ = Eigen::Vector3d::Zero();
@@ -60,6 +64,16 @@ class SwingFootTask {
              double t_land);
   /// The landing target may be updated by the pattern generator during the swing.
   void set_landing(const Eigen::Vector3d& landing) { landing_ = landing; }
+
+  /// The swing under way (a runtime swap hands it over).
+  template <class Self, class Archive>
+  static void state_fields(Self& task, Archive& a) {
+    InterpolationTask::state_fields(task.interpolation_, a);
+    a.value(task.lift_off_);
+    a.value(task.landing_);
+    a.value(task.t_lift_);
+    a.value(task.t_land_);
+  }
   /// Reference acceleration at time t for the foot at (x, v).
   Eigen::Vector3d reference(double t, const Eigen::Vector3d& x, const Eigen::Vector3d& v);
   bool in_second_phase(double t) const { return t >= 0.5 * (t_lift_ + t_land_); }

@@ -186,7 +186,50 @@ class WalkingStack {
   Eigen::Vector3d sole_corner(int f, int i) const;
   const SoleGeometry& sole(int f) const { return soles_[static_cast<std::size_t>(f)]; }
 
+  /// Everything update() carries from one tick to the next (the feet's contact state
+  /// machine, the swings, the stance, the counters), so that a stack of the same model and
+  /// parameters continues exactly: a runtime swap. `Archive`: foothold::StateWriter /
+  /// StateReader (saved_state_io.hpp) or anything with the same value/matrix/vector calls.
+  /// Restoring may allocate (the feet's point lists take the saved sizes).
+  template <class Archive>
+  void save_state(Archive& archive) const { state_fields(*this, archive); }
+  template <class Archive>
+  void restore_state(Archive& archive) { state_fields(*this, archive); }
+
  private:
+  template <class Self, class Archive>
+  static void state_fields(Self& s, Archive& a) {
+    for (auto& foot : s.feet_) {
+      a.value(foot.mode);
+      a.vector(foot.points, true);
+      a.vector(foot.point_since, true);
+      a.vector(foot.in_solver, true);
+      a.vector(foot.seen, true);
+      a.vector(foot.point_missing_since, true);
+      a.value(foot.stepping);
+      a.value(foot.first_case);
+      a.value(foot.selection);
+      a.value(foot.pivots);
+      a.value(foot.target);
+      a.value(foot.target_yaw);
+      a.value(foot.t_lift);
+      a.value(foot.t_land);
+    }
+    for (auto& swing : s.swing_) SwingFootTask::state_fields(swing, a);
+    a.value(s.counters_);
+    a.value(s.com_);
+    a.value(s.com_reference_);
+    a.value(s.stand_point_);
+    a.value(s.waist_height_);
+    a.value(s.initialised_);
+    a.value(s.ever_walked_);
+    a.value(s.last_swing_phase_);
+    a.value(s.pending_lift_);
+    a.value(s.lift_postponed_);
+    a.matrix(s.posture_reference_, true);
+    a.vector(s.force_cap_, true);
+  }
+
   void accept_contacts(double time, const std::vector<ObservedContact>* contacts);
   void release_points(double time, const std::array<std::vector<Eigen::Vector3d>, 2>& reported);
   void add_point(int f, const Eigen::Vector3d& local, double time);

@@ -78,6 +78,13 @@ class ContactDetector {
   /// Number of points of `foot` touching after the last update.
   int touching(int foot) const;
 
+  /// What the next update depends on besides the poses: which points and edge ends touched
+  /// (the hysteresis), one flag each. Handed to a replacement at a runtime swap.
+  const std::vector<char>& touching_points() const { return touching_; }
+  const std::vector<char>& touching_edge_ends() const { return touching_edges_; }
+  /// Sets them (sizes must match this detector's; throws std::invalid_argument otherwise).
+  void set_touching(const std::vector<char>& points, const std::vector<char>& edge_ends);
+
  private:
   void add_edge_contacts(int foot, const Eigen::Isometry3d& foot_pose);
   struct Fcl;

@@ -193,7 +193,53 @@ class HerdtPatternGenerator {
   /// The solver's last iterate (2N + 2M), e.g. after solve_current_sample().
   Eigen::Ref<const Eigen::VectorXd> qp_solution() const { return solver_.x(); }
 
+  /// Everything update() carries from one tick to the next (the gait, the CoM state, the
+  /// warm start, the counters, the last sample), so that a generator of the same parameters
+  /// continues exactly: a runtime swap. `Archive`: foothold::StateWriter / StateReader
+  /// (saved_state_io.hpp) or anything with the same value/matrix/vector calls.
+  template <class Archive>
+  void save_state(Archive& archive) const { state_fields(*this, archive); }
+  template <class Archive>
+  void restore_state(Archive& archive) { state_fields(*this, archive); }
+
  private:
+  template <class Self, class Archive>
+  static void state_fields(Self& g, Archive& a) {
+    a.value(g.mode_);
+    a.value(g.support_foot_);
+    a.value(g.left_);
+    a.value(g.right_);
+    a.value(g.interval_elapsed_);
+    a.value(g.interval_length_);
+    a.value(g.interval_ds_samples_);
+    a.value(g.planned_);
+    a.vector(g.instants_);
+    a.value(g.heading_);
+    a.value(g.state_x_);
+    a.value(g.state_y_);
+    a.value(g.jerk_x_);
+    a.value(g.jerk_y_);
+    a.value(g.time_);
+    a.value(g.start_time_);
+    a.value(g.ticks_);
+    a.value(g.tick_in_sample_);
+    a.matrix(g.solution_);
+    a.matrix(g.previous_solution_);
+    a.vector(g.last_rows_);
+    a.value(g.have_last_rows_);
+    a.value(g.command_);
+    a.value(g.non_finite_commands_);
+    a.value(g.failed_solves_);
+    a.value(g.clamped_);
+    a.value(g.clamp_episode_started_);
+    a.value(g.samples_since_success_);
+    a.value(g.interval_changed_);
+    a.value(g.first_interval_);
+    a.value(g.landing_frozen_);
+    a.value(g.stop_steps_left_);
+    a.value(g.sample_);
+  }
+
   // Support of the ZMP at one horizon instant: one foot (fixed: index 0; or previewed step
   // j >= 1), or the rectangle spanned by two fixed parallel feet (standing / stopping).
   struct InstantSupport {

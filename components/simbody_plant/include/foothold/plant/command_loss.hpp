@@ -53,7 +53,24 @@ class CommandWatchdog {
   double engaged_since() const { return engaged_since_; }
   const CommandLossOptions& options() const { return options_; }
 
+  /// What a replacement needs to go on (a runtime swap); see PlantCore::save_state.
+  template <class Archive>
+  void save_state(Archive& a) const { state_fields(*this, a); }
+  template <class Archive>
+  void restore_state(Archive& a) { state_fields(*this, a); }
+
  private:
+  template <class Self, class Archive>
+  static void state_fields(Self& w, Archive& a) {
+    a.vector(w.hold_position_);
+    a.vector(w.feedforward_);
+    a.value(w.have_command_);
+    a.value(w.engaged_);
+    a.value(w.last_command_time_);
+    a.value(w.engaged_since_);
+    a.value(w.losses_);
+  }
+
   CommandLossOptions options_;
   std::vector<double> kp_, kd_, hold_position_, feedforward_;
   bool have_command_ = false, engaged_ = false;

@@ -192,6 +192,38 @@ class PlantCore {
   /// "fall: BODY at 0.31 m at t = 3.200 s" or "fall: RLEG_LINK3 touched the terrain at ...".
   const char* fall_verdict();
 
+  /// Everything step_to() carries from one call to the next: the Simbody q and u, the time,
+  /// the torques held, the stick anchors of the friction law and the contact samples, so
+  /// that a plant of the same robot, scene and options continues exactly (a runtime swap).
+  /// Exact with semi_explicit_euler; with runge_kutta_merson the integrator restarts from
+  /// the state (its step-size history is not handed over). `Archive`: foothold::StateWriter
+  /// / StateReader (saved_state_io.hpp) or anything with the same value/matrix/vector calls.
+  template <class Archive>
+  void save_state(Archive& a) const {
+    std::vector<double> q, u;
+    get_qu(q, u);
+    a.value(static_cast<std::uint64_t>(q.size()));
+    a.value(static_cast<std::uint64_t>(u.size()));
+    a.vector(q);
+    a.vector(u);
+    const double t = time();
+    a.value(t);
+    state_fields(*this, a);
+  }
+  template <class Archive>
+  void restore_state(Archive& a) {
+    std::uint64_t nq = 0, nu = 0;
+    a.value(nq);
+    a.value(nu);
+    std::vector<double> q(nq), u(nu);
+    a.vector(q);
+    a.vector(u);
+    double t = 0;
+    a.value(t);
+    state_fields(*this, a);
+    set_state(q, u, t);   // checks the sizes against this robot
+  }
+
   /// The Simbody state at time() (for tests and benchmarks; read only).
   const SimTK::State& state() const;
   /// The Simbody system (e.g. for SimTK::Visualizer).
@@ -203,6 +235,20 @@ class PlantCore {
   void place_initially();
   void evaluate_contacts_for_output();
   void euler_step(double h);
+  void get_qu(std::vector<double>& q, std::vector<double>& u) const;
+  void set_state(const std::vector<double>& q, const std::vector<double>& u, double time);
+  template <class Self, class Archive>
+  static void state_fields(Self& p, Archive& a) {
+    a.vector(p.torque_);
+    a.vector(p.samples_);
+    a.vector(p.anchors_);
+    a.vector(p.anchor_primitive_);
+    a.vector(p.edge_samples_);
+    a.vector(p.edge_material_);
+    a.vector(p.edge_anchors_);
+    a.vector(p.wrenches_);
+    a.value(p.verdict_);
+  }
 
   PlantOptions options_;
   std::unique_ptr<model::RobotModel> model_;
