@@ -751,17 +751,27 @@ int command_components(const Args& args) {
     std::fprintf(stderr, "components: no executor status received\n");
     return 2;
   }
-  std::printf("%-12s %-14s %-24s %-8s %9s %9s %9s %9s %8s %6s %8s  %s\n", "PROCESS", "COMPONENT",
-              "PLUGIN", "STATE", "PERIOD", "P50", "P99", "MAX", "OVERRUNS", "ERRORS", "REJECTED",
-              "MESSAGE");
-  for (const auto& [key, s] : latest)
-    std::printf("%-12s %-14s %-24s %-8s %7.1fms %7.1fus %7.1fus %7.1fus %8llu %6llu %8llu  %s\n",
+  std::printf("%-12s %-14s %-24s %-8s %9s %9s %9s %9s %8s %6s %8s %10s %6s  %s\n", "PROCESS",
+              "COMPONENT", "PLUGIN", "STATE", "PERIOD", "P50", "P99", "MAX", "OVERRUNS", "ERRORS",
+              "REJECTED", "SUPERSEDED", "LOST", "MESSAGE");
+  for (const auto& [key, s] : latest) {
+    std::printf("%-12s %-14s %-24s %-8s %7.1fms %7.1fus %7.1fus %7.1fus %8llu %6llu %8llu %10llu %6llu  %s\n",
                 s.process().c_str(), s.component_name().c_str(), s.plugin().c_str(),
                 state_name(s.state()), s.period() * 1e3, s.update_p50() * 1e6,
                 s.update_p99() * 1e6, s.update_max() * 1e6,
                 static_cast<unsigned long long>(s.overruns()),
                 static_cast<unsigned long long>(s.errors()),
-                static_cast<unsigned long long>(s.rejected_samples()), s.message().c_str());
+                static_cast<unsigned long long>(s.rejected_samples()),
+                static_cast<unsigned long long>(s.superseded_samples()),
+                static_cast<unsigned long long>(s.lost_samples()), s.message().c_str());
+    // The age of what the component used from other processes, per input, below its line.
+    for (const auto& age : s.input_ages())
+      std::printf("%-12s   <- %-24s age p50 %7.1fus p99 %7.1fus max %9.1fus (%.1f, %.1f, %.1f "
+                  "periods; %llu updates)\n",
+                  "", age.topic().c_str(), age.p50() * 1e6, age.p99() * 1e6, age.max() * 1e6,
+                  age.p50() / s.period(), age.p99() / s.period(), age.max() / s.period(),
+                  static_cast<unsigned long long>(age.samples()));
+  }
   return 0;
 }
 

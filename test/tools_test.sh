@@ -34,6 +34,9 @@ grep -q "^  orientation: \[" "$work/echo" || fail "echo does not print nested ar
 cat "$work/components"
 grep -Eq "^sim +plant +simbody_pendulum +active" "$work/components" || fail "plant not listed"
 grep -Eq "^control +controller +joint_pd +active" "$work/components" || fail "controller not listed"
+# Each realtime input from the other process, with the age of the samples used.
+grep -Eq "^ +<- (joint_command|joint_state|robot_state) +age p50 +[0-9.]+us" "$work/components" ||
+  fail "no sample ages in components"
 
 "$foothold" swap controller "$test_plugin" > "$work/swap" || fail "swap to the test plugin"
 cat "$work/swap"

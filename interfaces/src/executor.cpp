@@ -990,6 +990,18 @@ void Executor::publish_status() {
     status.overruns(overruns_.load());
     status.errors(report.errors);
     status.rejected_samples(report.rejected_samples);
+    status.superseded_samples(report.superseded_samples);
+    status.lost_samples(report.lost_samples);
+    for (const auto& age : report.input_ages) {
+      if (status.input_ages().size() >= 16) break;
+      msg::InputAge out;
+      out.topic(age.topic.substr(0, 63));
+      out.samples(age.samples);
+      out.p50(age.p50);
+      out.p99(age.p99);
+      out.max(age.max);
+      status.input_ages().push_back(out);
+    }
     status.message(report.message.substr(0, 255));
     writer->write(&status);
   }
