@@ -136,8 +136,11 @@ void BM_ExecutorOverhead5NoOp(benchmark::State& state) {
 BENCHMARK(BM_ExecutorOverhead5NoOp)->Unit(benchmark::kMicrosecond)->UseManualTime()->Iterations(200)->Repetitions(5)->ReportAggregatesOnly(true);
 
 /// Cross-process hop over shared memory: a child process echoes every RobotState it receives
-/// on "bench_ping" to "bench_pong"; one hop is half the round trip.
+/// on "bench_ping" to "bench_pong"; one hop is half the round trip. Argument 0: both sides
+/// block until a sample is there (wait_for_unread_message); 1: both poll take() in a loop
+/// (what a reader that spins instead of sleeping gets).
 void BM_CrossProcessShmHop(benchmark::State& state) {
+  const bool poll = state.range(0) == 1;
   const int domain = 77;   // must match run_shm_echo()
   QosSettings qos;
   qos.kind = QosKind::control;
@@ -146,7 +149,8 @@ void BM_CrossProcessShmHop(benchmark::State& state) {
   // whose participants' threads did not survive the fork.
   const pid_t child = fork();
   if (child == 0) {
-    execl("/proc/self/exe", "framework_bench", "--shm-echo", static_cast<char*>(nullptr));
+    execl("/proc/self/exe", "framework_bench", "--shm-echo", poll ? "poll" : "wait",
+          static_cast<char*>(nullptr));
     _exit(127);
   }
   DdsNode node(domain, Transport::shm, "bench-ping");
@@ -172,7 +176,12 @@ void BM_CrossProcessShmHop(benchmark::State& state) {
     out->write(&ping);
     bool back = false;
     while (!back) {
-      if (!in->wait_for_unread_message(eprosima::fastrtps::Duration_t(1, 0))) {
+      if (poll) {
+        if (std::chrono::steady_clock::now() - start > std::chrono::seconds(1)) {
+          state.SkipWithError("no echo within 1 s");
+          break;
+        }
+      } else if (!in->wait_for_unread_message(eprosima::fastrtps::Duration_t(1, 0))) {
         state.SkipWithError("no echo within 1 s");
         break;
       }
@@ -188,7 +197,7 @@ void BM_CrossProcessShmHop(benchmark::State& state) {
   out->write(&ping);
   waitpid(child, nullptr, 0);
 }
-BENCHMARK(BM_CrossProcessShmHop)->Unit(benchmark::kMicrosecond)->UseManualTime()->Iterations(3000)->Repetitions(3);
+BENCHMARK(BM_CrossProcessShmHop)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond)->UseManualTime()->Iterations(3000)->Repetitions(3);
 
 /// 1 kHz realtime loop with 5 no-op components for FOOTHOLD_RT_SECONDS (default 60) s. The
 /// period error is |tick start - its absolute deadline|; this VM shows millisecond maxima,
@@ -220,7 +229,7 @@ void BM_Realtime1kHzPeriodError(benchmark::State& state) {
 BENCHMARK(BM_Realtime1kHzPeriodError)->Unit(benchmark::kSecond)->Iterations(1);
 
 /// The echo side of BM_CrossProcessShmHop, in its own process.
-int run_shm_echo() {
+int run_shm_echo(bool poll) {
   QosSettings qos;
   qos.kind = QosKind::control;
   qos.mode = RunMode::realtime;
@@ -231,7 +240,7 @@ int run_shm_echo() {
   fdds::SampleInfo info;
   const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   while (std::chrono::steady_clock::now() < end) {
-    if (in->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 100000000)) &&
+    if ((poll || in->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 100000000))) &&
         in->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK && info.valid_data) {
       if (sample.tick() == ~0ull) break;
       out->write(&sample);
@@ -243,7 +252,8 @@ int run_shm_echo() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc == 2 && std::string(argv[1]) == "--shm-echo") return run_shm_echo();
+  if (argc == 3 && std::string(argv[1]) == "--shm-echo")
+    return run_shm_echo(std::string(argv[2]) == "poll");
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
