@@ -222,3 +222,29 @@ TEST(Walk, Jvrc1WalksTenStepsOnFlatGround) {
   std::printf("jvrc1 flat: CoM RMS %.4f m, %llu steps\n", run.rms(),
               static_cast<unsigned long long>(run.log.last.steps()));
 }
+
+// JVRC-1 on the obstacle course of walk_obstacles.xml (deploy/walk_obstacles_jvrc1.xml: the
+// same walking set-up, JVRC-1's own numbers). Seeds 1-3 here (CI time); the 10-seed campaign
+// is a benchmark (docs/experiments/walking.md).
+TEST(Walk, Jvrc1WalksTheObstacleCourse) {
+  const char* env = std::getenv("FOOTHOLD_SHARED_DIR");
+  const std::string shared = env ? env : test::source("../shared");
+  const std::string urdf = shared + "/robots/jvrc1/jvrc1.urdf";
+  if (!std::ifstream(urdf)) GTEST_SKIP() << urdf << " not found";
+  for (int seed = 1; seed <= 3; ++seed) {
+    const WalkRun run = run_walk("walk_obstacles_jvrc1.xml", 26000, [&urdf, seed](Deployment& d) {
+      for (const char* name : {"plant", "detector", "stack"}) find(d, name)->parameters["robot"] = {urdf, 0};
+      use_seed(seed)(d);
+    });
+    ASSERT_FALSE(run.result.failed) << "seed " << seed << ": " << run.result.failure;
+    EXPECT_EQ(run.result.stopped_by, "duration") << "seed " << seed << ": " << run.result.verdict;
+    EXPECT_GE(run.log.last.steps(), 25u) << "seed " << seed;
+    EXPECT_GE(run.log.last.one_point_landings() + run.log.last.two_point_landings() +
+                  run.log.last.patch_landings(), 1u) << "seed " << seed << ": never landed on an obstacle";
+    std::printf("jvrc1 obstacles seed %d: CoM RMS %.4f m, %llu steps, %llu one-point, %llu two-point, %llu patch landings\n",
+                seed, run.rms(), static_cast<unsigned long long>(run.log.last.steps()),
+                static_cast<unsigned long long>(run.log.last.one_point_landings()),
+                static_cast<unsigned long long>(run.log.last.two_point_landings()),
+                static_cast<unsigned long long>(run.log.last.patch_landings()));
+  }
+}
