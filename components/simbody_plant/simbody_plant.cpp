@@ -51,6 +51,9 @@ class SimbodyPlant final : public Component {
     d.parameter("sole_grid", sole_grid_, {3, 2},
                 "contact points on each sole: nx ny grid over its bottom face, corners included", {2.0, 20.0}, 2);
     d.parameter("initial_base_xy", base_xy_, {0.0, 0.0}, "initial base x y, m", {-1e3, 1e3}, 2);
+    d.parameter("initial_base_yaw", options_.initial_base_yaw, 0.0,
+                "initial base yaw about the vertical, rad (e.g. 1e-9: a perturbed start)",
+                {-3.2, 3.2});
     d.parameter("drop_height", options_.drop_height, 0.0,
                 "lowest sole point above the terrain at t = 0, m (0: feet exactly on it)", {0.0, 2.0});
     d.parameter("joint_damping", options_.joint_damping, {0.0},
