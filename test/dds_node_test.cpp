@@ -15,6 +15,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
 #include "foothold/messages.hpp"
+#include "foothold/runtime/channel.hpp"
 #include "foothold/runtime/dds_node.hpp"
 
 using namespace foothold;
@@ -108,4 +109,51 @@ TEST(DdsNode, AReaderOfAForeignWriterMatchesAVolatileWriter) {
       },
       10.0))
       << "the reader did not match a VOLATILE writer";
+}
+
+// Realtime topics keep 32 samples on both sides and the executor counts, per channel, the
+// samples a writer wrote that never reached the reader (gaps in its sequence numbers). A
+// burst that fits in the history loses nothing; one that overflows it before the reader
+// takes anything loses exactly what was replaced, and every sample written is either
+// received or counted lost.
+TEST(DdsNode, RealtimeChannelsCountWhatTheirHistoryCouldNotKeep) {
+  QosSettings realtime;
+  realtime.kind = QosKind::control;
+  realtime.mode = RunMode::realtime;
+  const MessageType* type = find_message_type(MessageTraits<msg::WalkingCommand>::type_name);
+  ASSERT_NE(type, nullptr);
+  auto out = type->make_channel("realtime_burst");
+  auto in = type->make_channel("realtime_burst");
+  DdsNode writer_node(kDomain, Transport::localhost, "foothold/test/burst_writer");
+  DdsNode reader_node(kDomain, Transport::localhost, "foothold/test/burst_reader");
+  writer_node.create_writer(*out, realtime);
+  reader_node.create_reader(*in, realtime, nullptr, nullptr);
+  ASSERT_TRUE(wait_for([&] { return out->matched_readers.load() > 0; }, 10.0));
+  msg::WalkingCommand command;
+  std::uint64_t written = 0;
+  const auto write = [&](int count) {
+    for (int i = 0; i < count; ++i) {
+      command.tick(++written);
+      ASSERT_TRUE(out->dds_writer->write(&command));
+    }
+  };
+  const auto settle_and_take = [&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));   // all delivered or replaced
+    in->receive(*in->dds_reader, 0, false);
+  };
+  write(1);   // the reader's first sample: its baseline
+  settle_and_take();
+  ASSERT_EQ(in->arrivals(), 1u);
+  write(20);   // fits in the history
+  settle_and_take();
+  EXPECT_EQ(in->arrivals(), 21u);
+  EXPECT_EQ(in->lost_samples(), 0u);
+  write(100);   // overflows it before the reader takes any
+  settle_and_take();
+  EXPECT_GT(in->lost_samples(), 0u);
+  EXPECT_EQ(in->arrivals() + in->lost_samples(), written)
+      << in->arrivals() << " received, " << in->lost_samples() << " counted lost";
+  std::uint64_t newest = 0;
+  ASSERT_TRUE(in->newest_tick(&newest));
+  EXPECT_EQ(newest, written);   // the update would use the newest
 }
