@@ -13,10 +13,8 @@
       <param name="robot" value="sim/robots/hrp2/hrp2.urdf"/>
       <param name="scene" value="sim/scenes/flat.xml"/>
       <param name="posture" value="sim/robots/hrp2/half_sitting.txt"/>
-      <!-- Reflected rotor inertias and joint damping (per joint, same order as the controller's
-           lists below): geared actuators, HRP-2 class (see sim/robots/hrp2/README.md). -->
-      <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
-      <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
+      <!-- Reflected rotor inertias and joint damping: the URDF's (its transmissions and
+           <dynamics damping>; geared actuators, HRP-2 class: sim/robots/hrp2/README.md). -->
       <param name="fall_height" value="0.45"/>
     </component>
   </process>

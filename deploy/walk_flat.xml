@@ -21,8 +21,6 @@
       <param name="robot" value="sim/robots/hrp2/hrp2.urdf"/>
       <param name="scene" value="sim/scenes/flat.xml"/>
       <param name="posture" value="sim/robots/hrp2/half_sitting.txt"/>
-      <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
-      <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
       <param name="fall_height" value="0.45"/>
       <!-- 5 x 3 contact points per sole (corners included): obstacles smaller than the sole
            touch it where they are, not only at its corners. -->
@@ -41,11 +39,9 @@
       <param name="sole_grid" value="5 3"/>
       <param name="scene" value="sim/scenes/flat.xml"/>
     </component>
-    <!-- The controller's model has the plant's rotor inertias and joint damping (the same
-         lists), so the torques of eq. (8) realise the accelerations it plans. -->
+    <!-- The controller's model has the plant's rotor inertias and joint damping (both read
+         them from the URDF), so the torques of eq. (8) realise the accelerations it plans. -->
     <component name="stack" plugin="dynamic_task_stack">
-      <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
-      <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
     </component>
     <component name="solver" plugin="hqp_hcod"/>
     <component name="recorder" plugin="walk_recorder">

@@ -28,8 +28,6 @@
       <param name="scene" value="sim/scenes/random_obstacles.xml"/>
       <param name="scene_seed" value="$(seed)"/>
       <param name="posture" value="sim/robots/hrp2/half_sitting.txt"/>
-      <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
-      <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
       <param name="fall_height" value="0.45"/>
       <!-- 5 x 3 contact points per sole (corners included): obstacles smaller than the sole
            touch it where they are, not only at its corners. -->
@@ -50,8 +48,8 @@
       <param name="scene" value="sim/scenes/random_obstacles.xml"/>
       <param name="scene_seed" value="$(seed)"/>
     </component>
-    <!-- The controller's model has the plant's rotor inertias and joint damping (the same
-         lists), so the torques of eq. (8) realise the accelerations it plans. -->
+    <!-- The controller's model has the plant's rotor inertias and joint damping (both read
+         them from the URDF), so the torques of eq. (8) realise the accelerations it plans. -->
     <!-- Swing apex 7 cm above the higher of lift-off and landing (the paper's 5 cm is kept on
          flat ground): the obstacles stay lower than the step height, and fewer toes catch an
          obstacle's edge while the foot rises (seeds 1-10: 8 walks complete, 7 with 5 cm). -->
@@ -60,8 +58,6 @@
       <!-- CoM gain 20 (the paper: 10): landings on obstacle edges push the CoM off its
            trajectory; seeds 1-10 complete 9 walks with 20, 8 with 10. -->
       <param name="kp_com" value="20"/>
-      <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
-      <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
     </component>
     <component name="solver" plugin="$(solver)"/>
     <component name="recorder" plugin="walk_recorder">

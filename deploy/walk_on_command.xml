@@ -17,8 +17,6 @@
       <param name="robot" value="sim/robots/hrp2/hrp2.urdf"/>
       <param name="scene" value="sim/scenes/flat.xml"/>
       <param name="posture" value="sim/robots/hrp2/half_sitting.txt"/>
-      <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
-      <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
       <param name="fall_height" value="0.45"/>
       <param name="sole_grid" value="5 3"/>
       <param name="on_command_loss" value="hold"/>
@@ -36,8 +34,6 @@
       <param name="scene" value="sim/scenes/flat.xml"/>
     </component>
     <component name="stack" plugin="dynamic_task_stack">
-      <param name="rotor_inertia" value="0.3 0.3  0.05 0.05  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.2 0.2 0.1 0.1 0.01 0.01 0.01  0.3 0.3 0.3 0.3 0.3 0.3  0.3 0.3 0.3 0.3 0.3 0.3"/>
-      <param name="joint_damping" value="2 2  0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  0.5 0.5 0.5 0.5 0.5 0.5 0.5  2 2 2 2 5 5  2 2 2 2 5 5"/>
     </component>
     <component name="solver" plugin="hqp_hcod"/>
   </process>

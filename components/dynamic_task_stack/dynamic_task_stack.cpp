@@ -117,10 +117,12 @@ class DynamicTaskStack final : public Component {
     d.parameter("min_center_depth", p_.min_center_depth, p.min_center_depth,
                 "a support polygon holds the point below the ankle at least this far inside, m "
                 "(-1: area only)", {-1.0, 0.2});
-    d.parameter("rotor_inertia", rotor_inertia_, {0.0},
-                "reflected rotor inertia per joint, kg m^2 (one value: all joints), as in the plant", {0.0, 100.0});
-    d.parameter("joint_damping", p_.joint_damping, {0.0},
-                "viscous joint friction per joint, N m s/rad (one value: all joints), as in the plant", {0.0, 1e4});
+    d.parameter("rotor_inertia", rotor_inertia_, {},
+                "reflected rotor inertia per joint, kg m^2 (one value: all joints; empty: the "
+                "URDF's transmissions), as in the plant", {0.0, 100.0});
+    d.parameter("joint_damping", joint_damping_, {},
+                "viscous joint friction per joint, N m s/rad (one value: all joints; empty: the "
+                "URDF's <dynamics damping>), as in the plant", {0.0, 1e4});
     d.parameter("release_time", p_.release_time, p.release_time,
                 "a contact point the detector no longer reports leaves the solver after this time, s (0: never)", {0.0, 1.0});
     d.parameter("stale_ticks", stale_ticks_, 20,
@@ -128,8 +130,16 @@ class DynamicTaskStack final : public Component {
   }
 
   void configure(const ConfigureContext& context) override {
-    model_ = std::make_unique<model::RobotModel>(
-        model::load_with_rotor_inertia(context.resolve_path(robot_), rotor_inertia_));
+    // The robot's drives, written once beside its links, unless the deployment says otherwise.
+    const std::string robot = context.resolve_path(robot_);
+    std::vector<double> rotor_inertia = rotor_inertia_;
+    p_.joint_damping = joint_damping_;
+    if (rotor_inertia.empty() || p_.joint_damping.empty()) {
+      const model::JointDrives drives = model::joint_drives_from_urdf(robot);
+      if (rotor_inertia.empty()) rotor_inertia = drives.rotor_inertia;
+      if (p_.joint_damping.empty()) p_.joint_damping = drives.damping;
+    }
+    model_ = std::make_unique<model::RobotModel>(model::load_with_rotor_inertia(robot, rotor_inertia));
     std::istringstream words(feet_);
     std::vector<std::string> names;
     for (std::string name; words >> name;) names.push_back(name);
@@ -370,7 +380,7 @@ class DynamicTaskStack final : public Component {
   OutputPort<msg::WalkingStatus> status_out_;
   stack::WalkingStackParameters p_;
   std::string robot_, feet_;
-  std::vector<double> sole_box_, rotor_inertia_;
+  std::vector<double> sole_box_, rotor_inertia_, joint_damping_;
   std::int64_t stale_ticks_ = 20;
   std::unique_ptr<model::RobotModel> model_;
   std::unique_ptr<stack::WalkingStack> stack_;

@@ -25,6 +25,7 @@
 #include <Simbody.h>
 
 #include "foothold/plant/command_loss.hpp"
+#include "foothold/model/robot_model.hpp"
 #include "foothold/plant/plant_core.hpp"
 #include "foothold/plugin.hpp"
 #include "foothold/saved_state_io.hpp"
@@ -56,10 +57,12 @@ class SimbodyPlant final : public Component {
                 {-3.2, 3.2});
     d.parameter("drop_height", options_.drop_height, 0.0,
                 "lowest sole point above the terrain at t = 0, m (0: feet exactly on it)", {0.0, 2.0});
-    d.parameter("joint_damping", options_.joint_damping, {0.0},
-                "viscous joint damping, N m s/rad (one value: all joints; or one per joint)", {0.0, 1e3});
-    d.parameter("rotor_inertia", options_.rotor_inertia, {0.0},
-                "reflected rotor inertia (armature) per joint, kg m^2 (one value: all joints)", {0.0, 100.0});
+    d.parameter("joint_damping", joint_damping_, {},
+                "viscous joint damping, N m s/rad (one value: all joints; or one per joint; "
+                "empty: the URDF's <dynamics damping>)", {0.0, 1e3});
+    d.parameter("rotor_inertia", rotor_inertia_, {},
+                "reflected rotor inertia (armature) per joint, kg m^2 (one value: all joints; "
+                "empty: the URDF's transmissions)", {0.0, 100.0});
     d.parameter("effort_limit_scale", options_.effort_limit_scale, 1.0,
                 "commands are clamped to this times the URDF effort limits", {0.0, 100.0});
     d.parameter("contact_stiffness", options_.contact_stiffness, 1e5, "normal stiffness per contact point, N/m", {1.0, 1e8});
@@ -111,8 +114,18 @@ class SimbodyPlant final : public Component {
     options_.initial_base_xy = {base_xy_[0], base_xy_[1]};
     options_.initial_joints.clear();
     if (!posture_.empty()) options_.initial_joints = plant::load_posture(context.resolve_path(posture_));
+    // The robot's drives, written once beside its links, unless the deployment says otherwise.
+    const std::string robot = context.resolve_path(robot_);
+    if (joint_damping_.empty() || rotor_inertia_.empty()) {
+      const model::JointDrives drives = model::joint_drives_from_urdf(robot);
+      options_.joint_damping = joint_damping_.empty() ? drives.damping : joint_damping_;
+      options_.rotor_inertia = rotor_inertia_.empty() ? drives.rotor_inertia : rotor_inertia_;
+    } else {
+      options_.joint_damping = joint_damping_;
+      options_.rotor_inertia = rotor_inertia_;
+    }
     const sim::Scene scene = sim::load_scene(context.resolve_path(scene_), sim::SceneOverrides{scene_seed_});
-    core_ = std::make_unique<plant::PlantCore>(context.resolve_path(robot_), scene, options_);
+    core_ = std::make_unique<plant::PlantCore>(robot, scene, options_);
     const auto joints = static_cast<std::size_t>(core_->joint_count());
     command_buffer_.assign(joints, 0.0);
     joint_q_.assign(joints, 0.0);
@@ -323,7 +336,7 @@ class SimbodyPlant final : public Component {
   OutputPort<msg::ContactSet> contacts_;
   msg::ContactPoint blank_point_;
   std::string robot_, scene_, posture_, feet_, integrator_;
-  std::vector<double> base_xy_, sole_grid_;
+  std::vector<double> base_xy_, sole_grid_, joint_damping_, rotor_inertia_;
   double report_margin_ = 0.01;
   std::int64_t scene_seed_ = -1;
   plant::PlantOptions options_;

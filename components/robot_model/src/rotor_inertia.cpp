@@ -2,6 +2,7 @@
 // controllers so that both see the same inertia matrix.
 #include <tinyxml2.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -82,6 +83,53 @@ RobotModel load_with_rotor_inertia(const std::string& urdf_path, const std::vect
   tinyxml2::XMLPrinter printer;
   document.Print(&printer);
   return RobotModel::fromUrdfString(printer.CStr(), urdf_path);
+}
+
+JointDrives joint_drives_from_urdf(const std::string& urdf_path) {
+  const RobotModel model = RobotModel::fromUrdfFile(urdf_path);   // names and order
+  const std::size_t n = model.joints().size();
+  JointDrives drives{std::vector<double>(n, 0.0), std::vector<double>(n, 0.0)};
+  tinyxml2::XMLDocument document;
+  if (document.LoadFile(urdf_path.c_str()) != tinyxml2::XML_SUCCESS)
+    throw std::invalid_argument(urdf_path + ": " + document.ErrorStr());
+  const tinyxml2::XMLElement* robot = document.RootElement();
+  const auto index_of = [&](const char* name) -> std::size_t {
+    for (std::size_t j = 0; j < n; ++j)
+      if (name && model.joints()[j].name == name) return j;
+    return n;
+  };
+  // A value >= 0 from `element`'s attribute, else the file, line and what it is, in the error.
+  const auto value = [&](const tinyxml2::XMLElement* element, const char* attribute,
+                         const std::string& what) {
+    double v = 0.0;
+    if (element->QueryDoubleAttribute(attribute, &v) != tinyxml2::XML_SUCCESS || !std::isfinite(v) || v < 0.0)
+      throw std::invalid_argument(urdf_path + ":" + std::to_string(element->GetLineNum()) + ": " + what +
+                                  " needs " + attribute + " = a finite number >= 0");
+    return v;
+  };
+  for (const auto* joint = robot->FirstChildElement("joint"); joint; joint = joint->NextSiblingElement("joint")) {
+    const std::size_t j = index_of(joint->Attribute("name"));
+    const tinyxml2::XMLElement* dynamics = joint->FirstChildElement("dynamics");
+    if (j < n && dynamics && dynamics->Attribute("damping"))
+      drives.damping[j] = value(dynamics, "damping", "joint '" + model.joints()[j].name + "' <dynamics>");
+  }
+  for (const auto* transmission = robot->FirstChildElement("transmission"); transmission;
+       transmission = transmission->NextSiblingElement("transmission")) {
+    const tinyxml2::XMLElement* joint = transmission->FirstChildElement("joint");
+    const tinyxml2::XMLElement* actuator = transmission->FirstChildElement("actuator");
+    const tinyxml2::XMLElement* rotor = actuator ? actuator->FirstChildElement("drake:rotor_inertia") : nullptr;
+    if (!rotor) continue;   // a transmission for something else (ros_control's own fields)
+    const char* name = joint ? joint->Attribute("name") : nullptr;
+    const std::size_t j = index_of(name);
+    if (j == n)
+      throw std::invalid_argument(urdf_path + ":" + std::to_string(transmission->GetLineNum()) +
+                                  ": transmission of " + (name ? "unknown joint '" + std::string(name) + "'" : "no joint"));
+    const std::string what = "the transmission of joint '" + model.joints()[j].name + "'";
+    const tinyxml2::XMLElement* ratio = actuator->FirstChildElement("drake:gear_ratio");
+    const double gear = ratio ? value(ratio, "value", what + " <drake:gear_ratio>") : 1.0;
+    drives.rotor_inertia[j] = value(rotor, "value", what + " <drake:rotor_inertia>") * gear * gear;
+  }
+  return drives;
 }
 
 }  // namespace foothold::model

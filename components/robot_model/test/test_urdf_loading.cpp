@@ -289,3 +289,65 @@ TEST(FootSole, ErrorsNameTheFileAndTheLink) {
   EXPECT_NE(three.find("give one or two foot links, not 3"), std::string::npos) << three;
   EXPECT_NE(message(mirrored, {}).find("not 0"), std::string::npos);
 }
+
+// The drives written once in the URDF: <dynamics damping> and Drake's transmission fields,
+// read in model order; HRP-2's are those the deployments listed twice before.
+TEST(JointDrives, Hrp2DrivesComeFromItsUrdf) {
+  const std::string urdf = std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/hrp2.urdf";
+  const foothold::model::RobotModel model = foothold::model::RobotModel::fromUrdfFile(urdf);
+  const foothold::model::JointDrives drives = foothold::model::joint_drives_from_urdf(urdf);
+  ASSERT_EQ(drives.damping.size(), model.joints().size());
+  ASSERT_EQ(drives.rotor_inertia.size(), model.joints().size());
+  const std::vector<double> rotor = {0.3, 0.3, 0.05, 0.05, 0.2, 0.2, 0.1, 0.1, 0.01, 0.01, 0.01,
+                                     0.2, 0.2, 0.1, 0.1, 0.01, 0.01, 0.01, 0.3, 0.3, 0.3, 0.3,
+                                     0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3};
+  const std::vector<double> damping = {2, 2, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5,
+                                       0.5, 0.5, 0.5, 2, 2, 2, 2, 5, 5, 2, 2, 2, 2, 5, 5};
+  EXPECT_EQ(drives.rotor_inertia, rotor);
+  EXPECT_EQ(drives.damping, damping);
+}
+
+namespace {
+std::string write_drive_urdf(const std::string& name, const std::string& joint_extra,
+                             const std::string& transmission) {
+  const std::string path = ::testing::TempDir() + "/" + name + ".urdf";
+  std::ofstream(path) << "<robot name=\"drive\" xmlns:drake=\"http://drake.mit.edu\">\n"
+                         "<link name=\"base\"><inertial><mass value=\"1\"/><inertia ixx=\"1\" iyy=\"1\" izz=\"1\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link>\n"
+                         "<link name=\"arm\"><inertial><mass value=\"1\"/><inertia ixx=\"1\" iyy=\"1\" izz=\"1\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link>\n"
+                         "<joint name=\"j\" type=\"revolute\"><parent link=\"base\"/><child link=\"arm\"/>"
+                         "<axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>" +
+                             joint_extra + "</joint>\n" + transmission + "</robot>\n";
+  return path;
+}
+std::string drive_error(const std::string& path) {
+  try {
+    foothold::model::joint_drives_from_urdf(path);
+  } catch (const std::invalid_argument& error) {
+    return error.what();
+  }
+  return "no error";
+}
+}  // namespace
+
+TEST(JointDrives, GearRatioSquaredAbsentValuesZeroBadValuesNamed) {
+  const std::string geared = write_drive_urdf(
+      "drive_geared", "<dynamics damping=\"0.7\"/>",
+      "<transmission name=\"t\"><joint name=\"j\"/><actuator name=\"m\">"
+      "<drake:rotor_inertia value=\"2e-5\"/><drake:gear_ratio value=\"100\"/></actuator></transmission>\n");
+  const foothold::model::JointDrives drives = foothold::model::joint_drives_from_urdf(geared);
+  ASSERT_EQ(drives.rotor_inertia.size(), 1u);
+  EXPECT_DOUBLE_EQ(drives.rotor_inertia[0], 0.2);   // 2e-5 kg m^2 behind 100:1
+  EXPECT_EQ(drives.damping[0], 0.7);
+  const foothold::model::JointDrives none =
+      foothold::model::joint_drives_from_urdf(write_drive_urdf("drive_none", "", ""));
+  EXPECT_EQ(none.rotor_inertia, std::vector<double>{0.0});
+  EXPECT_EQ(none.damping, std::vector<double>{0.0});
+  const std::string negative = write_drive_urdf("drive_negative", "<dynamics damping=\"-1\"/>", "");
+  const std::string message = drive_error(negative);
+  EXPECT_NE(message.find(negative + ":4:"), std::string::npos) << message;   // the <dynamics> line
+  EXPECT_NE(message.find("joint 'j'"), std::string::npos) << message;
+  const std::string unknown = drive_error(write_drive_urdf(
+      "drive_unknown", "",
+      "<transmission name=\"t\"><joint name=\"k\"/><actuator name=\"m\"><drake:rotor_inertia value=\"1\"/></actuator></transmission>\n"));
+  EXPECT_NE(unknown.find("unknown joint 'k'"), std::string::npos) << unknown;
+}

@@ -198,6 +198,20 @@ std::vector<double> per_joint_values(const std::vector<double>& values, std::siz
 /// see the same inertia matrix. Throws std::invalid_argument naming the file and joint.
 RobotModel load_with_rotor_inertia(const std::string& urdf_path, const std::vector<double>& rotor_inertia);
 
+/// What a URDF says of each joint's drive, one value per joint in model order, 0 where it says
+/// nothing: the viscous damping of `<joint><dynamics damping="..."/>` (N m s/rad), and the
+/// reflected rotor inertia of the joint's `<transmission>`, Drake's convention: in its
+/// `<actuator>`, `<drake:rotor_inertia value="..."/>` (kg m^2) times the square of
+/// `<drake:gear_ratio value="..."/>` (1 when absent). The plant and the controllers read it
+/// when their `joint_damping` / `rotor_inertia` parameters are not set, so the numbers live
+/// once, beside the links. Throws std::invalid_argument naming the file, line and joint (a
+/// negative or non-finite value, a transmission of an unknown joint).
+struct JointDrives {
+  std::vector<double> damping;
+  std::vector<double> rotor_inertia;
+};
+JointDrives joint_drives_from_urdf(const std::string& urdf_path);
+
 // ---------------------------------------------------------------------------------------------
 // Configuration space
 // ---------------------------------------------------------------------------------------------
