@@ -14,6 +14,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "foothold/model/robot_model.hpp"
 #include "foothold/model/sole.hpp"
@@ -132,14 +133,9 @@ class DynamicTaskStack final : public Component {
   void configure(const ConfigureContext& context) override {
     // The robot's drives, written once beside its links, unless the deployment says otherwise.
     const std::string robot = context.resolve_path(robot_);
-    std::vector<double> rotor_inertia = rotor_inertia_;
-    p_.joint_damping = joint_damping_;
-    if (rotor_inertia.empty() || p_.joint_damping.empty()) {
-      const model::JointDrives drives = model::joint_drives_from_urdf(robot);
-      if (rotor_inertia.empty()) rotor_inertia = drives.rotor_inertia;
-      if (p_.joint_damping.empty()) p_.joint_damping = drives.damping;
-    }
-    model_ = std::make_unique<model::RobotModel>(model::load_with_rotor_inertia(robot, rotor_inertia));
+    model::JointDrives drives = model::joint_drives(robot, joint_damping_, rotor_inertia_);
+    p_.joint_damping = std::move(drives.damping);
+    model_ = std::make_unique<model::RobotModel>(model::load_with_rotor_inertia(robot, drives.rotor_inertia));
     std::istringstream words(feet_);
     std::vector<std::string> names;
     for (std::string name; words >> name;) names.push_back(name);

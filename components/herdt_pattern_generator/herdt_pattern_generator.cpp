@@ -275,7 +275,6 @@ class HerdtPatternGeneratorComponent final : public Component {
     return true;
   }
 
-
   InputPort<msg::WalkingCommand> command_in_;
   InputPort<msg::WalkingStatus> status_in_;
   OutputPort<msg::WalkingReference> reference_out_;

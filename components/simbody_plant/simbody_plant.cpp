@@ -21,6 +21,7 @@
 #include <memory>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include <Simbody.h>
 
@@ -116,14 +117,9 @@ class SimbodyPlant final : public Component {
     if (!posture_.empty()) options_.initial_joints = plant::load_posture(context.resolve_path(posture_));
     // The robot's drives, written once beside its links, unless the deployment says otherwise.
     const std::string robot = context.resolve_path(robot_);
-    if (joint_damping_.empty() || rotor_inertia_.empty()) {
-      const model::JointDrives drives = model::joint_drives_from_urdf(robot);
-      options_.joint_damping = joint_damping_.empty() ? drives.damping : joint_damping_;
-      options_.rotor_inertia = rotor_inertia_.empty() ? drives.rotor_inertia : rotor_inertia_;
-    } else {
-      options_.joint_damping = joint_damping_;
-      options_.rotor_inertia = rotor_inertia_;
-    }
+    model::JointDrives drives = model::joint_drives(robot, joint_damping_, rotor_inertia_);
+    options_.joint_damping = std::move(drives.damping);
+    options_.rotor_inertia = std::move(drives.rotor_inertia);
     const sim::Scene scene = sim::load_scene(context.resolve_path(scene_), sim::SceneOverrides{scene_seed_});
     core_ = std::make_unique<plant::PlantCore>(robot, scene, options_);
     const auto joints = static_cast<std::size_t>(core_->joint_count());

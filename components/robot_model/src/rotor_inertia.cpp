@@ -132,4 +132,13 @@ JointDrives joint_drives_from_urdf(const std::string& urdf_path) {
   return drives;
 }
 
+JointDrives joint_drives(const std::string& urdf_path, const std::vector<double>& damping,
+                         const std::vector<double>& rotor_inertia) {
+  if (!damping.empty() && !rotor_inertia.empty()) return {damping, rotor_inertia};
+  JointDrives drives = joint_drives_from_urdf(urdf_path);
+  if (!damping.empty()) drives.damping = damping;
+  if (!rotor_inertia.empty()) drives.rotor_inertia = rotor_inertia;
+  return drives;
+}
+
 }  // namespace foothold::model

@@ -338,6 +338,10 @@ TEST(JointDrives, GearRatioSquaredAbsentValuesZeroBadValuesNamed) {
   ASSERT_EQ(drives.rotor_inertia.size(), 1u);
   EXPECT_DOUBLE_EQ(drives.rotor_inertia[0], 0.2);   // 2e-5 kg m^2 behind 100:1
   EXPECT_EQ(drives.damping[0], 0.7);
+  // A component's parameter wins where it is set; the URDF fills in the other.
+  const foothold::model::JointDrives mixed = foothold::model::joint_drives(geared, {3.0}, {});
+  EXPECT_EQ(mixed.damping, std::vector<double>{3.0});
+  EXPECT_DOUBLE_EQ(mixed.rotor_inertia[0], 0.2);
   const foothold::model::JointDrives none =
       foothold::model::joint_drives_from_urdf(write_drive_urdf("drive_none", "", ""));
   EXPECT_EQ(none.rotor_inertia, std::vector<double>{0.0});

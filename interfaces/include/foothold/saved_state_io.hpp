@@ -19,10 +19,11 @@
 
 #include <Eigen/Core>
 
+#include "foothold/component.hpp"   // SavedState
+
 
 namespace foothold {
 
-using SavedState = std::vector<std::uint8_t>;   // as in component.hpp
 
 /// Values copied as bytes: trivially copyable types, and structs of values such as Eigen's
 /// fixed-size matrices (standard layout, nothing to free: no pointer to heap memory).

@@ -211,6 +211,10 @@ struct JointDrives {
   std::vector<double> rotor_inertia;
 };
 JointDrives joint_drives_from_urdf(const std::string& urdf_path);
+/// The drives a component uses: its `damping` / `rotor_inertia` parameters where they are set
+/// (one value or one per joint), the URDF's (joint_drives_from_urdf) where they are empty.
+JointDrives joint_drives(const std::string& urdf_path, const std::vector<double>& damping,
+                         const std::vector<double>& rotor_inertia);
 
 // ---------------------------------------------------------------------------------------------
 // Configuration space
