@@ -86,13 +86,16 @@ struct CommandHelp {
 const CommandHelp kCommands[] = {
     {"run", "run [--process NAME] [--record FILE.mcap [--record-all]] [--ticks N] [--quiet]\n"
             "      [--no-progress] [--set NAME=VALUE]... [--isolate C1,C2] [--mode lockstep|realtime]\n"
-            "      [--transport localhost|shm|lan] [--domain N] DEPLOYMENT.xml\n"
+            "      [--transport localhost|shm|lan] [--lockstep-link shared_memory|dds]\n"
+            "      [--domain N] DEPLOYMENT.xml\n"
             "      run a deployment (all its processes in this one executor, or one of them);\n"
             "      --set overrides an <arg> of the deployment or a COMPONENT.PARAMETER;\n"
             "      --isolate moves components to processes of their own (named after them);\n"
-            "      --mode and --transport replace the file's (lan: processes on other machines)", false},
+            "      --mode, --transport and --lockstep-link replace the file's (lan: processes on\n"
+            "      other machines; dds: lockstep edges between processes through DDS)", false},
     {"launch", "launch [--record-dir DIR] [--quiet] [--set NAME=VALUE]... [--isolate C1,C2]\n"
-               "      [--mode lockstep|realtime] [--transport localhost|shm|lan] DEPLOYMENT.xml\n"
+               "      [--mode lockstep|realtime] [--transport localhost|shm|lan]\n"
+               "      [--lockstep-link shared_memory|dds] DEPLOYMENT.xml\n"
                "      one executor process per <process>, started and stopped together", false},
     {"check", "check DEPLOYMENT.xml        validate a deployment (parse, load plugins, wire)", false},
     {"campaign", "campaign [--jobs N] [--csv FILE] [--set NAME=VALUES]... DEPLOYMENT.xml\n"
@@ -334,6 +337,7 @@ DeploymentOverrides overrides_of(const Args& args) {
   DeploymentOverrides overrides;
   overrides.mode = args.option("mode", "");
   overrides.transport = args.option("transport", "");
+  overrides.lockstep_link = args.option("lockstep-link", "");
   for (const auto& assignment : args.sets) overrides.add(assignment);
   std::stringstream isolated(args.option("isolate", ""));
   for (std::string name; std::getline(isolated, name, ',');)
@@ -405,7 +409,7 @@ int command_launch(const Args& args, const char* self) {
       words.push_back("--set");
       words.push_back(assignment);
     }
-    for (const char* option : {"isolate", "mode", "transport"})
+    for (const char* option : {"isolate", "mode", "transport", "lockstep-link"})
       if (args.options.count(option)) {
         words.push_back(std::string("--") + option);
         words.push_back(args.option(option, ""));
@@ -819,11 +823,11 @@ int main(int argc, char** argv) {
   }
   try {
     if (command == "run")
-      return command_run(parse_args(argc, argv, 2, {"process", "record", "ticks", "set", "domain", "isolate", "mode", "transport"}, {"quiet", "record-all", "no-progress"}),
+      return command_run(parse_args(argc, argv, 2, {"process", "record", "ticks", "set", "domain", "isolate", "mode", "transport", "lockstep-link"}, {"quiet", "record-all", "no-progress"}),
                          false);
-    if (command == "check") return command_run(parse_args(argc, argv, 2, {"set", "isolate", "mode", "transport"}, {"quiet"}), true);
+    if (command == "check") return command_run(parse_args(argc, argv, 2, {"set", "isolate", "mode", "transport", "lockstep-link"}, {"quiet"}), true);
     if (command == "launch")
-      return command_launch(parse_args(argc, argv, 2, {"record-dir", "set", "isolate", "mode", "transport"}, {"quiet"}), argv[0]);
+      return command_launch(parse_args(argc, argv, 2, {"record-dir", "set", "isolate", "mode", "transport", "lockstep-link"}, {"quiet"}), argv[0]);
     if (command == "swap")
       return command_swap(parse_args(argc, argv, 2, with_common({"at-tick", "wait"}), {}));
     if (command == "stop") return command_stop(parse_args(argc, argv, 2, with_common({"wait"}), {}));

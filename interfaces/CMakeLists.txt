@@ -20,6 +20,7 @@ add_library(foothold_runtime SHARED
   src/dds_node.cpp
   src/deployment.cpp
   src/executor.cpp
+  src/lockstep_ring.cpp
   src/mcap.cpp
   src/recorder.cpp
   src/recording.cpp

@@ -11,7 +11,7 @@ foreach(kind IN ITEMS constant_effort bad_abi no_symbol)
 endforeach()
 
 add_executable(foothold_framework_tests deployment_test.cpp dds_node_test.cpp executor_test.cpp
-  plugin_test.cpp saved_state_io_test.cpp)
+  lockstep_ring_test.cpp plugin_test.cpp saved_state_io_test.cpp)
 target_link_libraries(foothold_framework_tests PRIVATE foothold::runtime Eigen3::Eigen GTest::gtest_main)
 target_compile_options(foothold_framework_tests PRIVATE ${FOOTHOLD_WARNINGS} -Wno-mismatched-new-delete)
 target_compile_definitions(foothold_framework_tests PRIVATE
@@ -68,6 +68,10 @@ add_test(NAME system.isolated_solver_records_like_one_process
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/isolate_test.sh
           $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_flat.xml)
 set_tests_properties(system.isolated_solver_records_like_one_process PROPERTIES TIMEOUT 240)
+add_test(NAME system.lockstep_peer_loss_is_named
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/lockstep_peer_loss_test.sh
+          $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_flat.xml)
+set_tests_properties(system.lockstep_peer_loss_is_named PROPERTIES TIMEOUT 120)
 add_test(NAME system.realtime_walk_in_two_and_three_processes
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/realtime_split_test.sh
           $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_obstacles.xml)

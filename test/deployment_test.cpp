@@ -56,6 +56,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadDeployment{"negative duration", "<deployment name=\"t\" duration=\"-1\">\n" + kPlant + "</deployment>", 1, "non-negative"},
         BadDeployment{"bad mode", "<deployment name=\"t\" mode=\"turbo\">\n" + kPlant + "</deployment>", 1, "expected lockstep or realtime"},
         BadDeployment{"bad transport", "<deployment name=\"t\" transport=\"wifi\">\n" + kPlant + "</deployment>", 1, "expected localhost, shm or lan"},
+        BadDeployment{"bad lockstep link", "<deployment name=\"t\" lockstep_link=\"pipe\">\n" + kPlant + "</deployment>", 1, "lockstep_link 'pipe': expected shared_memory or dds"},
+        BadDeployment{"negative lockstep spin", "<deployment name=\"t\" lockstep_spin=\"-0.001\">\n" + kPlant + "</deployment>", 1, "non-negative"},
         BadDeployment{"zero divisor", wrap("<process name=\"p\">\n<component name=\"a\" plugin=\"x\" divisor=\"0\"/>\n</process>"), 3, "expected an integer in [1"},
         BadDeployment{"period not a multiple", wrap("<process name=\"p\">\n<component name=\"a\" plugin=\"x\" period=\"0.0015\"/>\n</process>"), 3, "not a whole multiple"},
         BadDeployment{"duplicate component", wrap("<process name=\"p\">\n<component name=\"a\" plugin=\"x\"/>\n<component name=\"a\" plugin=\"y\"/>\n</process>"), 4, "defined twice"},

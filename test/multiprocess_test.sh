@@ -1,7 +1,7 @@
 #!/bin/bash
 # One-process vs three-process lockstep run of the same pipeline: the samples of every topic
 # (CDR bytes, tick by tick) must be identical (`foothold record diff`, a folder of recordings
-# being the union of its files). Two one-process runs are identical too, and the recording of
+# being the union of its files), through the shared-memory lockstep link and through DDS. Two one-process runs are identical too, and the recording of
 # one process alone differs from the whole, naming the first missing topic and tick.
 set -euo pipefail
 foothold=$1
@@ -10,7 +10,24 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 "$foothold" run --quiet --record "$work/one.mcap" "$deployment"
 "$foothold" run --quiet --record "$work/again.mcap" "$deployment"
-"$foothold" launch --quiet --record-dir "$work/three" "$deployment"
+rings_before=$(ls /dev/shm | grep -c '^foothold-ring-' || true)
+"$foothold" launch --record-dir "$work/three" "$deployment" 2> "$work/launch.err" ||
+  { cat "$work/launch.err"; echo "FAIL: launch"; exit 1; }
+# Every cross-process edge of this lockstep pipeline goes through a shared-memory ring: each
+# writer's side says so, and so does each reader's. Their names are gone after the run.
+links_to=$(grep -c "lockstep link through shared memory to" "$work/launch.err" || true)
+links_from=$(grep -c "lockstep link through shared memory from" "$work/launch.err" || true)
+grep "lockstep link" "$work/launch.err"
+[ "$links_to" -ge 3 ] && [ "$links_to" = "$links_from" ] ||
+  { cat "$work/launch.err"; echo "FAIL: $links_to ring writers, $links_from ring readers"; exit 1; }
+rings_after=$(ls /dev/shm | grep -c '^foothold-ring-' || true)
+[ "$rings_after" -le "$rings_before" ] || { ls /dev/shm; echo "FAIL: rings left in /dev/shm"; exit 1; }
+# The same edges through DDS (--lockstep-link dds) carry the same samples.
+"$foothold" launch --lockstep-link dds --record-dir "$work/dds" "$deployment" 2> "$work/dds.err" ||
+  { cat "$work/dds.err"; echo "FAIL: launch through DDS"; exit 1; }
+if grep -q "lockstep link" "$work/dds.err"; then echo "FAIL: a ring with --lockstep-link dds"; exit 1; fi
+"$foothold" record diff "$work/three" "$work/dds" | grep -q '^identical' ||
+  { echo "FAIL: the ring and DDS carry different samples"; exit 1; }
 "$foothold" record info "$work/one.mcap"
 echo "three processes: $(ls "$work/three" | wc -l) recordings"
 samples=$("$foothold" record diff "$work/one.mcap" "$work/three" | tee /dev/stderr |

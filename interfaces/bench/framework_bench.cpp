@@ -1,8 +1,9 @@
-// Framework figures (issue "framework core"): in-process topic hop, cross-process hop over
-// shared memory, executor overhead per tick with 5 no-op components, and the period error
+// Framework figures: in-process topic hop, cross-process hop over Fast DDS's shared memory
+// and over the lockstep ring, executor overhead per tick with 5 no-op components, and the period error
 // of a 1 kHz realtime loop. Run in Release: `./setup.sh bench`.
 #include <benchmark/benchmark.h>
 
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -14,7 +15,9 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
+#include "foothold/ports.hpp"
 #include "foothold/runtime/executor.hpp"
+#include "foothold/runtime/lockstep_ring.hpp"
 
 using namespace foothold;
 using namespace foothold::runtime;
@@ -40,6 +43,7 @@ class Writer final : public Component {
     s.joint_position().assign(30, 0.1);
     s.joint_velocity().assign(30, 0.2);
     s.joint_effort().assign(30, 0.3);
+    s.base_pose().orientation()[0] = 1.0;   // a unit quaternion: the sample passes the checks
   }
   static void touch(msg::RobotState& s, double t) { s.joint_position()[0] = t; }
   static void size(msg::HqpProblem& p) {
@@ -199,6 +203,68 @@ void BM_CrossProcessShmHop(benchmark::State& state) {
 }
 BENCHMARK(BM_CrossProcessShmHop)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond)->UseManualTime()->Iterations(3000)->Repetitions(3);
 
+/// The lockstep link's hop (lockstep_ring.hpp), as the executor makes it: the writer
+/// serializes the newest RobotState of a channel into its ring, the reader waits on its ring
+/// and decodes the sample into its channel. A child process echoes "ping" back on "pong";
+/// one hop is half the round trip. Argument: how long a reader spins before it sleeps on the
+/// futex, in us (0: it sleeps at once; 500: the deployments' default).
+void BM_CrossProcessLockstepRingHop(benchmark::State& state) {
+  const auto spin = std::chrono::microseconds(state.range(0));
+  const std::string prefix = "/foothold-bench-" + std::to_string(getpid());
+  const MessageType& type = *find_message_type("foothold::msg::RobotState");
+  auto ping = type.make_channel("ping");
+  auto pong = type.make_channel("pong");
+  auto out = LockstepRing::create(prefix + "-ping", ping->max_serialized_size());
+  const pid_t child = fork();
+  if (child == 0) {
+    execl("/proc/self/exe", "framework_bench", "--ring-echo", prefix.c_str(),
+          std::to_string(state.range(0)).c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  std::unique_ptr<LockstepRing> in;
+  std::string why;
+  for (int i = 0; i < 500 && !(in && out->attached_readers() == 1); ++i) {
+    if (!in) in = LockstepRing::attach(prefix + "-pong", &why);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (!in || out->attached_readers() != 1) {
+    state.SkipWithError(("no echo process: " + why).c_str());
+    kill(child, SIGKILL);
+    waitpid(child, nullptr, 0);
+    return;
+  }
+  auto& slots = *static_cast<TopicSlots<msg::RobotState>*>(ping->slots());
+  for (auto& sample : slots.sample) Writer<msg::RobotState>::size(sample);
+  std::uint64_t tick = 0;
+  auto send = [&](std::uint64_t stamp) {
+    msg::RobotState& sample = slots.writable();
+    sample.tick(stamp);
+    slots.commit(stamp);
+    std::size_t capacity = 0;
+    std::uint8_t* slot = nullptr;
+    while (!(slot = out->next_slot(&capacity))) out->wait_for_space(std::chrono::seconds(1));
+    out->publish(ping->serialize_newest_into(slot, capacity));
+  };
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    send(++tick);
+    std::uint64_t back = 0;
+    while (!pong->newest_tick(&back) || back != tick) {
+      if (!in->wait_for_sample(spin, std::chrono::seconds(1))) break;
+      pong->receive(*in, ~0ull);
+    }
+    if (back != tick) {
+      state.SkipWithError("no echo within 1 s");
+      break;
+    }
+    const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
+    state.SetIterationTime(elapsed.count() / 2.0);
+  }
+  send(~0ull);
+  waitpid(child, nullptr, 0);
+}
+BENCHMARK(BM_CrossProcessLockstepRingHop)->Arg(0)->Arg(500)->Unit(benchmark::kMicrosecond)->UseManualTime()->Iterations(3000)->Repetitions(3);
+
 /// 1 kHz realtime loop with 5 no-op components for FOOTHOLD_RT_SECONDS (default 60) s. The
 /// period error is |tick start - its absolute deadline|; this VM shows millisecond maxima,
 /// so p99 is the figure to judge.
@@ -249,11 +315,39 @@ int run_shm_echo(bool poll) {
   return 0;
 }
 
+/// The echo side of BM_CrossProcessLockstepRingHop: what arrives on PREFIX-ping goes back
+/// on PREFIX-pong, through the channels as the executor does it.
+int run_ring_echo(const std::string& prefix, int spin_us) {
+  const auto spin = std::chrono::microseconds(spin_us);
+  const MessageType& type = *find_message_type("foothold::msg::RobotState");
+  auto channel = type.make_channel("ping");
+  std::string why;
+  std::unique_ptr<LockstepRing> in;
+  for (int i = 0; i < 500 && !in; ++i) {
+    in = LockstepRing::attach(prefix + "-ping", &why);
+    if (!in) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (!in) return 1;
+  auto out = LockstepRing::create(prefix + "-pong", channel->max_serialized_size());
+  std::uint64_t tick = 0;
+  for (;;) {
+    if (!in->wait_for_sample(spin, std::chrono::seconds(5))) return 1;
+    channel->receive(*in, ~0ull);
+    if (!channel->newest_tick(&tick) || tick == ~0ull) return 0;
+    std::size_t capacity = 0;
+    std::uint8_t* slot = nullptr;
+    while (!(slot = out->next_slot(&capacity))) out->wait_for_space(std::chrono::seconds(1));
+    out->publish(channel->serialize_newest_into(slot, capacity));
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc == 3 && std::string(argv[1]) == "--shm-echo")
     return run_shm_echo(std::string(argv[2]) == "poll");
+  if (argc == 4 && std::string(argv[1]) == "--ring-echo")
+    return run_ring_echo(argv[2], std::atoi(argv[3]));
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

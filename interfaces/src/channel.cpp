@@ -1,5 +1,6 @@
 #include "foothold/runtime/channel.hpp"
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 
@@ -17,6 +18,7 @@
 
 #include "foothold/messages.hpp"
 #include "foothold/ports.hpp"
+#include "foothold/runtime/lockstep_ring.hpp"
 #include "foothold/runtime/sample_check.hpp"
 
 namespace foothold::runtime {
@@ -41,6 +43,21 @@ class CheckedTypeSupport final : public MessageTraits<T>::PubSubType {
     return false;
   }
   static inline std::atomic<std::uint64_t> undecodable{0};
+};
+
+/// A SerializedPayload_t over memory the caller owns (a recording's buffer, a lockstep
+/// ring's slot), handed back on every path, exceptions included, before its destructor.
+struct BorrowedPayload {
+  eprosima::fastrtps::rtps::SerializedPayload_t payload;
+  BorrowedPayload(std::uint8_t* data, std::size_t capacity, std::size_t length = 0) {
+    payload.data = data;
+    payload.max_size = static_cast<std::uint32_t>(capacity);
+    payload.length = static_cast<std::uint32_t>(length);
+  }
+  ~BorrowedPayload() {
+    payload.data = nullptr;
+    payload.max_size = 0;
+  }
 };
 
 template <class T>
@@ -82,26 +99,67 @@ class TypedChannel final : public Channel {
         taken = true;
         if (!info.valid_data) continue;
         count_gap(info);
-        if (const char* why = check_sample(into)) {   // never reaches a component
-          ++rejected_samples_;
-          last_rejection_ = why;
-          continue;
-        }
-        source_ns_[(head_ + queued_) % kReceiveQueue] = info.source_timestamp.to_ns();
-        ++queued_;
+        if (accept(into)) enqueue(info.source_timestamp.to_ns());
       }
-      while (queued_ > 0) {
-        T& next = queue_[head_];
-        if (respect_ticks && next.tick() > visible_tick) break;
-        T& slot = slots_.writable();
-        std::swap(slot, next);  // buffers change hands: no copy, no allocation
-        slots_.commit(slot.tick());
-        newest_source_ns_ = source_ns_[head_];
-        head_ = (head_ + 1) % kReceiveQueue;
-        --queued_;
-        ++made_visible;
-      }
+      made_visible += make_visible(visible_tick, respect_ticks);
       if (respect_ticks) break;
+    }
+    return made_visible;
+  }
+
+  int receive(LockstepRing& ring, std::uint64_t visible_tick) override {
+    std::size_t length = 0;
+    while (queued_ < kReceiveQueue) {
+      const std::uint8_t* bytes = ring.peek(&length);
+      if (!bytes) break;
+      T& into = queue_[(head_ + queued_) % kReceiveQueue];
+      // The slot is read in place (the payload only borrows it), then given back.
+      BorrowedPayload borrowed(const_cast<std::uint8_t*>(bytes), length, length);
+      const bool decoded = checked_.deserialize(&borrowed.payload, &into);
+      ring.release();
+      if (decoded && accept(into)) enqueue(0);
+    }
+    return make_visible(visible_tick, true);
+  }
+
+  void discard(eprosima::fastdds::dds::DataReader& reader) override {
+    eprosima::fastdds::dds::SampleInfo info;
+    while (reader.take_next_sample(&dropped_, &info) == ReturnCode_t::RETCODE_OK) {
+    }
+  }
+
+  std::size_t max_serialized_size() const override {
+    return T::getMaxCdrSerializedSize() + 4u;   // + the encapsulation
+  }
+
+  /// False (and counted) for a sample that would never reach a component.
+  bool accept(const T& sample) {
+    if (const char* why = check_sample(sample)) {
+      ++rejected_samples_;
+      last_rejection_ = why;
+      return false;
+    }
+    return true;
+  }
+
+  void enqueue(std::int64_t source_ns) {
+    source_ns_[(head_ + queued_) % kReceiveQueue] = source_ns;
+    ++queued_;
+  }
+
+  /// Moves queued samples (all, or those with tick <= visible_tick) into the slots.
+  int make_visible(std::uint64_t visible_tick, bool respect_ticks) {
+    int made_visible = 0;
+    while (queued_ > 0) {
+      T& next = queue_[head_];
+      if (respect_ticks && next.tick() > visible_tick) break;
+      T& slot = slots_.writable();
+      std::swap(slot, next);  // buffers change hands: no copy, no allocation
+      slots_.commit(slot.tick());
+      newest_source_ns_ = source_ns_[head_];
+      head_ = (head_ + 1) % kReceiveQueue;
+      --queued_;
+      ++made_visible;
     }
     arrivals_ += static_cast<std::uint64_t>(made_visible);
     return made_visible;
@@ -142,18 +200,10 @@ class TypedChannel final : public Channel {
   std::size_t serialize_newest_into(std::uint8_t* out, std::size_t capacity) override {
     if (slots_.newest < 0) return 0;
     // The PubSubType's own serializer, so the bytes are exactly what DDS sends, into the
-    // caller's memory: the payload borrows it and gives it back before its destructor.
-    struct Borrowed {   // hands the memory back on every path, exceptions included
-      eprosima::fastrtps::rtps::SerializedPayload_t payload;
-      ~Borrowed() {
-        payload.data = nullptr;
-        payload.max_size = 0;
-      }
-    } borrowed;
-    borrowed.payload.data = out;
-    borrowed.payload.max_size = static_cast<std::uint32_t>(capacity);
+    // caller's memory.
+    BorrowedPayload borrowed(out, capacity);
     try {
-      if (!support_.serialize(&slots_.sample[slots_.newest], &borrowed.payload)) return 0;
+      if (!checked_.serialize(&slots_.sample[slots_.newest], &borrowed.payload)) return 0;
     } catch (...) {
       return 0;
     }
@@ -174,7 +224,8 @@ class TypedChannel final : public Channel {
   };
   std::array<WriterSequence, 4> writers_{};
   std::uint64_t heard_ = 0;
-  typename MessageTraits<T>::PubSubType support_;
+  CheckedTypeSupport<T> checked_;   // serializes, and decodes what a lockstep ring carries
+  T dropped_;                       // where discard() takes samples
 };
 
 template <class T>
@@ -207,6 +258,19 @@ const std::vector<MessageType>& registry() {
 }
 
 }  // namespace
+
+Channel::~Channel() = default;
+
+void Channel::note_matched_writer(const Guid& writer) {
+  std::lock_guard<std::mutex> lock(matched_mutex_);
+  if (std::find(matched_writers_.begin(), matched_writers_.end(), writer) == matched_writers_.end())
+    matched_writers_.push_back(writer);
+}
+
+std::vector<Guid> Channel::matched_writers() const {
+  std::lock_guard<std::mutex> lock(matched_mutex_);
+  return matched_writers_;
+}
 
 const MessageType* find_message_type(const std::string& type_name) {
   for (const auto& type : registry())

@@ -1,6 +1,7 @@
 #include "foothold/runtime/dds_node.hpp"
 #include "foothold/runtime/security.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -50,9 +51,9 @@ class CountingWriterListener final : public fdds::DataWriterListener {
 
 class ChannelReaderListener final : public fdds::DataReaderListener {
  public:
-  ChannelReaderListener(std::string topic, std::function<void()> on_data,
+  ChannelReaderListener(Channel& channel, std::function<void()> on_data,
                         PeerEventHandler on_peer_event)
-      : topic_(std::move(topic)), on_data_(std::move(on_data)),
+      : channel_(channel), topic_(channel.topic()), on_data_(std::move(on_data)),
         on_peer_event_(std::move(on_peer_event)) {}
 
   void on_data_available(fdds::DataReader*) override {
@@ -65,6 +66,10 @@ class ChannelReaderListener final : public fdds::DataReaderListener {
   }
   void on_subscription_matched(fdds::DataReader*,
                                const fdds::SubscriptionMatchedStatus& status) override {
+    if (status.current_count_change > 0) {   // who matched: the lockstep link is named by it
+      channel_.note_matched_writer(
+          guid_of(eprosima::fastrtps::rtps::iHandle2GUID(status.last_publication_handle)));
+    }
     if (status.current_count_change < 0 && on_peer_event_)
       on_peer_event_(topic_, "writer left");
   }
@@ -76,6 +81,7 @@ class ChannelReaderListener final : public fdds::DataReaderListener {
   }
 
  private:
+  Channel& channel_;
   std::string topic_;
   std::function<void()> on_data_;
   PeerEventHandler on_peer_event_;
@@ -123,6 +129,13 @@ void apply_common(const QosSettings& settings, fdds::ReliabilityQosPolicy& relia
 }
 
 }  // namespace
+
+Guid guid_of(const eprosima::fastrtps::rtps::GUID_t& guid) {
+  Guid bytes{};
+  std::copy(guid.guidPrefix.value, guid.guidPrefix.value + 12, bytes.begin());
+  std::copy(guid.entityId.value, guid.entityId.value + 4, bytes.begin() + 12);
+  return bytes;
+}
 
 DdsNode::DdsNode(int domain, Transport transport, const std::string& name, bool statistics,
                  const SecurityIdentity* security) {
@@ -260,7 +273,7 @@ void DdsNode::create_writer(Channel& channel, const QosSettings& settings) {
 void DdsNode::create_reader(Channel& channel, const QosSettings& settings,
                             std::function<void()> on_data, PeerEventHandler on_peer_event) {
   fdds::Topic& t = topic(channel.topic(), channel.type_name());
-  auto listener = std::make_unique<ChannelReaderListener>(channel.topic(), std::move(on_data),
+  auto listener = std::make_unique<ChannelReaderListener>(channel, std::move(on_data),
                                                           std::move(on_peer_event));
   channel.dds_reader =
       subscriber_->create_datareader(&t, reader_qos(settings), listener.get());

@@ -153,7 +153,7 @@ class Parser {
       fail(root.GetLineNum(), "the root element is <" + std::string(root.Name()) +
                                   ">; expected <deployment>");
     only_attributes(root, {"name", "period", "mode", "duration", "domain", "transport",
-                           "lockstep_timeout", "root", "statistics", "accept_requests", "xmlns:xsi",
+                           "lockstep_timeout", "lockstep_link", "lockstep_spin", "root", "statistics", "accept_requests", "xmlns:xsi",
                            "xsi:noNamespaceSchemaLocation"});
     Deployment d;
     d.file = file_;
@@ -174,6 +174,13 @@ class Parser {
       fail(root.GetLineNum(), error.what());
     }
     d.lockstep_timeout = positive_real(root, "lockstep_timeout", 10.0, false);
+    const std::string link = overrides_.lockstep_link.empty()
+                                 ? optional(root, "lockstep_link", "shared_memory")
+                                 : overrides_.lockstep_link;
+    if (link == "shared_memory") d.lockstep_link = LockstepLink::shared_memory;
+    else if (link == "dds") d.lockstep_link = LockstepLink::dds;
+    else fail(root.GetLineNum(), "lockstep_link '" + link + "': expected shared_memory or dds");
+    d.lockstep_spin = positive_real(root, "lockstep_spin", Deployment::kDefaultLockstepSpin, true);
     const std::string statistics = optional(root, "statistics", "false");
     if (statistics != "true" && statistics != "false")
       fail(root.GetLineNum(), "statistics '" + statistics + "': expected true or false");

@@ -20,6 +20,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
 #include "foothold/messages.hpp"
+#include "foothold/runtime/lockstep_ring.hpp"
 #include "foothold/runtime/recording.hpp"
 
 namespace fdds = eprosima::fastdds::dds;
@@ -76,6 +77,17 @@ struct Executor::PendingSwap {
 };
 
 namespace {
+
+/// The shared-memory name of the lockstep ring of a DDS writer (its GUID in hex).
+std::string lockstep_ring_name(const Guid& writer) {
+  static const char* const hex = "0123456789abcdef";
+  std::string name = "/foothold-ring-";
+  for (const std::uint8_t byte : writer) {
+    name += hex[byte >> 4];
+    name += hex[byte & 15];
+  }
+  return name;
+}
 
 class RequestListener final : public fdds::DataReaderListener {
  public:
@@ -257,6 +269,31 @@ void Executor::build_graph() {
     }
   }
 
+  // The cross-process edges that take the lockstep link (lockstep_ring.hpp) rather than DDS:
+  // every reader of the topic outside the writer's process waits for each tick (a synchronous
+  // input), and all processes share this machine's memory. Each process decides the same from
+  // the same file, so a writer and its readers agree without a word.
+  const bool ring_possible = deployment_.mode == RunMode::lockstep && !all_processes &&
+                             options_.use_dds && deployment_.lockstep_link == LockstepLink::shared_memory &&
+                             deployment_.transport != Transport::lan && deployment_.security.dir.empty();
+  if (ring_possible) {
+    std::map<std::string, std::set<std::string>> reader_processes;
+    std::set<std::string> unwaited;
+    for (const auto& d : declared) {
+      for (const auto& port : d.declarations.ports()) {
+        const std::string topic = topic_of(*d.config, port);
+        auto writer = writer_process_.find(topic);
+        if (!port.is_input || writer == writer_process_.end() || writer->second == d.config->process)
+          continue;
+        reader_processes[topic].insert(d.config->process);
+        if (!port.options.synchronous) unwaited.insert(topic);
+      }
+    }
+    for (const auto& [topic, processes] : reader_processes)
+      if (!unwaited.count(topic) && processes.size() <= LockstepRing::kMaxReaders)
+        ring_topics_[topic] = static_cast<int>(processes.size());
+  }
+
   // Channels and port bindings of the local components.
   for (auto& instance : instances_) {
     for (const auto& port : instance->declarations.ports()) {
@@ -411,6 +448,15 @@ void Executor::setup() {
       control.foreign_writer = !writer_divisor_.count(topic);
       if (local_writer) {
         dds_->create_writer(*channel, control);
+        if (ring_topics_.count(topic)) {
+          channel->lockstep_ring = LockstepRing::create(
+              lockstep_ring_name(guid_of(channel->dds_writer->guid())),
+              channel->max_serialized_size());
+          std::string readers;
+          for (const auto& process : remote_reader_processes_[topic]) readers += " " + process;
+          notice("topic '" + topic + "': lockstep link through shared memory to process(es)" +
+                 readers);
+        }
       } else {
         dds_->create_reader(
             *channel, control, [this] { data_arrived_.notify_all(); },
@@ -557,14 +603,24 @@ void Executor::wait_for_peers() {
                                : static_cast<int>(readers->second.size());
         if (channel->matched_readers.load() < needed)
           missing += " '" + topic + "' (readers in other processes)";
+        else if (channel->lockstep_ring && channel->lockstep_ring->attached_readers() < ring_topics_[topic])
+          missing += " '" + topic + "' (readers of its lockstep link)";
       } else if (channel->dds_reader && writer_process_.count(topic)) {
         fdds::SubscriptionMatchedStatus status;
         channel->dds_reader->get_subscription_matched_status(status);
         if (status.current_count < 1)
           missing += " '" + topic + "' (writer in process " + writer_process_[topic] + ")";
+        else if (ring_topics_.count(topic) && !channel->lockstep_ring)
+          attach_lockstep_ring(*channel, missing);
       }
     }
-    if (missing.empty()) return;
+    if (missing.empty()) {
+      // Every reader has its place: the names go, so that a process killed from now on
+      // leaves nothing behind in /dev/shm.
+      for (auto& [topic, channel] : channels_)
+        if (channel->dds_writer && channel->lockstep_ring) channel->lockstep_ring->unlink();
+      return;
+    }
     if (std::chrono::steady_clock::now() > deadline)
       throw std::runtime_error(std::string(deployment_.mode == RunMode::lockstep ? "lockstep" : "realtime start") +
                                ": the peers of topics" + missing + " did not appear "
@@ -572,6 +628,45 @@ void Executor::wait_for_peers() {
                                " s; are all processes of the deployment running?");
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
+}
+
+void Executor::attach_lockstep_ring(Channel& channel, std::string& missing) {
+  // The writer names its ring after its DDS GUID, which this reader learnt by matching it.
+  std::string why = "its writer has not created it yet";
+  for (const Guid& writer : channel.matched_writers()) {
+    channel.lockstep_ring = LockstepRing::attach(lockstep_ring_name(writer), &why);
+    if (channel.lockstep_ring) {
+      notice("topic '" + channel.topic() + "': lockstep link through shared memory from process " +
+             writer_process_[channel.topic()]);
+      return;
+    }
+  }
+  missing += " '" + channel.topic() + "' (lockstep link from process " +
+             writer_process_[channel.topic()] + ": " + why +
+             "; do both processes run with the same --transport?)";
+}
+
+void Executor::write_to_lockstep_ring(Channel& channel) {
+  LockstepRing& ring = *channel.lockstep_ring;
+  std::size_t capacity = 0;
+  std::uint8_t* slot = ring.next_slot(&capacity);
+  const auto start = std::chrono::steady_clock::now();
+  while (!slot) {   // a reader is LockstepRing::kSlots samples behind: lockstep back-pressure
+    if (stop_requested_ || tick_ >= stop_at_tick_) return;
+    if (std::chrono::steady_clock::now() - start >
+        std::chrono::duration<double>(deployment_.lockstep_timeout))
+      throw std::runtime_error("lockstep: topic '" + channel.topic() + "': its readers (process ids " +
+                               ring.reader_pids() + ") took none of its last " +
+                               std::to_string(LockstepRing::kSlots) + " samples within " +
+                               std::to_string(deployment_.lockstep_timeout) + " s");
+    ring.wait_for_space(std::chrono::milliseconds(20));
+    slot = ring.next_slot(&capacity);
+  }
+  const std::size_t length = channel.serialize_newest_into(slot, capacity);
+  if (length == 0)
+    throw std::runtime_error("lockstep: topic '" + channel.topic() +
+                             "': the newest sample could not be serialized into its ring");
+  ring.publish(length);
 }
 
 void Executor::on_peer_event(const std::string& topic, const std::string& what) {
@@ -588,6 +683,7 @@ void Executor::on_peer_event(const std::string& topic, const std::string& what) 
 
 bool Executor::gather_inputs(Instance& instance, std::uint64_t tick) {
   const bool lockstep = deployment_.mode == RunMode::lockstep;
+  const auto spin = std::chrono::nanoseconds(static_cast<std::int64_t>(deployment_.lockstep_spin * 1e9));
   for (auto& input : instance.inputs) {
     const auto delay = static_cast<std::uint64_t>(input.declaration.options.delay);
     const bool has_expected = tick >= delay;
@@ -596,7 +692,13 @@ bool Executor::gather_inputs(Instance& instance, std::uint64_t tick) {
     if (input.remote && input.channel->dds_reader) {
       // Ticks only mean the same thing across processes in lockstep.
       const bool respect_ticks = lockstep && input.waited;
-      input.channel->receive(*input.channel->dds_reader, target, respect_ticks);
+      LockstepRing* ring = input.channel->lockstep_ring.get();
+      if (ring) {   // the samples come by the ring; DDS only carries copies for the tools
+        input.channel->discard(*input.channel->dds_reader);
+        input.channel->receive(*ring, target);
+      } else {
+        input.channel->receive(*input.channel->dds_reader, target, respect_ticks);
+      }
       if (lockstep && input.waited && has_expected) {
         const auto start = std::chrono::steady_clock::now();
         std::uint64_t newest = 0;
@@ -607,8 +709,8 @@ bool Executor::gather_inputs(Instance& instance, std::uint64_t tick) {
             auto lost = lost_peers_.find(input.topic);
             if (lost != lost_peers_.end() && lost->second.find("deadline") == std::string::npos)
               throw std::runtime_error("lockstep: waiting for topic '" + input.topic +
-                                       "' tick " + std::to_string(expected) + ": " +
-                                       lost->second);
+                                       "' tick " + std::to_string(expected) + " from process " +
+                                       writer_process_[input.topic] + ": " + lost->second);
           }
           if (std::chrono::steady_clock::now() - start >
               std::chrono::duration<double>(deployment_.lockstep_timeout))
@@ -616,6 +718,11 @@ bool Executor::gather_inputs(Instance& instance, std::uint64_t tick) {
                 "lockstep: no sample of tick " + std::to_string(expected) + " on topic '" +
                 input.topic + "' (writer in process " + writer_process_[input.topic] +
                 ") within " + std::to_string(deployment_.lockstep_timeout) + " s");
+          if (ring) {
+            ring->wait_for_sample(spin, std::chrono::milliseconds(20));
+            input.channel->receive(*ring, target);
+            continue;
+          }
           std::unique_lock<std::mutex> lock(data_mutex_);
           data_arrived_.wait_for(lock, std::chrono::milliseconds(20));
           lock.unlock();
@@ -696,7 +803,13 @@ void Executor::publish_outputs(Instance& instance) {
   for (auto& output : instance.outputs) {
     if (!output.declaration.port->published()) continue;
     Channel& channel = *output.channel;
-    if (channel.dds_writer && channel.matched_readers.load() > 0) {
+    // With a lockstep ring, DDS writes only for readers beyond the ring's (the tools).
+    int ring_readers = 0;
+    if (channel.lockstep_ring) {
+      write_to_lockstep_ring(channel);
+      ring_readers = channel.lockstep_ring->attached_readers();
+    }
+    if (channel.dds_writer && channel.matched_readers.load() > ring_readers) {
       if (!channel.write_newest(*channel.dds_writer))
         notice("topic '" + output.topic + "': DDS write failed");
     }

@@ -3,11 +3,15 @@
 // so that every typed piece of code lives in the runtime library, never in a plugin.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
+
+#include "foothold/runtime/lockstep_ring.hpp"
 
 namespace eprosima::fastdds::dds {
 class DataWriter;
@@ -17,11 +21,14 @@ class TopicDataType;
 
 namespace foothold::runtime {
 
+/// A DDS endpoint's GUID (prefix and entity id, 16 bytes).
+using Guid = std::array<std::uint8_t, 16>;
+
 class Channel {
  public:
   Channel(std::string topic, std::string type_name)
       : topic_(std::move(topic)), type_name_(std::move(type_name)) {}
-  virtual ~Channel() = default;
+  virtual ~Channel();
   Channel(const Channel&) = delete;
   Channel& operator=(const Channel&) = delete;
 
@@ -42,6 +49,15 @@ class Channel {
   /// false). Returns the number of samples made visible. No allocation once warmed up.
   virtual int receive(eprosima::fastdds::dds::DataReader& reader, std::uint64_t visible_tick,
                       bool respect_ticks) = 0;
+  /// The lockstep link's side of receive(): moves the samples waiting in `ring` into the
+  /// queue (decoded and checked like DDS samples), then makes visible those with tick <=
+  /// `visible_tick`. No allocation once warmed up.
+  virtual int receive(LockstepRing& ring, std::uint64_t visible_tick) = 0;
+  /// Takes and drops what arrived on `reader`: a channel fed by its lockstep link still gets
+  /// DDS samples when a tool reads the topic too, and they must not fill the history.
+  virtual void discard(eprosima::fastdds::dds::DataReader& reader) = 0;
+  /// The largest serialized form of the type (all types are bounded), encapsulation included.
+  virtual std::size_t max_serialized_size() const = 0;
   /// Size of the newest sample's serialized form (CDR with its encapsulation), 0 if none.
   virtual std::size_t serialized_size_newest() const = 0;
   /// Writes the newest sample's serialized form (the bytes DDS sends) into `out`; returns
@@ -71,10 +87,20 @@ class Channel {
   eprosima::fastdds::dds::DataReader* dds_reader = nullptr;
   /// Readers matched to dds_writer (kept by the writer's listener).
   std::atomic<int> matched_readers{0};
+  /// The lockstep link to or from another process of this machine (lockstep_ring.hpp), when
+  /// the executor made one: the writer's side or this process's reader side.
+  std::unique_ptr<LockstepRing> lockstep_ring;
+
+  /// Called by the reader's listener (a DDS thread) for every writer that matches it.
+  void note_matched_writer(const Guid& writer);
+  /// The writers that matched dds_reader so far, oldest first.
+  std::vector<Guid> matched_writers() const;
 
  private:
   std::string topic_;
   std::string type_name_;
+  mutable std::mutex matched_mutex_;
+  std::vector<Guid> matched_writers_;
 
  protected:
   std::uint64_t rejected_samples_ = 0;

@@ -19,6 +19,9 @@ class Topic;
 class DataWriterListener;
 class DataReaderListener;
 }  // namespace eprosima::fastdds::dds
+namespace eprosima::fastrtps::rtps {
+struct GUID_t;
+}  // namespace eprosima::fastrtps::rtps
 
 namespace foothold::runtime {
 
@@ -30,6 +33,9 @@ enum class Transport {
   lan          ///< Fast DDS defaults: UDP multicast discovery on every interface + SHM
 };
 Transport parse_transport(const std::string& text);  // throws std::invalid_argument
+
+/// A DDS GUID as 16 bytes (prefix, then entity id).
+Guid guid_of(const eprosima::fastrtps::rtps::GUID_t& guid);
 
 /// QoS families used by foothold.
 enum class QosKind {

@@ -72,6 +72,12 @@ struct SecurityConfig {
   int line = 0;
 };
 
+/// How a lockstep edge between two processes of one machine carries its samples.
+enum class LockstepLink {
+  shared_memory,   ///< a ring in shared memory with a futex hand-off (lockstep_ring.hpp)
+  dds              ///< Fast DDS, like every other edge
+};
+
 struct Deployment {
   std::string file;             ///< where it was read from ("" if built in code)
   std::string name;
@@ -81,6 +87,12 @@ struct Deployment {
   int domain = 0;
   Transport transport = Transport::localhost;
   double lockstep_timeout = 10.0;   ///< s of wall time a lockstep input may be waited for
+  /// Lockstep edges between processes: a shared-memory ring (not with transport lan or
+  /// security, nor for a topic that some reader reads unsynchronised), or DDS.
+  LockstepLink lockstep_link = LockstepLink::shared_memory;
+  /// s a lockstep reader spins on its ring before it sleeps on the futex.
+  double lockstep_spin = kDefaultLockstepSpin;
+  static constexpr double kDefaultLockstepSpin = 0.0005;
   bool statistics = false;      ///< publish Fast DDS statistics topics (Fast DDS Monitor)
   /// Heed stop/swap requests from tools on the domain (false: only from the deployment's own
   /// executors). Not authentication: see the README on open domains.
@@ -110,6 +122,8 @@ struct DeploymentOverrides {
   std::string mode;
   /// "localhost", "shm" or "lan" instead of the file's transport (`--transport`); empty: the file's.
   std::string transport;
+  /// "shared_memory" or "dds" instead of the file's lockstep_link (`--lockstep-link`).
+  std::string lockstep_link;
   /// Sorts "NAME=VALUE" into args or parameters; throws std::invalid_argument when malformed.
   void add(const std::string& assignment);
 };

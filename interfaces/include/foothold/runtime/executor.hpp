@@ -166,6 +166,11 @@ class Executor {
   void service_loop();
   void handle_request(const msg::ExecutorRequest& request);
   void publish_status();
+  /// Reader side of a lockstep ring: attaches to the one its matched writer made, else says
+  /// what is missing.
+  void attach_lockstep_ring(Channel& channel, std::string& missing);
+  /// Writer side: the newest sample into the ring, waiting while a reader is behind.
+  void write_to_lockstep_ring(Channel& channel);
   void on_peer_event(const std::string& topic, const std::string& what);
   void notice(const std::string& text) const;
   void fail(RunResult& result, const std::string& why);
@@ -183,6 +188,8 @@ class Executor {
   std::map<std::string, std::uint64_t> writer_divisor_;          // topic -> writer's divisor
   std::map<std::string, std::string> writer_process_;            // topic -> writer's process
   std::map<std::string, std::vector<std::string>> remote_reader_processes_;  // topic -> procs
+  /// Topics whose cross-process edge is a lockstep ring -> readers' processes on it.
+  std::map<std::string, int> ring_topics_;
   std::vector<std::string> external_inputs_;                     // topics with no writer
 
   // Loop <-> other threads.
