@@ -3,45 +3,16 @@
 // Reports the wall time (manual time, per run), the child's peak RSS and the file's size.
 // Targets (issue 20): recording adds <= 10 % to the wall time; the file is <= 50 MB.
 #include <benchmark/benchmark.h>
-#include <sys/resource.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
-#include <cstdio>
 #include <string>
 #include <vector>
 
+#include "child_process.hpp"
+
 namespace {
-
-struct Child {
-  double seconds = 0.0;
-  double peak_rss_mb = 0.0;
-  int status = -1;
-};
-
-Child run(const std::vector<std::string>& words) {
-  Child result;
-  const auto start = std::chrono::steady_clock::now();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::vector<char*> argv;
-    for (const auto& w : words) argv.push_back(const_cast<char*>(w.c_str()));
-    argv.push_back(nullptr);
-    if (!freopen("/dev/null", "w", stdout) || !freopen("/dev/null", "w", stderr)) _exit(126);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  int status = 0;
-  rusage usage{};
-  wait4(pid, &status, 0, &usage);
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  result.peak_rss_mb = static_cast<double>(usage.ru_maxrss) / 1024.0;
-  result.status = status;
-  return result;
-}
 
 void walk(benchmark::State& state, bool record) {
   const std::string file = "/tmp/foothold_recording_bench.mcap";
@@ -50,7 +21,7 @@ void walk(benchmark::State& state, bool record) {
   words.push_back(FOOTHOLD_SOURCE_DIR "/deploy/walk_obstacles.xml");
   double rss = 0.0;
   for (auto _ : state) {
-    const Child child = run(words);
+    const foothold::bench::Child child = foothold::bench::run_child(words);
     if (child.status != 0) {
       state.SkipWithError("foothold run failed");
       return;
