@@ -8,6 +8,8 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+include(GNUInstallDirs)
+set(FOOTHOLD_INSTALL_PLUGIN_DIR ${CMAKE_INSTALL_LIBDIR}/foothold/plugins)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
@@ -83,3 +85,20 @@ add_subdirectory(test)
 
 # `make bench` builds every benchmark and runs them one after the other.
 foothold_define_bench_target()
+
+# The SDK: `cmake --install` puts the headers, the runtime and message libraries, the plugins,
+# the `foothold` command (each target installs itself), the shipped deployments with their
+# robots and scenes, and the CMake package that find_package(foothold) reads.
+include(CMakePackageConfigHelpers)
+set(foothold_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/foothold)
+install(EXPORT footholdTargets NAMESPACE foothold:: DESTINATION ${foothold_cmake_dir})
+configure_package_config_file(cmake/footholdConfig.cmake.in
+  ${CMAKE_BINARY_DIR}/footholdConfig.cmake INSTALL_DESTINATION ${foothold_cmake_dir}
+  PATH_VARS CMAKE_INSTALL_INCLUDEDIR FOOTHOLD_INSTALL_PLUGIN_DIR)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/footholdConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/footholdConfig.cmake ${CMAKE_BINARY_DIR}/footholdConfigVersion.cmake
+  cmake/FootholdPlugin.cmake DESTINATION ${foothold_cmake_dir})
+install(DIRECTORY deploy/ DESTINATION ${CMAKE_INSTALL_DATADIR}/foothold/deploy
+  FILES_MATCHING PATTERN "*.xml" PATTERN "*.xsd" PATTERN "viewer" EXCLUDE PATTERN "bench" EXCLUDE)
+install(DIRECTORY sim/robots sim/scenes DESTINATION ${CMAKE_INSTALL_DATADIR}/foothold/sim)

@@ -3,6 +3,8 @@ add_executable(foothold foothold_main.cpp record_commands.cpp foxglove_tap.cpp c
 target_link_libraries(foothold PRIVATE foothold::runtime foothold::robot_model foothold::scene
   urdfdom::urdfdom_model)
 target_compile_options(foothold PRIVATE ${FOOTHOLD_WARNINGS})
+set_target_properties(foothold PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+install(TARGETS foothold RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(TARGET foothold_hqp_json)
   target_link_libraries(foothold PRIVATE foothold_hqp_json)
   target_compile_definitions(foothold PRIVATE FOOTHOLD_WITH_HQP=1)
@@ -32,6 +34,7 @@ else()
   message(STATUS "Node.js or npm not found: `foothold view` will have no page template")
 endif()
 set(FOOTHOLD_VIEWER_DIR ${FOOTHOLD_VIEWER_DIR} PARENT_SCOPE)
+install(FILES ${FOOTHOLD_VIEWER_TEMPLATE} DESTINATION ${CMAKE_INSTALL_DATADIR}/foothold OPTIONAL)
 
 foothold_add_benchmark(foothold_recording_bench SOURCES bench/recording_bench.cpp)
 if(TARGET foothold_recording_bench)

@@ -36,7 +36,12 @@ add_custom_command(
 add_library(foothold_msgs SHARED ${generated_sources})
 add_library(foothold::msgs ALIAS foothold_msgs)
 target_include_directories(foothold_msgs PUBLIC
-  ${CMAKE_BINARY_DIR}/generated)
+  $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(foothold_msgs PROPERTIES EXPORT_NAME msgs INSTALL_RPATH "$ORIGIN")
+install(TARGETS foothold_msgs EXPORT footholdTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${generated_dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/foothold_msgs
+  FILES_MATCHING PATTERN "*.h")
 target_link_libraries(foothold_msgs PUBLIC fastrtps fastcdr)
 # The generated code is not ours to warn about.
 set_source_files_properties(${generated_sources} PROPERTIES COMPILE_OPTIONS "-w")

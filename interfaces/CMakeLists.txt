@@ -30,12 +30,17 @@ add_library(foothold_runtime SHARED
   src/plugin_loader.cpp
   src/sample_printer.cpp)
 add_library(foothold::runtime ALIAS foothold_runtime)
-target_include_directories(foothold_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(foothold_runtime PUBLIC foothold::msgs Threads::Threads
+target_include_directories(foothold_runtime PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Eigen: saved_state_io.hpp, a public header, reads and writes Eigen matrices.
+target_link_libraries(foothold_runtime PUBLIC foothold::msgs Threads::Threads Eigen3::Eigen
   PRIVATE tinyxml2::tinyxml2 ${CMAKE_DL_LIBS} PkgConfig::ZSTD ZLIB::ZLIB)
-target_compile_definitions(foothold_runtime PRIVATE
-  FOOTHOLD_DEFAULT_PLUGIN_DIR="${FOOTHOLD_PLUGIN_DIR}")
 target_compile_options(foothold_runtime PRIVATE ${FOOTHOLD_WARNINGS})
+set_target_properties(foothold_runtime PROPERTIES EXPORT_NAME runtime INSTALL_RPATH "$ORIGIN")
+install(TARGETS foothold_runtime EXPORT footholdTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/foothold DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 foothold_add_benchmark(foothold_framework_bench SOURCES bench/framework_bench.cpp
   LIBRARIES foothold::runtime)

@@ -68,6 +68,11 @@ add_test(NAME system.isolated_solver_records_like_one_process
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/isolate_test.sh
           $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_flat.xml)
 set_tests_properties(system.isolated_solver_records_like_one_process PROPERTIES TIMEOUT 240)
+# The SDK: install this build, build test/sdk's component out of tree against it, run it.
+add_test(NAME system.out_of_tree_plugin_against_installed_sdk
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/sdk_test.sh
+          ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(system.out_of_tree_plugin_against_installed_sdk PROPERTIES TIMEOUT 300)
 add_test(NAME system.lockstep_peer_loss_is_named
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/lockstep_peer_loss_test.sh
           $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_flat.xml)

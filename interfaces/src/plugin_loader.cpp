@@ -10,10 +10,6 @@
 #include <sstream>
 #include <stdexcept>
 
-#ifndef FOOTHOLD_DEFAULT_PLUGIN_DIR
-#define FOOTHOLD_DEFAULT_PLUGIN_DIR ""
-#endif
-
 namespace foothold::runtime {
 namespace {
 
@@ -27,6 +23,22 @@ long long file_identity(const std::string& path) {
 bool is_file(const std::string& path) {
   struct stat info {};
   return ::stat(path.c_str(), &info) == 0 && S_ISREG(info.st_mode);
+}
+
+/// The folders of the shipped plugins, found from where this runtime library is, so that a
+/// build tree and an installed tree (moved anywhere) both work: installed, PREFIX/lib/
+/// foothold/plugins beside PREFIX/lib/libfoothold_runtime.so; in a build tree, the library's
+/// own folder, where the plugins are built.
+std::vector<std::string> shipped_plugin_dirs() {
+  Dl_info info{};
+  if (!dladdr(reinterpret_cast<void*>(&is_file), &info) || !info.dli_fname) return {};
+  const std::filesystem::path library_dir = std::filesystem::path(info.dli_fname).parent_path();
+  std::vector<std::string> dirs;
+  for (const auto& dir : {library_dir / "foothold" / "plugins", library_dir}) {
+    std::error_code error;
+    if (std::filesystem::is_directory(dir, error)) dirs.push_back(dir.lexically_normal().string());
+  }
+  return dirs;
 }
 
 }  // namespace
@@ -76,8 +88,7 @@ PluginLoader::PluginLoader(std::vector<std::string> extra_dirs) {
       if (!dir.empty()) search_path_.push_back(dir);
   }
   for (auto& dir : extra_dirs) search_path_.push_back(std::move(dir));
-  if (std::string(FOOTHOLD_DEFAULT_PLUGIN_DIR).size())
-    search_path_.push_back(FOOTHOLD_DEFAULT_PLUGIN_DIR);
+  for (auto& dir : shipped_plugin_dirs()) search_path_.push_back(std::move(dir));
 }
 
 std::string PluginLoader::locate(const std::string& name_or_path) const {
