@@ -2,7 +2,7 @@
 # library without DDS (decoupled dynamics, tasks, foot-rotation heuristics, the walking stack)
 # and the plugin.
 add_library(foothold_task_stack STATIC src/foot_rotation.cpp src/decoupled_dynamics.cpp
-  src/tasks.cpp src/walking_stack.cpp)
+  src/tasks.cpp src/formulation.cpp src/stack_tasks.cpp src/walking_supervisor.cpp src/walking_stack.cpp)
 add_library(foothold::task_stack ALIAS foothold_task_stack)
 target_include_directories(foothold_task_stack PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(foothold_task_stack PUBLIC Eigen3::Eigen foothold::hqp foothold::robot_model)
@@ -10,7 +10,7 @@ set_target_properties(foothold_task_stack PROPERTIES POSITION_INDEPENDENT_CODE O
 target_compile_options(foothold_task_stack PRIVATE ${FOOTHOLD_WARNINGS})
 
 add_executable(foothold_task_stack_tests test/foot_rotation_test.cpp test/decoupled_dynamics_test.cpp
-  test/tasks_test.cpp test/walking_stack_test.cpp)
+  test/formulation_test.cpp test/tasks_test.cpp test/walking_stack_test.cpp)
 target_link_libraries(foothold_task_stack_tests PRIVATE foothold::task_stack foothold::robot_model
   GTest::gtest_main)
 target_compile_definitions(foothold_task_stack_tests PRIVATE FOOTHOLD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
