@@ -15,6 +15,7 @@
 #include <foothold_msgs/contact.h>
 #include <foothold_msgs/robot.h>
 
+#include "foothold/model/robot_description.hpp"
 #include "foothold/model/robot_model.hpp"
 #include "foothold/runtime/recording.hpp"
 #include "foothold/sim/scene.hpp"
@@ -348,8 +349,9 @@ void add_foxglove_channels(runtime::Recorder& recorder, const runtime::Deploymen
     if (type == "foothold::msg::ContactSet" && (contacts < 0 || channel.topic == "detected_contacts"))
       contacts = channel.id;
   }
-  const std::string urdf = parameter_file(deployment, {"robot", "urdf"});
-  if (robot_state < 0 || urdf.empty()) return;   // nothing to draw: no derived channels
+  const std::string robot = parameter_file(deployment, {"robot", "urdf"});
+  if (robot_state < 0 || robot.empty()) return;   // nothing to draw: no derived channels
+  const std::string urdf = model::read_robot_description(robot).urdf;   // a URDF or a description
   std::optional<sim::Scene> scene;
   const std::string scene_file = parameter_file(deployment, {"scene"});
   if (!scene_file.empty()) scene = sim::load_scene(scene_file);

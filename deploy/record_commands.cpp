@@ -274,14 +274,23 @@ std::string viewer_template_path() {
 /// The attachment holding the robot: the one a `robot`/`urdf` parameter names, else the first
 /// whose text is a URDF.
 const mcap::Attachment* robot_attachment(const mcap::Reader& reader) {
+  // A URDF's root is <robot ...>; a robot description's (<robot_description>) is not one: the
+  // recording attaches the URDF it names under "COMPONENT.robot.urdf".
+  auto is_urdf = [](const mcap::Attachment& a) {
+    for (auto at = a.data.find("<robot"); at != std::string::npos; at = a.data.find("<robot", at + 1)) {
+      const char next = at + 6 < a.data.size() ? a.data[at + 6] : '\0';
+      if (next == ' ' || next == '>' || next == '\n' || next == '\t') return true;
+    }
+    return false;
+  };
   if (const auto* files = reader.find_metadata(runtime::kFilesMetadata))
     for (const auto& [parameter, name] : files->entries) {
       const std::string p = parameter.substr(parameter.rfind('.') + 1);
       if (p == "robot" || p == "urdf")
-        if (const auto* a = reader.find_attachment(name)) return a;
+        if (const auto* a = reader.find_attachment(name); a && is_urdf(*a)) return a;
     }
   for (const auto& a : reader.attachments())
-    if (a.data.find("<robot") != std::string::npos) return &a;
+    if (is_urdf(a)) return &a;
   return nullptr;
 }
 

@@ -10,9 +10,8 @@
             xsi:noNamespaceSchemaLocation="deployment.xsd">
   <process name="sim">
     <component name="plant" plugin="simbody_plant">
-      <param name="robot" value="sim/robots/hrp2/hrp2.urdf"/>
+      <param name="robot" value="sim/robots/hrp2/robot.xml"/>
       <param name="scene" value="sim/scenes/flat.xml"/>
-      <param name="posture" value="sim/robots/hrp2/half_sitting.txt"/>
       <!-- Reflected rotor inertias and joint damping: the URDF's (its transmissions and
            <dynamics damping>; geared actuators, HRP-2 class: sim/robots/hrp2/README.md). -->
       <param name="fall_height" value="0.45"/>

@@ -19,9 +19,8 @@
   <security dir="build/security/walk_flat_secure" create="true"/>
   <process name="sim">
     <component name="plant" plugin="simbody_plant">
-      <param name="robot" value="sim/robots/hrp2/hrp2.urdf"/>
+      <param name="robot" value="sim/robots/hrp2/robot.xml"/>
       <param name="scene" value="sim/scenes/flat.xml"/>
-      <param name="posture" value="sim/robots/hrp2/half_sitting.txt"/>
       <param name="fall_height" value="0.45"/>
       <!-- 5 x 3 contact points per sole (corners included): obstacles smaller than the sole
            touch it where they are, not only at its corners. -->
@@ -37,12 +36,14 @@
       <param name="initial_right_foot" value="0.0093 -0.095 0"/>
     </component>
     <component name="detector" plugin="fcl_contact_detector">
+      <param name="robot" value="sim/robots/hrp2/robot.xml"/>
       <param name="sole_grid" value="5 3"/>
       <param name="scene" value="sim/scenes/flat.xml"/>
     </component>
     <!-- The controller's model has the plant's rotor inertias and joint damping (both read
          them from the URDF), so the torques of eq. (8) realise the accelerations it plans. -->
     <component name="stack" plugin="dynamic_task_stack">
+      <param name="robot" value="sim/robots/hrp2/robot.xml"/>
     </component>
     <component name="solver" plugin="hqp_hcod"/>
     <component name="recorder" plugin="walk_recorder">

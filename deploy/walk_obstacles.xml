@@ -24,10 +24,9 @@
   </record>
   <process name="sim">
     <component name="plant" plugin="simbody_plant">
-      <param name="robot" value="sim/robots/hrp2/hrp2.urdf"/>
+      <param name="robot" value="sim/robots/hrp2/robot.xml"/>
       <param name="scene" value="sim/scenes/random_obstacles.xml"/>
       <param name="scene_seed" value="$(seed)"/>
-      <param name="posture" value="sim/robots/hrp2/half_sitting.txt"/>
       <param name="fall_height" value="0.45"/>
       <!-- 5 x 3 contact points per sole (corners included): obstacles smaller than the sole
            touch it where they are, not only at its corners. -->
@@ -44,6 +43,7 @@
       <param name="step_height" value="0.07"/>
     </component>
     <component name="detector" plugin="fcl_contact_detector">
+      <param name="robot" value="sim/robots/hrp2/robot.xml"/>
       <param name="sole_grid" value="5 3"/>
       <param name="scene" value="sim/scenes/random_obstacles.xml"/>
       <param name="scene_seed" value="$(seed)"/>
@@ -54,6 +54,7 @@
          flat ground): the obstacles stay lower than the step height, and fewer toes catch an
          obstacle's edge while the foot rises (seeds 1-10: 8 walks complete, 7 with 5 cm). -->
     <component name="stack" plugin="dynamic_task_stack">
+      <param name="robot" value="sim/robots/hrp2/robot.xml"/>
       <param name="step_height" value="0.07"/>
       <!-- CoM gain 20 (the paper: 10): landings on obstacle edges push the CoM off its
            trajectory; seeds 1-10 complete 9 walks with 20, 8 with 10. -->

@@ -23,12 +23,9 @@
   </record>
   <process name="sim">
     <component name="plant" plugin="simbody_plant">
-      <param name="robot" value="../shared/robots/jvrc1/jvrc1.urdf"/>
+      <param name="robot" value="sim/robots/jvrc1/robot.xml"/>
       <param name="scene" value="sim/scenes/random_obstacles.xml"/>
       <param name="scene_seed" value="$(seed)"/>
-      <param name="posture" value="sim/robots/jvrc1/half_sitting.txt"/>
-      <param name="feet" value="R_ANKLE_P_S L_ANKLE_P_S"/>
-      <param name="sole_box" value="0.02 0 -0.09 0.22 0.12 0.02"/>
       <param name="sole_grid" value="5 3"/>
       <param name="rotor_inertia" value="0.1"/>
       <param name="joint_damping" value="1"/>
@@ -47,9 +44,7 @@
       <param name="step_height" value="0.07"/>
     </component>
     <component name="detector" plugin="fcl_contact_detector">
-      <param name="robot" value="../shared/robots/jvrc1/jvrc1.urdf"/>
-      <param name="feet" value="R_ANKLE_P_S L_ANKLE_P_S"/>
-      <param name="sole_box" value="0.02 0 -0.09 0.22 0.12 0.02"/>
+      <param name="robot" value="sim/robots/jvrc1/robot.xml"/>
       <param name="sole_grid" value="5 3"/>
       <param name="scene" value="sim/scenes/random_obstacles.xml"/>
       <param name="scene_seed" value="$(seed)"/>
@@ -57,10 +52,7 @@
     <component name="stack" plugin="dynamic_task_stack">
       <param name="step_height" value="0.07"/>
       <param name="kp_com" value="20"/>
-      <param name="robot" value="../shared/robots/jvrc1/jvrc1.urdf"/>
-      <param name="feet" value="R_ANKLE_P_S L_ANKLE_P_S"/>
-      <param name="waist" value="PELVIS_S"/>
-      <param name="sole_box" value="0.02 0 -0.09 0.22 0.12 0.02"/>
+      <param name="robot" value="sim/robots/jvrc1/robot.xml"/>
       <param name="rotor_inertia" value="0.1"/>
       <param name="joint_damping" value="1"/>
     </component>

@@ -14,9 +14,8 @@
   </record>
   <process name="sim" priority="80">
     <component name="plant" plugin="simbody_plant">
-      <param name="robot" value="sim/robots/hrp2/hrp2.urdf"/>
+      <param name="robot" value="sim/robots/hrp2/robot.xml"/>
       <param name="scene" value="sim/scenes/flat.xml"/>
-      <param name="posture" value="sim/robots/hrp2/half_sitting.txt"/>
       <param name="fall_height" value="0.45"/>
       <param name="sole_grid" value="5 3"/>
       <param name="on_command_loss" value="hold"/>
@@ -30,10 +29,12 @@
       <param name="initial_feet" value="measured"/>
     </component>
     <component name="detector" plugin="fcl_contact_detector">
+      <param name="robot" value="sim/robots/hrp2/robot.xml"/>
       <param name="sole_grid" value="5 3"/>
       <param name="scene" value="sim/scenes/flat.xml"/>
     </component>
     <component name="stack" plugin="dynamic_task_stack">
+      <param name="robot" value="sim/robots/hrp2/robot.xml"/>
     </component>
     <component name="solver" plugin="hqp_hcod"/>
   </process>

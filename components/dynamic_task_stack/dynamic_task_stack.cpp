@@ -16,6 +16,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "foothold/model/robot_description.hpp"
 #include "foothold/model/robot_model.hpp"
 #include "foothold/model/sole.hpp"
 #include "foothold/plugin.hpp"
@@ -79,11 +80,12 @@ class DynamicTaskStack final : public Component {
     d.input(contacts_in_, "detected_contacts", InputOptions{0, false});
     d.output(problem_out_, "hqp_problem");
     d.output(status_out_, "walking_status");
-    d.parameter("robot", robot_, "sim/robots/hrp2/hrp2.urdf", "URDF of the robot");
-    d.parameter("feet", feet_, "RLEG_LINK5 LLEG_LINK5", "right and left foot links (the left mirrors the right)");
-    d.parameter("waist", p_.waist, p.waist, "waist link");
+    d.parameter("robot", robot_, "", "robot description (sim/robots/README.md) or URDF, relative: to the deployment root; required");
+    d.parameter("feet", feet_, "", "right and left foot links (the left mirrors the right; empty: the robot description's)");
+    d.parameter("waist", waist_, "", "waist link (empty: the robot description's)");
     d.parameter("sole_box", sole_box_, {}, "sole box of the right foot in its frame: centre x y z, size x y z, m (mirrored in y for "
-                "the left; empty: the foot's URDF collision box, as the plant reads it)", {-10.0, 10.0});
+                "the left; empty: the robot description's, else the foot's URDF collision box, as the plant reads it)",
+                {-10.0, 10.0});
     d.parameter("kp_com", p_.kp_com, p.kp_com, "CoM task gain, 1/s^2 (paper: 10)", {1e-3, 1e5});
     d.parameter("kp_waist", p_.kp_waist, p.kp_waist, "waist task gain, 1/s^2 (paper: 1000)", {1e-3, 1e6});
     d.parameter("kp_foot_orientation", p_.kp_foot_orientation, p.kp_foot_orientation,
@@ -131,18 +133,20 @@ class DynamicTaskStack final : public Component {
   }
 
   void configure(const ConfigureContext& context) override {
-    // The robot's drives, written once beside its links, unless the deployment says otherwise.
-    const std::string robot = context.resolve_path(robot_);
+    // The robot as described once beside its URDF (links, sole, drives), unless a parameter
+    // of this component says otherwise.
+    if (robot_.empty()) throw std::invalid_argument("parameter 'robot' is required: a robot description or a URDF");
+    const model::RobotDescription description = model::read_robot_description(context.resolve_path(robot_));
+    const std::string& robot = description.urdf;
     model::JointDrives drives = model::joint_drives(robot, joint_damping_, rotor_inertia_);
     p_.joint_damping = std::move(drives.damping);
     model_ = std::make_unique<model::RobotModel>(model::load_with_rotor_inertia(robot, drives.rotor_inertia));
-    std::istringstream words(feet_);
-    std::vector<std::string> names;
-    for (std::string name; words >> name;) names.push_back(name);
+    const std::vector<std::string> names = model::described_feet(description, feet_);
     if (names.size() != 2) throw std::invalid_argument("parameter 'feet': give two links, right then left");
     p_.feet = {names[0], names[1]};
+    p_.waist = model::described_waist(description, waist_);
     // The sole every component uses (model::foot_sole), the right foot's; the stack mirrors it.
-    const model::SoleBox sole = model::foot_sole(context.resolve_path(robot_), names, sole_box_);
+    const model::SoleBox sole = model::foot_sole(robot, names, model::described_sole(description, sole_box_));
     if (!sole.axis_aligned())
       throw std::invalid_argument("the sole box of '" + names[0] + "' is rotated in the foot frame; the stack "
                                   "needs an axis-aligned sole");
@@ -375,7 +379,7 @@ class DynamicTaskStack final : public Component {
   OutputPort<msg::HqpProblem> problem_out_;
   OutputPort<msg::WalkingStatus> status_out_;
   stack::WalkingStackParameters p_;
-  std::string robot_, feet_;
+  std::string robot_, feet_, waist_;
   std::vector<double> sole_box_, rotor_inertia_, joint_damping_;
   std::int64_t stale_ticks_ = 20;
   std::unique_ptr<model::RobotModel> model_;

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "foothold/contacts/contact_detector.hpp"
+#include "foothold/model/robot_description.hpp"
 #include "foothold/model/robot_model.hpp"
 #include "foothold/model/sole.hpp"
 #include "foothold/plugin.hpp"
@@ -22,14 +23,15 @@ class FclContactDetector final : public Component {
   void declare(Declarations& d) override {
     d.input(state_in_, "robot_state");
     d.output(contacts_out_, "detected_contacts");
-    d.parameter("robot", robot_, "sim/robots/hrp2/hrp2.urdf", "URDF of the robot");
+    d.parameter("robot", robot_, "", "robot description (sim/robots/README.md) or URDF, relative: to the deployment root; required");
     d.parameter("scene", scene_, "sim/scenes/flat.xml", "terrain scene file");
     d.parameter("scene_seed", scene_seed_, -1,
                 "seed of the scene's random obstacles (-1: the file's); give the plant and the "
                 "detector the same", {-1, 1000000000000000});
-    d.parameter("feet", feet_, "RLEG_LINK5 LLEG_LINK5", "foot links (the second mirrors the first)");
+    d.parameter("feet", feet_, "", "foot links (the second mirrors the first; empty: the robot description's)");
     d.parameter("sole_box", sole_box_, {}, "sole box of the first foot in its frame: centre x y z, size x y z, m (mirrored in y for "
-                "the second; empty: the foot's URDF collision box, as the plant reads it)", {-10.0, 10.0});
+                "the second; empty: the robot description's, else the foot's URDF collision box, as the plant reads it)",
+                {-10.0, 10.0});
     d.parameter("sole_grid", grid_, {2, 2},
                 "sole points: nx ny grid over the sole's bottom face, corners included (2 2: the corners)",
                 {2.0, 5.0}, 2);
@@ -42,13 +44,12 @@ class FclContactDetector final : public Component {
   }
 
   void configure(const ConfigureContext& context) override {
-    model_ = std::make_unique<model::RobotModel>(
-        model::RobotModel::fromUrdfFile(context.resolve_path(robot_)));
+    if (robot_.empty()) throw std::invalid_argument("parameter 'robot' is required: a robot description or a URDF");
+    const model::RobotDescription description = model::read_robot_description(context.resolve_path(robot_));
+    model_ = std::make_unique<model::RobotModel>(model::RobotModel::fromUrdfFile(description.urdf));
     data_ = model::make_data(*model_);
-    std::istringstream words(feet_);
-    std::vector<std::string> names;
-    for (std::string name; words >> name;) names.push_back(name);
-    const model::SoleBox first = model::foot_sole(context.resolve_path(robot_), names, sole_box_);
+    const std::vector<std::string> names = model::described_feet(description, feet_);
+    const model::SoleBox first = model::foot_sole(description.urdf, names, model::described_sole(description, sole_box_));
     if (!first.axis_aligned())
       throw std::invalid_argument("the sole box of '" + names[0] + "' is rotated in the foot frame; the detector "
                                   "samples an axis-aligned sole");
@@ -56,7 +57,7 @@ class FclContactDetector final : public Component {
     frames_.clear();
     for (const std::string& name : names) {
       if (!model_->hasFrame(name))
-        throw std::invalid_argument("parameter 'feet': no link '" + name + "' in " + robot_);
+        throw std::invalid_argument("parameter 'feet': no link '" + name + "' in " + description.urdf);
       contacts::Foot foot{name, {}};
       // A grid over the sole's bottom face (2 x 2: its corners), x from the front, y from the
       // first foot's y_min side (mirrored on the second); the plant's `sole_grid` samples the

@@ -28,7 +28,8 @@ add_library(foothold_robot_model
   src/kinematics.cpp
   src/dynamics.cpp
   src/rotor_inertia.cpp
-  src/sole.cpp)
+  src/sole.cpp
+  src/robot_description.cpp)
 add_library(foothold::robot_model ALIAS foothold_robot_model)
 target_include_directories(foothold_robot_model PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -62,7 +63,7 @@ get_filename_component(_foothold_repo_root "${CMAKE_CURRENT_SOURCE_DIR}/../.." A
 
 if(GTest_FOUND)
   set(_model_test_sources test/test_urdf_loading.cpp test/test_kinematics.cpp test/test_dynamics.cpp
-      test/test_no_allocation.cpp)
+      test/test_no_allocation.cpp test/test_robot_description.cpp)
   if(TARGET foothold_simbody_model)
     list(APPEND _model_test_sources test/test_simbody_comparison.cpp)
   endif()

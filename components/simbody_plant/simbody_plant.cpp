@@ -26,6 +26,7 @@
 #include <Simbody.h>
 
 #include "foothold/plant/command_loss.hpp"
+#include "foothold/model/robot_description.hpp"
 #include "foothold/model/robot_model.hpp"
 #include "foothold/plant/plant_core.hpp"
 #include "foothold/plugin.hpp"
@@ -39,17 +40,17 @@ class SimbodyPlant final : public Component {
     d.input(command_, "joint_command", {1, true});
     d.output(state_, "robot_state");
     d.output(contacts_, "contacts");
-    d.parameter("robot", robot_, "sim/robots/hrp2/hrp2.urdf", "URDF of the robot (relative: to the deployment root)");
+    d.parameter("robot", robot_, "", "robot description (sim/robots/README.md) or URDF, relative: to the deployment root; required");
     d.parameter("scene", scene_, "sim/scenes/flat.xml", "terrain scene file (sim/scenes/README.md)");
     d.parameter("scene_seed", scene_seed_, -1,
                 "seed of the scene's random obstacles (-1: the file's); give the plant and the "
                 "detector the same", {-1, 1000000000000000});
-    d.parameter("posture", posture_, "sim/robots/hrp2/half_sitting.txt",
-                "initial joint angles file, 'joint angle' per line (empty: all zero)");
-    d.parameter("feet", feet_, "RLEG_LINK5 LLEG_LINK5", "foot links (their collision box is the sole)");
-    d.parameter("sole_box", options_.sole_box, {},
+    d.parameter("posture", posture_, "",
+                "initial joint angles file, 'joint angle' per line (empty: the robot description's, else all zero)");
+    d.parameter("feet", feet_, "", "foot links (empty: the robot description's)");
+    d.parameter("sole_box", sole_box_, {},
                 "sole box of the first foot in its frame: centre x y z, size x y z, m (mirrored in y for "
-                "the second; empty: the foot's URDF collision box)", {-10.0, 10.0});
+                "the second; empty: the robot description's, else the foot's URDF collision box)", {-10.0, 10.0});
     d.parameter("sole_grid", sole_grid_, {3, 2},
                 "contact points on each sole: nx ny grid over its bottom face, corners included", {2.0, 20.0}, 2);
     d.parameter("initial_base_xy", base_xy_, {0.0, 0.0}, "initial base x y, m", {-1e3, 1e3}, 2);
@@ -106,17 +107,20 @@ class SimbodyPlant final : public Component {
   void configure(const ConfigureContext& context) override {
     options_.sole_grid_x = static_cast<int>(sole_grid_[0]);
     options_.sole_grid_y = static_cast<int>(sole_grid_[1]);
-    options_.feet.clear();
-    std::istringstream words(feet_);
-    for (std::string foot; words >> foot;) options_.feet.push_back(foot);
+    if (robot_.empty()) throw std::invalid_argument("parameter 'robot' is required: a robot description or a URDF");
+    const model::RobotDescription description = model::read_robot_description(context.resolve_path(robot_));
+    options_.feet = model::described_feet(description, feet_);
+    options_.sole_box = model::described_sole(description, sole_box_);
     if (options_.feet.size() > 8) throw std::invalid_argument("parameter 'feet': at most 8 feet");
     options_.integrator = integrator_ == "runge_kutta_merson" ? plant::Integrator::runge_kutta_merson
                                                               : plant::Integrator::semi_explicit_euler;
     options_.initial_base_xy = {base_xy_[0], base_xy_[1]};
     options_.initial_joints.clear();
-    if (!posture_.empty()) options_.initial_joints = plant::load_posture(context.resolve_path(posture_));
+    const std::string posture =
+        model::described_posture(description, posture_, posture_.empty() ? "" : context.resolve_path(posture_));
+    if (!posture.empty()) options_.initial_joints = plant::load_posture(posture);
     // The robot's drives, written once beside its links, unless the deployment says otherwise.
-    const std::string robot = context.resolve_path(robot_);
+    const std::string& robot = description.urdf;
     model::JointDrives drives = model::joint_drives(robot, joint_damping_, rotor_inertia_);
     options_.joint_damping = std::move(drives.damping);
     options_.rotor_inertia = std::move(drives.rotor_inertia);
@@ -332,6 +336,7 @@ class SimbodyPlant final : public Component {
   OutputPort<msg::ContactSet> contacts_;
   msg::ContactPoint blank_point_;
   std::string robot_, scene_, posture_, feet_, integrator_;
+  std::vector<double> sole_box_;
   std::vector<double> base_xy_, sole_grid_, joint_damping_, rotor_inertia_;
   double report_margin_ = 0.01;
   std::int64_t scene_seed_ = -1;

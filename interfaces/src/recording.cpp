@@ -2,11 +2,14 @@
 
 #include <sys/stat.h>
 
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
 #include <stdexcept>
+
+#include <tinyxml2.h>
 
 namespace foothold::runtime {
 
@@ -94,6 +97,15 @@ void attach_meshes(const std::string& urdf_path, Attach&& attach) {
   }
 }
 
+/// The URDF a robot description names (model/robot_description.hpp), "" for any other file.
+std::string described_urdf(const std::string& path) {
+  tinyxml2::XMLDocument document;
+  if (document.LoadFile(path.c_str()) != tinyxml2::XML_SUCCESS) return "";
+  const tinyxml2::XMLElement* root = document.RootElement();
+  if (!root || std::string(root->Name()) != "robot_description" || !root->Attribute("urdf")) return "";
+  return (std::filesystem::path(path).parent_path() / root->Attribute("urdf")).lexically_normal().string();
+}
+
 }  // namespace
 
 std::string idl_schema_text(const std::string& type_name) {
@@ -149,6 +161,15 @@ std::unique_ptr<Recorder> open_recording(const std::string& path, const Deployme
         attach(value.value, full);
         files[c.name + "." + name] = value.value;
         attach_meshes(full, attach);
+        // A robot description: its URDF too (and the URDF's meshes), which a viewer draws.
+        const std::string urdf = described_urdf(full);
+        if (!urdf.empty() && is_regular_file(urdf)) {
+          const std::string relative =
+              std::filesystem::path(urdf).lexically_relative(deployment.root_directory).lexically_normal().string();
+          attach(relative, urdf);
+          files[c.name + "." + name + ".urdf"] = relative;
+          attach_meshes(urdf, attach);
+        }
       }
     }
   }

@@ -41,6 +41,7 @@ TEST(ContactDetectorComponent, BothSolesOfTheStandingRobotTouchAtTheirCorners) {
   ComponentConfig detector;
   detector.name = "contacts";
   detector.plugin = "fcl_contact_detector";
+  detector.parameters["robot"] = {"sim/robots/hrp2/robot.xml", 0};
   detector.process = deployment.processes.back().name;
   deployment.processes.back().components.push_back(detector);
   ComponentConfig probe = detector;

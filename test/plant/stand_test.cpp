@@ -288,7 +288,8 @@ TEST(PlantStand, NanCommandIsNotAppliedButCountedAndReported) {
   const std::string xml =
       "<deployment name=\"nan\" period=\"0.001\" mode=\"lockstep\" duration=\"0.06\" root=\"..\">\n"
       "<process name=\"p\">\n"
-      "<component name=\"plant\" plugin=\"simbody_plant\"><param name=\"fall_height\" value=\"-10\"/></component>\n"
+      "<component name=\"plant\" plugin=\"simbody_plant\"><param name=\"robot\" value=\"sim/robots/hrp2/robot.xml\"/>"
+      "<param name=\"fall_height\" value=\"-10\"/></component>\n"
       "<component name=\"controller\" plugin=\"nan_controller\"/>\n"
       "<component name=\"probe\" plugin=\"probe\"/>\n"
       "</process>\n</deployment>";
@@ -321,7 +322,7 @@ TEST(PlantStand, AFallStopsTheRunWithAVerdict) {
   const std::string xml =
       "<deployment name=\"fall\" period=\"0.001\" mode=\"lockstep\" duration=\"5\" root=\"..\">\n"
       "<process name=\"p\">\n"
-      "<component name=\"plant\" plugin=\"simbody_plant\">"
+      "<component name=\"plant\" plugin=\"simbody_plant\"><param name=\"robot\" value=\"sim/robots/hrp2/robot.xml\"/>"
       "<param name=\"rotor_inertia\" value=\"0.05\"/><param name=\"joint_damping\" value=\"2\"/>"
       "<param name=\"on_command_loss\" value=\"zero\"/></component>\n"
       "</process>\n</deployment>";

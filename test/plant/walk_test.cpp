@@ -14,6 +14,7 @@
 #include <sstream>
 #include <thread>
 
+#include "foothold/model/robot_description.hpp"
 #include "foothold/runtime/executor.hpp"
 #include "test_support.hpp"
 
@@ -204,16 +205,22 @@ TEST(Walk, ObstacleSeedsOneToTenWithTheSolverSwappedFromHcodToCascadeMidWalk) {
   EXPECT_GE(walk_obstacle_seeds(true), 9) << "walks completed without a fall, of 10";
 }
 
+/// Why JVRC-1 cannot be walked here ("" when it can): its description
+/// (sim/robots/jvrc1/robot.xml) points at the URDF in ../shared beside the checkout.
+std::string jvrc1_missing() {
+  try {
+    model::read_robot_description(test::source("sim/robots/jvrc1/robot.xml"));
+    return "";
+  } catch (const std::exception& error) {
+    return error.what();
+  }
+}
+
 // Another robot, the same code: JVRC-1 from ../shared (skipped when absent) with a deployment
 // of its own (deploy/walk_flat_jvrc1.xml: its links, sole, posture and pattern-generator set-up).
 TEST(Walk, Jvrc1WalksTenStepsOnFlatGround) {
-  const char* env = std::getenv("FOOTHOLD_SHARED_DIR");
-  const std::string shared = env ? env : test::source("../shared");
-  const std::string urdf = shared + "/robots/jvrc1/jvrc1.urdf";
-  if (!std::ifstream(urdf)) GTEST_SKIP() << urdf << " not found";
-  const WalkRun run = run_walk("walk_flat_jvrc1.xml", 14000, [&urdf](Deployment& d) {
-    for (const char* name : {"plant", "detector", "stack"}) find(d, name)->parameters["robot"] = {urdf, 0};
-  });
+  if (const std::string why = jvrc1_missing(); !why.empty()) GTEST_SKIP() << why;
+  const WalkRun run = run_walk("walk_flat_jvrc1.xml", 14000);
   ASSERT_FALSE(run.result.failed) << run.result.failure;
   EXPECT_EQ(run.result.stopped_by, "duration") << run.result.verdict;
   EXPECT_GE(run.log.last.steps(), 10u);
@@ -227,15 +234,9 @@ TEST(Walk, Jvrc1WalksTenStepsOnFlatGround) {
 // same walking set-up, JVRC-1's own numbers). Seeds 1-3 here (CI time); the 10-seed campaign
 // is a benchmark (docs/experiments/walking.md).
 TEST(Walk, Jvrc1WalksTheObstacleCourse) {
-  const char* env = std::getenv("FOOTHOLD_SHARED_DIR");
-  const std::string shared = env ? env : test::source("../shared");
-  const std::string urdf = shared + "/robots/jvrc1/jvrc1.urdf";
-  if (!std::ifstream(urdf)) GTEST_SKIP() << urdf << " not found";
+  if (const std::string why = jvrc1_missing(); !why.empty()) GTEST_SKIP() << why;
   for (int seed = 1; seed <= 3; ++seed) {
-    const WalkRun run = run_walk("walk_obstacles_jvrc1.xml", 26000, [&urdf, seed](Deployment& d) {
-      for (const char* name : {"plant", "detector", "stack"}) find(d, name)->parameters["robot"] = {urdf, 0};
-      use_seed(seed)(d);
-    });
+    const WalkRun run = run_walk("walk_obstacles_jvrc1.xml", 26000, use_seed(seed));
     ASSERT_FALSE(run.result.failed) << "seed " << seed << ": " << run.result.failure;
     EXPECT_EQ(run.result.stopped_by, "duration") << "seed " << seed << ": " << run.result.verdict;
     EXPECT_GE(run.log.last.steps(), 25u) << "seed " << seed;

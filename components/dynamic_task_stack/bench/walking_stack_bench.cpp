@@ -12,6 +12,7 @@
 #include "foothold/hqp/cascade.hpp"
 #include "foothold/hqp/hcod.hpp"
 #include "foothold/hqp/solution.hpp"
+#include "foothold/model/robot_description.hpp"
 #include "foothold/model/robot_model.hpp"
 #include "foothold/plant/plant_core.hpp"
 #include "foothold/runtime/executor.hpp"
@@ -26,6 +27,15 @@ const std::string kSource = FOOTHOLD_SOURCE_DIR;
 const std::vector<double> kRotor = {0.3, 0.3, 0.05, 0.05, 0.2, 0.2, 0.1, 0.1, 0.01, 0.01, 0.01,
                                     0.2, 0.2, 0.1, 0.1, 0.01, 0.01, 0.01, 0.3, 0.3, 0.3, 0.3,
                                     0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3};
+
+/// The stack's defaults with HRP-2's feet and waist, from its robot description.
+stack::WalkingStackParameters hrp2_parameters() {
+  const model::RobotDescription robot = model::read_robot_description(kSource + "/sim/robots/hrp2/robot.xml");
+  stack::WalkingStackParameters parameters;
+  parameters.feet = {robot.feet[0], robot.feet[1]};
+  parameters.waist = robot.waist;
+  return parameters;
+}
 
 struct Robot {
   model::RobotModel model = model::load_with_rotor_inertia(kSource + "/sim/robots/hrp2/hrp2.urdf", kRotor);
@@ -45,7 +55,7 @@ template <class Solver>
 void ControllerTick(benchmark::State& state) {
   const bool single_support = state.range(0) != 0;
   Robot robot;
-  stack::WalkingStack stack(robot.model, stack::WalkingStackParameters{});
+  stack::WalkingStack stack(robot.model, hrp2_parameters());
   stack.update(0.0, robot.q, robot.v, nullptr, nullptr);
   stack::WalkingTarget target;
   target.com = stack.com();
@@ -70,7 +80,7 @@ void ControllerTick(benchmark::State& state) {
 
 void StackBuildOnly(benchmark::State& state) {
   Robot robot;
-  stack::WalkingStack stack(robot.model, stack::WalkingStackParameters{});
+  stack::WalkingStack stack(robot.model, hrp2_parameters());
   double t = 0.0;
   for (auto _ : state) {
     stack.update(t, robot.q, robot.v, nullptr, nullptr);

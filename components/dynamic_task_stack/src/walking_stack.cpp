@@ -44,6 +44,8 @@ void WalkingStackParameters::validate() const {
   auto non_negative = [](double value, const char* name) {
     require(std::isfinite(value) && value >= 0.0, std::string("parameter '") + name + "' must be >= 0");
   };
+  require(!feet[0].empty() && !feet[1].empty(), "parameter 'feet' is empty: give the right and left foot links");
+  require(!waist.empty(), "parameter 'waist' is empty: give the waist link");
   positive(kp_com, "kp_com");
   positive(kp_waist, "kp_waist");
   positive(kp_foot_orientation, "kp_foot_orientation");

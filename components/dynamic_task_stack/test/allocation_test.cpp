@@ -67,7 +67,7 @@ TEST(Allocation, CounterSeesEigenAndNew) {
 
 TEST(Allocation, AStandingTickWithItsHqpSolveAllocatesNothing) {
   stack::test::Standing s;
-  WalkingStack stack(s.model, WalkingStackParameters{});
+  WalkingStack stack(s.model, stack::test::hrp2_parameters());
   const std::vector<ObservedContact> contacts = corners(stack, {0, 1});
   hqp::HcodSolver hcod;
   hqp::CascadeHqpSolver cascade;
@@ -94,7 +94,7 @@ TEST(Allocation, ASwingTickAllocatesNothing) {
   // Single support on the left foot while the right one swings through both phases of eq. 24
   // (no contact reported for it): the swing level's reference changes every tick.
   stack::test::Standing s;
-  WalkingStack stack(s.model, WalkingStackParameters{});
+  WalkingStack stack(s.model, stack::test::hrp2_parameters());
   const WalkingTarget target = right_step(stack, 0.15);
   const std::vector<ObservedContact> left = corners(stack, {1});
   hqp::HcodSolver hcod;
@@ -120,7 +120,7 @@ TEST(Allocation, ALandingTickAllocatesNothingOnceItsPointsAreKnown) {
   // the stack classifies the points again and brings the selected extremes down. Only the
   // ticks where a point appears change the layout; the others allocate nothing.
   stack::test::Standing s;
-  WalkingStack stack(s.model, WalkingStackParameters{});
+  WalkingStack stack(s.model, stack::test::hrp2_parameters());
   const WalkingTarget target = right_step(stack, 0.0);
   hqp::HcodSolver hcod;
   hqp::HqpSolution solution;

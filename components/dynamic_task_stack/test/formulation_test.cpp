@@ -106,7 +106,7 @@ TEST(ContactForces, ACapRampsInFromEntryAndDownBeforeLiftOff) {
 
 TEST(WalkingStack, ItsLevelsAreThePapersHierarchy) {
   test::Standing standing;
-  WalkingStack stack(standing.model, WalkingStackParameters{});
+  WalkingStack stack(standing.model, test::hrp2_parameters());
   EXPECT_EQ(stack.formulation().level_names(),
             (std::vector<std::string>{"dynamics", "contact_and_limits", "com", "waist", "swing_foot",
                                       "foot_extremes", "posture"}));

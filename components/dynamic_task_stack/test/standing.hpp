@@ -6,11 +6,23 @@
 #include <sstream>
 #include <string>
 
+#include "foothold/model/robot_description.hpp"
 #include "foothold/model/robot_model.hpp"
+#include "foothold/stack/walking_types.hpp"
 
 namespace foothold::stack::test {
 
 inline const std::string kRobot = std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/hrp2.urdf";
+
+/// The stack's defaults with HRP-2's feet and waist, from its robot description.
+inline WalkingStackParameters hrp2_parameters() {
+  const model::RobotDescription robot =
+      model::read_robot_description(std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/robot.xml");
+  WalkingStackParameters parameters;
+  parameters.feet = {robot.feet[0], robot.feet[1]};
+  parameters.waist = robot.waist;
+  return parameters;
+}
 
 struct Standing {
   model::RobotModel model = model::RobotModel::fromUrdfFile(kRobot);

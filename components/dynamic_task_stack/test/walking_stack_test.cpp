@@ -55,7 +55,7 @@ struct SwingingRight {
   WalkingStack stack;
   WalkingTarget target;
   std::vector<ObservedContact> contacts;
-  explicit SwingingRight(const WalkingStackParameters& parameters = WalkingStackParameters{})
+  explicit SwingingRight(const WalkingStackParameters& parameters = test::hrp2_parameters())
       : stack(s.model, parameters) {
     stack.update(0.0, s.q, s.v, nullptr, nullptr);
     target = right_swing(stack, 0.7);
@@ -72,7 +72,7 @@ struct SwingingRight {
 
 TEST(WalkingStack, StandsOnEightCornersWithoutAReference) {
   Standing s;
-  WalkingStack stack(s.model, WalkingStackParameters{});
+  WalkingStack stack(s.model, test::hrp2_parameters());
   stack.update(0.0, s.q, s.v, nullptr, nullptr);
   EXPECT_EQ(stack.foot(0).mode, FootMode::support);
   EXPECT_EQ(stack.foot(1).mode, FootMode::support);
@@ -91,7 +91,7 @@ TEST(WalkingStack, StandsOnEightCornersWithoutAReference) {
 
 TEST(WalkingStack, SwingsWhenTheGeneratorSaysSoAndLandsOnDetectedContacts) {
   Standing s;
-  WalkingStack stack(s.model, WalkingStackParameters{});
+  WalkingStack stack(s.model, test::hrp2_parameters());
   stack.update(0.0, s.q, s.v, nullptr, nullptr);
   WalkingTarget target = right_swing(stack, 0.7);
   std::vector<ObservedContact> contacts;
@@ -146,7 +146,7 @@ TEST(WalkingStack, SwingsWhenTheGeneratorSaysSoAndLandsOnDetectedContacts) {
 }
 
 TEST(WalkingStack, NewContactsAreRampedIn) {
-  WalkingStackParameters parameters;
+  WalkingStackParameters parameters = test::hrp2_parameters();
   parameters.force_ramp_time = 0.1;
   SwingingRight w(parameters);
   WalkingStack& stack = w.stack;
@@ -167,7 +167,7 @@ TEST(WalkingStack, TheExtremesComeDownAtTheCappedVelocity) {
   // The robot is at rest (v = 0: no drift, delta_c = 0), so each row's bound is that reference.
   // The right sole is on the ground (z = 0) at the generator's landing height: e = 0.05 m.
   for (const double cap : {0.1, 1.0}) {
-    WalkingStackParameters parameters;
+    WalkingStackParameters parameters = test::hrp2_parameters();
     parameters.descent_velocity = cap;
     SwingingRight w(parameters);
     w.touch(0.5, {{0, w.stack.sole_corner(0, 2)}});   // the heel's inner corner: eq. 25
@@ -187,7 +187,7 @@ TEST(WalkingStack, TheExtremesComeDownAtTheCappedVelocity) {
 TEST(WalkingStack, APointEnteringTheSolverLateIsRampedFromThen) {
   // A landing foot holds only the points it rotates about; when it becomes a support the
   // others enter the solver, and their force ramp starts then, not when they were first seen.
-  WalkingStackParameters parameters;
+  WalkingStackParameters parameters = test::hrp2_parameters();
   parameters.force_ramp_time = 0.1;
   SwingingRight w(parameters);
   WalkingStack& stack = w.stack;
@@ -278,7 +278,7 @@ TEST(WalkingStack, RejectsNonFiniteAndOffSoleContactsWithACount) {
 
 TEST(WalkingStack, TorquesOfItsOutputMapRealiseItsAccelerationsThroughTheModel) {
   Standing s;
-  WalkingStack stack(s.model, WalkingStackParameters{});
+  WalkingStack stack(s.model, test::hrp2_parameters());
   stack.update(0.0, s.q, s.v, nullptr, nullptr);
   WalkingTarget target = right_swing(stack, 0.7);
   stack.update(0.001, s.q, s.v, &target, nullptr);   // single support: 4 points, the swing level
@@ -320,7 +320,7 @@ TEST(WalkingStack, CollinearContactsAreNotASupport) {
 
 TEST(WalkingStack, BadParametersNameTheField) {
   Standing s;
-  WalkingStackParameters p;
+  WalkingStackParameters p = test::hrp2_parameters();
   p.kp_com = -1;
   try {
     WalkingStack stack(s.model, p);
@@ -328,13 +328,13 @@ TEST(WalkingStack, BadParametersNameTheField) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("kp_com"), std::string::npos) << e.what();
   }
-  p = WalkingStackParameters{};
+  p = test::hrp2_parameters();
   p.feet[1] = "NO_SUCH_FOOT";
   EXPECT_THROW(WalkingStack(s.model, p), std::invalid_argument);
-  p = WalkingStackParameters{};
+  p = test::hrp2_parameters();
   p.joint_damping = {1.0, 2.0};
   EXPECT_THROW(WalkingStack(s.model, p), std::invalid_argument);
-  p = WalkingStackParameters{};
+  p = test::hrp2_parameters();
   p.min_support_area = 0.03;   // more than HRP-2's sole (0.19 x 0.115 m = 0.022 m^2)
   try {
     WalkingStack stack(s.model, p);
@@ -344,7 +344,7 @@ TEST(WalkingStack, BadParametersNameTheField) {
   }
   p.min_support_area = 0.02;   // below it: accepted
   EXPECT_NO_THROW(WalkingStack(s.model, p));
-  p = WalkingStackParameters{};
+  p = test::hrp2_parameters();
   p.min_center_depth = 0.05;   // deeper than the ankle point lies in the whole sole (0.045 m)
   try {
     WalkingStack stack(s.model, p);
@@ -356,7 +356,7 @@ TEST(WalkingStack, BadParametersNameTheField) {
 
 TEST(WalkingStack, PointsTheDetectorNoLongerReportsLeaveTheSolver) {
   Standing s;
-  WalkingStackParameters parameters;
+  WalkingStackParameters parameters = test::hrp2_parameters();
   parameters.release_time = 0.02;
   WalkingStack stack(s.model, parameters);
   std::vector<ObservedContact> contacts = touching(stack, {});
@@ -384,7 +384,7 @@ TEST(WalkingStack, PointsTheDetectorNoLongerReportsLeaveTheSolver) {
 // single support.
 TEST(WalkingStack, HcodAndCascadeGiveTheSameTorques) {
   Standing s;
-  WalkingStack stack(s.model, WalkingStackParameters{});
+  WalkingStack stack(s.model, test::hrp2_parameters());
   stack.update(0.0, s.q, s.v, nullptr, nullptr);
   for (bool single_support : {false, true}) {
     WalkingTarget target = right_swing(stack, 0.7);
@@ -411,7 +411,7 @@ TEST(WalkingStack, HcodAndCascadeGiveTheSameTorques) {
 // was dropped before as not among the widest four: the foot stays a support on 4 points.
 TEST(WalkingStack, ARolledOffCornerIsReplacedByThePointsStillTouching) {
   Standing s;
-  WalkingStackParameters parameters;
+  WalkingStackParameters parameters = test::hrp2_parameters();
   parameters.release_time = 0.02;
   WalkingStack stack(s.model, parameters);
   stack.update(0.0, s.q, s.v, nullptr, nullptr);

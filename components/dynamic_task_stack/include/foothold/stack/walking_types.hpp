@@ -16,8 +16,8 @@
 namespace foothold::stack {
 
 struct WalkingStackParameters {
-  std::array<std::string, 2> feet = {"RLEG_LINK5", "LLEG_LINK5"};
-  std::string waist = "BODY";
+  std::array<std::string, 2> feet;   ///< foot links: index 0 and 1 (right, left)
+  std::string waist;                 ///< waist link
   /// Sole corners of foot 0 (x, y in its frame, consecutive around the sole); foot 1 mirrored.
   std::array<Eigen::Vector2d, 4> sole_corners = {Eigen::Vector2d(0.11, 0.07), Eigen::Vector2d(-0.08, 0.07),
                                                  Eigen::Vector2d(-0.08, -0.045), Eigen::Vector2d(0.11, -0.045)};

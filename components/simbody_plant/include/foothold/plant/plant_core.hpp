@@ -57,7 +57,7 @@ enum class Integrator { semi_explicit_euler, runge_kutta_merson };
 struct PlantOptions {
   /// One or two links whose collision box is a sole (model::foot_sole: the second's box must
   /// mirror the first's); empty: no sole contacts.
-  std::vector<std::string> feet = {"RLEG_LINK5", "LLEG_LINK5"};
+  std::vector<std::string> feet;   ///< foot links (their soles carry the contact points)
   /// Contact points on the bottom face of each sole box: a grid of nx (along x) by ny points,
   /// corners included (3 x 2: the corners and the mid-points of the long edges). A denser grid
   /// lets obstacles smaller than the sole touch it somewhere other than its corners.

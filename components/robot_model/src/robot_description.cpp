@@ -1,0 +1,119 @@
+#include "foothold/model/robot_description.hpp"
+
+#include <tinyxml2.h>
+
+#include <filesystem>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace foothold::model {
+namespace {
+
+[[noreturn]] void fail(const std::string& file, int line, const std::string& what) {
+  throw std::invalid_argument(file + ":" + std::to_string(line) + ": " + what);
+}
+
+void only_attributes(const std::string& file, const tinyxml2::XMLElement& element,
+                     const std::set<std::string>& allowed) {
+  for (const auto* a = element.FirstAttribute(); a; a = a->Next())
+    if (!allowed.count(a->Name()))
+      fail(file, element.GetLineNum(), "<" + std::string(element.Name()) + ">: unknown attribute '" + a->Name() + "'");
+}
+
+std::string required(const std::string& file, const tinyxml2::XMLElement& element, const char* name) {
+  const char* value = element.Attribute(name);
+  if (!value || !*value)
+    fail(file, element.GetLineNum(), "<" + std::string(element.Name()) + "> needs attribute '" + name + "'");
+  return value;
+}
+
+std::vector<double> three_numbers(const std::string& file, const tinyxml2::XMLElement& element, const char* name) {
+  std::istringstream in(required(file, element, name));
+  std::vector<double> values;
+  for (double v; in >> v;) values.push_back(v);
+  if (values.size() != 3 || !in.eof())
+    fail(file, element.GetLineNum(), "<sole> " + std::string(name) + ": expected three numbers (m)");
+  return values;
+}
+
+}  // namespace
+
+RobotDescription read_robot_description(const std::string& path) {
+  tinyxml2::XMLDocument document;
+  if (document.LoadFile(path.c_str()) != tinyxml2::XML_SUCCESS)
+    fail(path, document.ErrorLineNum(), std::string("cannot read the robot: ") + document.ErrorStr());
+  const tinyxml2::XMLElement* root = document.RootElement();
+  RobotDescription robot;
+  robot.file = path;
+  if (std::string(root->Name()) == "robot") {   // a bare URDF
+    robot.urdf = path;
+    return robot;
+  }
+  if (std::string(root->Name()) != "robot_description")
+    fail(path, root->GetLineNum(), "the root element is <" + std::string(root->Name()) +
+                                       ">; expected <robot_description> (or a URDF's <robot>)");
+  only_attributes(path, *root, {"urdf"});
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  robot.urdf = (folder / required(path, *root, "urdf")).lexically_normal().string();
+  if (!std::filesystem::exists(robot.urdf))
+    fail(path, root->GetLineNum(), "urdf '" + robot.urdf + "' does not exist");
+  std::set<std::string> seen;
+  for (const auto* child = root->FirstChildElement(); child; child = child->NextSiblingElement()) {
+    const std::string name = child->Name();
+    if (!seen.insert(name).second) fail(path, child->GetLineNum(), "<" + name + "> is given twice");
+    if (name == "feet") {
+      only_attributes(path, *child, {"right", "left"});
+      robot.feet = {required(path, *child, "right"), required(path, *child, "left")};
+    } else if (name == "waist") {
+      only_attributes(path, *child, {"link"});
+      robot.waist = required(path, *child, "link");
+    } else if (name == "sole") {
+      only_attributes(path, *child, {"centre", "size"});
+      robot.sole_box = three_numbers(path, *child, "centre");
+      for (double v : three_numbers(path, *child, "size")) {
+        if (!(v > 0.0)) fail(path, child->GetLineNum(), "<sole> size: expected positive numbers (m)");
+        robot.sole_box.push_back(v);
+      }
+    } else if (name == "posture") {
+      only_attributes(path, *child, {"file"});
+      robot.posture = (folder / required(path, *child, "file")).lexically_normal().string();
+      if (!std::filesystem::exists(robot.posture))
+        fail(path, child->GetLineNum(), "posture file '" + robot.posture + "' does not exist");
+    } else {
+      fail(path, child->GetLineNum(), "unknown element <" + name + ">; expected feet, waist, sole or posture");
+    }
+  }
+  return robot;
+}
+
+std::vector<std::string> described_feet(const RobotDescription& robot, const std::string& feet_parameter) {
+  std::istringstream words(feet_parameter);
+  std::vector<std::string> names;
+  for (std::string name; words >> name;) names.push_back(name);
+  if (!names.empty()) return names;
+  if (robot.feet.empty())
+    throw std::invalid_argument("parameter 'feet' is empty and " + robot.file +
+                                " names no feet: give the right and left foot links, or a robot description "
+                                "with <feet right=... left=...>");
+  return robot.feet;
+}
+
+std::string described_waist(const RobotDescription& robot, const std::string& waist_parameter) {
+  if (!waist_parameter.empty()) return waist_parameter;
+  if (robot.waist.empty())
+    throw std::invalid_argument("parameter 'waist' is empty and " + robot.file +
+                                " names no waist: give the waist link, or a robot description with <waist link=...>");
+  return robot.waist;
+}
+
+std::vector<double> described_sole(const RobotDescription& robot, const std::vector<double>& sole_parameter) {
+  return sole_parameter.empty() ? robot.sole_box : sole_parameter;
+}
+
+std::string described_posture(const RobotDescription& robot, const std::string& posture_parameter,
+                              const std::string& resolved_parameter) {
+  return posture_parameter.empty() ? robot.posture : resolved_parameter;
+}
+
+}  // namespace foothold::model
