@@ -37,6 +37,7 @@
 #include "foothold/runtime/security.hpp"
 #include "foothold/runtime/sample_printer.hpp"
 #include "foxglove_tap.hpp"
+#include "describe_command.hpp"
 #include "campaign.hpp"
 #include "record_commands.hpp"
 
@@ -98,6 +99,9 @@ const CommandHelp kCommands[] = {
                "      [--lockstep-link shared_memory|dds] DEPLOYMENT.xml\n"
                "      one executor process per <process>, started and stopped together", false},
     {"check", "check DEPLOYMENT.xml        validate a deployment (parse, load plugins, wire)", false},
+    {"describe", "describe [--markdown] [PLUGIN...]\n"
+                 "                              the plugins found; a plugin's ports and parameters\n"
+                 "                              (type, default, range, meaning), as text or Markdown", false},
     {"campaign", "campaign [--jobs N] [--csv FILE] [--set NAME=VALUES]... DEPLOYMENT.xml\n"
                  "      run a deployment once per value of the swept --set (a..b, or v1,v2,...;\n"
                  "      several swept sets go together), N runs at a time (default 2): progress,\n"
@@ -127,7 +131,8 @@ const CommandHelp kCommands[] = {
 const char* const kCommonHelp =
     "common options: --domain N (default 0), --transport localhost|shm|lan (default\n"
     "localhost), --security DIR (join a secured deployment with DIR's 'tools' identity).\n"
-    "Plugins are searched in $FOOTHOLD_PLUGIN_PATH, then the build folder.";
+    "Plugins are searched in $FOOTHOLD_PLUGIN_PATH, then beside the runtime library (the build\n"
+    "folder, or <prefix>/lib/foothold/plugins when installed); `foothold describe` lists them.";
 const char* const kExitHelp =
     "exit codes (run, launch, check): 0 completed, 1 error, 2 wrong command line, 3 a\n"
     "component ended the run with a verdict (a fall), 130 interrupted.";
@@ -855,6 +860,7 @@ int main(int argc, char** argv) {
                                      {"stop"}));
     if (command == "security") return command_security(parse_args(argc, argv, 2, {}, {}));
     if (command == "campaign") return tools::command_campaign(std::vector<std::string>(argv + 2, argv + argc));
+    if (command == "describe") return tools::command_describe(std::vector<std::string>(argv + 2, argv + argc));
 #ifdef FOOTHOLD_WITH_HQP
     if (command == "hqp") return command_hqp(parse_args(argc, argv, 2, {"solver"}, {}));
 #endif

@@ -68,6 +68,9 @@ add_test(NAME system.isolated_solver_records_like_one_process
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/isolate_test.sh
           $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR}/deploy/walk_flat.xml)
 set_tests_properties(system.isolated_solver_records_like_one_process PROPERTIES TIMEOUT 240)
+# The components' READMEs list the ports and parameters their plugins declare.
+add_test(NAME docs.component_readmes_match_their_plugins
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/component_docs_test.sh $<TARGET_FILE:foothold> ${PROJECT_SOURCE_DIR})
 # The SDK: install this build, build test/sdk's component out of tree against it, run it.
 add_test(NAME system.out_of_tree_plugin_against_installed_sdk
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh ${CMAKE_CURRENT_SOURCE_DIR}/sdk_test.sh

@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -89,6 +90,28 @@ PluginLoader::PluginLoader(std::vector<std::string> extra_dirs) {
   }
   for (auto& dir : extra_dirs) search_path_.push_back(std::move(dir));
   for (auto& dir : shipped_plugin_dirs()) search_path_.push_back(std::move(dir));
+}
+
+std::vector<std::string> PluginLoader::available() const {
+  std::vector<std::string> names;
+  for (const auto& dir : search_path_) {
+    std::error_code error;
+    std::vector<std::string> here;
+    for (const auto& entry : std::filesystem::directory_iterator(dir, error)) {
+      const std::string file = entry.path().filename().string();
+      const std::string prefix = "libfoothold_", suffix = ".so";
+      if (file.size() <= prefix.size() + suffix.size() || file.rfind(prefix, 0) != 0 ||
+          file.compare(file.size() - suffix.size(), suffix.size(), suffix) != 0)
+        continue;
+      const std::string name = file.substr(prefix.size(), file.size() - prefix.size() - suffix.size());
+      if (name == "runtime" || name == "msgs") continue;   // the framework's own libraries, beside the plugins
+      here.push_back(name);
+    }
+    std::sort(here.begin(), here.end());
+    for (auto& name : here)
+      if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(std::move(name));
+  }
+  return names;
 }
 
 std::string PluginLoader::locate(const std::string& name_or_path) const {

@@ -47,6 +47,7 @@ TEST(ContactDetectorComponent, BothSolesOfTheStandingRobotTouchAtTheirCorners) {
   ComponentConfig probe = detector;
   probe.name = "probe";
   probe.plugin = "contact_probe";
+  probe.parameters.clear();
   deployment.processes.back().components.push_back(probe);
   ContactLog log;
   ExecutorOptions options;

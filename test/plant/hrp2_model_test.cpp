@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <fstream>
 
+#include "foothold/model/robot_description.hpp"
 #include "foothold/model/robot_model.hpp"
 #include "foothold/plant/plant_core.hpp"
 
@@ -72,6 +73,7 @@ TEST(Hrp2Model, MassAndHalfSittingCentreOfMass) {
 
 TEST(Hrp2Model, SoleContactPointsAndStandingHeight) {
   foothold::plant::PlantOptions options;
+  options.feet = foothold::model::read_robot_description(source("sim/robots/hrp2/robot.xml")).feet;
   options.initial_joints = foothold::plant::load_posture(kPosture);
   foothold::sim::Scene flat;
   flat.has_ground = true;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "foothold/model/robot_description.hpp"
 #include "foothold/model/robot_model.hpp"
 #include "foothold/plant/plant_core.hpp"
 
@@ -27,6 +28,7 @@ const std::vector<double> kDamping = {2, 2, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0
 void stand(benchmark::State& bench, const std::string& scene_file) {
   using namespace foothold;
   plant::PlantOptions options;
+  options.feet = model::read_robot_description(source("sim/robots/hrp2/robot.xml")).feet;
   options.initial_joints = plant::load_posture(source("sim/robots/hrp2/half_sitting.txt"));
   options.rotor_inertia = kRotor;
   options.joint_damping = kDamping;

@@ -1,5 +1,5 @@
 // One DomainParticipant per process, shared by its components and tools, with foothold's
-// transport and QoS conventions (see README "DDS conventions").
+// transport and QoS conventions (docs/design.md).
 #pragma once
 
 #include <functional>

@@ -95,7 +95,7 @@ struct Deployment {
   static constexpr double kDefaultLockstepSpin = 0.0005;
   bool statistics = false;      ///< publish Fast DDS statistics topics (Fast DDS Monitor)
   /// Heed stop/swap requests from tools on the domain (false: only from the deployment's own
-  /// executors). Not authentication: see the README on open domains.
+  /// executors). Not authentication: see docs/deployments.md on open domains.
   bool accept_requests = true;
   std::string root_directory;   ///< relative parameter paths resolve against it
   std::vector<ProcessConfig> processes;

@@ -58,6 +58,8 @@ class PluginLoader {
   /// std::runtime_error naming the library: not found (with the folders searched), dlopen
   /// failure, missing symbol, ABI mismatch (both versions), bad descriptor.
   std::shared_ptr<PluginLibrary> load(const std::string& name_or_path);
+  /// The plugin names found in the search folders (first folder first, each name once).
+  std::vector<std::string> available() const;
 
   /// A new instance of the plugin; throws as `load`, or if `create` fails.
   ComponentHandle create(const std::string& name_or_path);

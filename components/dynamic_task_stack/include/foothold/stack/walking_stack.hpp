@@ -23,7 +23,7 @@
 // The pattern generator runs open loop on its own timeline; a foot is lifted only when the
 // other one is a support (a late landing postpones the next lift-off, counted).
 //
-// Force transitions (see README): a contact that appears has its normal force capped by a
+// Force transitions (docs/walking.md): a contact that appears has its normal force capped by a
 // ramp from 0 to the robot's weight over `force_ramp_time`; the foot that the pattern
 // generator will lift next has its cap lowered from the weight to 0 over the last
 // `unload_time` of the double support, so that neither making nor breaking a contact steps
