@@ -453,6 +453,7 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
   const int first_own_row = level_offset_[k];
   Eigen::VectorXd* multipliers =
       final_level ? nullptr : &solution.levels[k].multipliers;
+  // 1. A feasible level without damping: its equalities eliminated exactly, no slacks.
   if (!final_level && problem.levels[k].damping == 0.0 && r > 0) {
     const FastLevel fast = solve_feasible_level(problem, k, solution);
     if (fast == FastLevel::accepted) {
@@ -466,7 +467,6 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
     }
   }
   x_is_min_norm_ = false;
-  const auto Z = Z_.leftCols(r);
 
   // Multipliers of rows absent from the QP: eliminated rows are NaN (already
   // set), rows that cannot bind are 0.
@@ -479,55 +479,10 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
     }
   }
 
-  // Objective in z: equality rows in least squares, inequality rows through
-  // slacks w (QP variables r .. r + num_slacks).
-  int num_equalities = 0;
-  int num_slacks = 0;
-  bool only_equalities = false;  // then A_eq is the level's A itself
-  if (!final_level) {
-    const HqpLevel& level = problem.levels[k];
-    for (int i = 0; i < level.num_rows(); ++i) {
-      const RowKind kind = row_kind_[level_offset_[k] + i];
-      num_equalities += kind == RowKind::equality;
-      num_slacks += kind == RowKind::inequality;
-    }
-    only_equalities =
-        num_equalities > 0 && num_equalities == level.num_rows();
-    if (only_equalities) {
-      residual_.head(num_equalities).noalias() = level.A * x_;
-      residual_.head(num_equalities) -= level.lower;
-    } else {
-      num_equalities = 0;
-      for (int i = 0; i < level.num_rows(); ++i) {
-        if (row_kind_[level_offset_[k] + i] != RowKind::equality) continue;
-        gather_.col(num_equalities) = level.A.row(i).transpose();
-        residual_(num_equalities) =
-            gather_.col(num_equalities).dot(x_) - level.lower(i);
-        ++num_equalities;
-      }
-    }
-  }
-  if (num_equalities > 0 && r > 0) {  // A_eq Z by one matrix product
-    auto AZ = AZ_.topLeftCorner(num_equalities, r);
-    if (only_equalities) {
-      const HqpLevel& level = problem.levels[k];
-      if (z_is_identity_) {
-        AZ = level.A;
-      } else if (detail::single_entry_rows(level.A, single_entry_column_)) {
-        // Selection-like rows (posture, joint-space tasks).
-        detail::gather_single_entry_rows(level.A, single_entry_column_, Z, AZ);
-      } else {
-        AZ.noalias() = level.A * Z;
-      }
-    } else if (z_is_identity_) {
-      AZ = gather_.leftCols(num_equalities).transpose();
-    } else {
-      AZ.noalias() = gather_.leftCols(num_equalities).transpose() * Z;
-    }
-    projected_equalities_ = num_equalities;  // reused by fix_rows
-  }
-  const int num_qp_variables = r + num_slacks;
-  if (r == 0 || (!final_level && num_equalities == 0 && num_slacks == 0)) {
+  // 2. The level's rows in z: equalities projected, inequalities counted as slacks.
+  const LevelShape shape = final_level ? LevelShape{} : level_shape(problem, k);
+  const int num_qp_variables = r + shape.num_slacks;
+  if (r == 0 || (!final_level && shape.num_equalities == 0 && shape.num_slacks == 0)) {
     // Nothing to decide: x stays; own multipliers follow from violations.
     if (multipliers != nullptr) {
       const HqpLevel& level = problem.levels[k];
@@ -540,113 +495,23 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
     }
     return true;
   }
-  auto H = H_.topLeftCorner(num_qp_variables, num_qp_variables);
-  H.setZero();
-  g_.head(num_qp_variables).setZero();
-  double regularization = 0.0;
-  if (final_level) {
-    // min 1/2 ||x + Z z||^2, Z orthonormal.
-    H.topLeftCorner(r, r).diagonal().setOnes();  // H is zero already
-    g_base_.head(r).noalias() = Z.transpose() * x_;
-  } else {
-    const auto AZ = AZ_.topLeftCorner(num_equalities, r);
-    H.topLeftCorner(r, r).noalias() = AZ.transpose() * AZ;
-    level_pins_x_ =
-        equalities_pin_x(problem, k, num_equalities, H.topLeftCorner(r, r));
-    // At least 1e-12 of the largest curvature, so that badly scaled rows do
-    // not make the Hessian numerically singular.
-    regularization = std::max(
-        settings_.regularization,
-        1e-12 * (r > 0 ? H.topLeftCorner(r, r).diagonal().maxCoeff() : 0.0));
-    H.topLeftCorner(r, r).diagonal().array() +=
-        regularization + problem.levels[k].damping;
-    H.bottomRightCorner(num_slacks, num_slacks).diagonal().setOnes();
-    g_base_.head(r).noalias() = AZ.transpose() * residual_.head(num_equalities);
-  }
-  g_.head(r) = g_base_.head(r);
-
-  // Proximal re-solves, min f + eps/2 ||z - z_prev||^2, remove the bias of
-  // the regularisation toward z = 0 along directions f does not fix.
+  // 3. The objective (H, g) and, without own inequalities, its regularised least-squares
+  //    minimiser; when that keeps every higher inequality row inside its bounds, it is the
+  //    QP's solution.
+  const double regularization = level_objective(problem, k, final_level, shape, num_qp_variables);
   const int proximal_passes =
       !final_level && regularization > 0.0 ? settings_.proximal_iterations : 0;
-  auto step = step_.head(r);
-  // Without own inequality rows the level is a regularised least-squares
-  // problem: one Cholesky factor gives its minimiser for every proximal
-  // pass. When every pass keeps each higher inequality row inside its
-  // bounds, it is also the QP's solution (the QP is strictly convex: its
-  // unique optimum is the unconstrained one when that one is feasible), and
-  // the rows are never projected: the usual case on the walking stack,
-  // whose contact and joint-limit rows seldom bind at the lower levels.
-  bool solved = false;
   bool factorized = false;
-  if (num_slacks == 0) {
-    auto L = factor_work_.topLeftCorner(r, r);
-    L = H;
-    const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> cholesky(L);
-    factorized = cholesky.info() == Eigen::Success;
-    if (factorized) {
-      step = -g_.head(r);
-      cholesky.solveInPlace(step);
-      solved = higher_rows_hold(problem, k, step);
-      for (int pass = 0; pass < proximal_passes; ++pass) {
-        step = regularization * step - g_base_.head(r);
-        cholesky.solveInPlace(step);
-        solved = solved && higher_rows_hold(problem, k, step);
-      }
-    }
-  }
+  const bool solved = shape.num_slacks == 0 &&
+                      least_squares_step(problem, k, regularization, proximal_passes, factorized);
 
-  // Otherwise a QP. Inequality rows: own rows with their slack, then the
-  // satisfied rows of higher levels (all levels for the final one),
-  // projected row by row: one matrix product for all of them was 4 % cheaper
-  // on the walking stack but its round-off turned one more problem of the
-  // badly scaled agreement test into a disagreement.
-  int num_rows = 0;
-  qp_.clear_warm_start();
+  // 4. Otherwise a QP over the level's inequality rows (with their slacks) and the higher
+  //    satisfied ones.
   // The re-centring QP keeps no warm start of its own.
   const std::vector<RowStatus>& warm = recentre ? no_warm_ : warm_[k];
-  // Appends a row, unless it is (nearly) constant over the remaining
-  // freedom and without slack: such a row cannot bind.
-  auto add_row = [&](int g, const HqpLevel& level, int i, int slack) {
-    C_in_.row(num_rows).head(num_qp_variables).setZero();
-    project_row(level.A.row(i), C_in_.row(num_rows).head(r));
-    if (slack < 0 &&
-        C_in_.row(num_rows).head(r).norm() <=
-            settings_.rank_tolerance * std::max(1.0, row_norm_(g))) {
-      return;
-    }
-    if (slack >= 0) C_in_(num_rows, r + slack) = -1.0;
-    set_qp_row(num_rows++, g, level.A.row(i).dot(x_), warm);
-  };
-  if (!solved && !final_level) {
-    const HqpLevel& level = problem.levels[k];
-    int slack = 0;
-    for (int i = 0; i < level.num_rows(); ++i) {
-      const int g = level_offset_[k] + i;
-      if (row_kind_[g] == RowKind::inequality) add_row(g, level, i, slack++);
-    }
-  }
-  for (int j = 0; j < k && !solved; ++j) {
-    const HqpLevel& level = problem.levels[j];
-    for (int i = 0; i < level.num_rows(); ++i) {
-      const int g = level_offset_[j] + i;
-      if (row_kind_[g] != RowKind::inequality || row_fixed_[g]) continue;
-      add_row(g, level, i, -1);
-    }
-  }
-
-  const auto check = [&](QpStatus status) {
-    solution.iterations += qp_.iterations();
-    if (status == QpStatus::optimal) return true;
-    solution.status = status == QpStatus::iteration_limit
-                          ? HqpStatus::iteration_limit
-                          : HqpStatus::numerical_failure;
-    solution.message = level_label(problem, k) +
-                       (status == QpStatus::iteration_limit
-                            ? ": QP iteration limit reached"
-                            : ": QP failed (ill-conditioned sub-problem)");
-    return false;
-  };
+  qp_.clear_warm_start();
+  const int num_rows = solved ? 0 : level_qp_rows(problem, k, final_level, num_qp_variables, warm);
+  auto step = step_.head(r);
   if (solved) {
     // step is the least-squares minimiser computed above.
   } else if (num_rows == 0) {
@@ -659,39 +524,17 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
       return false;
     }
   } else {
-    const auto solve_qp = [&]() {
-      return qp_.solve(H, g_.head(num_qp_variables), no_rows_, no_entries_,
-                       C_in_.topLeftCorner(num_rows, num_qp_variables),
-                       lower_.head(num_rows), upper_.head(num_rows));
-    };
-    QpStatus status = solve_qp();
-    if (status == QpStatus::infeasible) {
-      // The level QP is feasible by construction: a nearly dependent row was
-      // taken for a dependent one. Retry once with a finer dependence test.
-      solution.iterations += qp_.iterations();
-      const double dependence = qp_.settings().dependence_tolerance;
-      qp_.settings().dependence_tolerance = 1e-3 * dependence;
-      status = solve_qp();
-      qp_.settings().dependence_tolerance = dependence;
-    }
-    if (!check(status)) return false;
-    for (int pass = 0; pass < proximal_passes; ++pass) {
-      z_prev_.head(r) = qp_.x().head(r);
-      g_.head(r) = g_base_.head(r) - regularization * z_prev_.head(r);
-      if (!check(qp_.resolve(g_.head(num_qp_variables)))) return false;
-      if ((qp_.x().head(r) - z_prev_.head(r)).norm() <=
-          1e-12 * (1.0 + z_prev_.head(r).norm())) {
-        break;
-      }
-    }
+    if (!solve_level_qp(problem, k, num_qp_variables, num_rows, regularization, proximal_passes, solution))
+      return false;
     step = qp_.x().head(r);
   }
   if (z_is_identity_) {
     x_ += step;
   } else {
-    x_.noalias() += Z * step;
+    x_.noalias() += Z_.leftCols(r) * step;
   }
 
+  // 5. The warm start of the next solve and the level's multipliers.
   std::vector<RowStatus>& next_warm = recentre ? no_warm_ : warm_[k];
   std::fill(next_warm.begin(), next_warm.end(), RowStatus::inactive);
   for (int row = 0; row < num_rows; ++row) {
@@ -712,6 +555,200 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
       } else if (row_kind_[g] == RowKind::free) {
         (*multipliers)(g) = 0.0;
       }
+    }
+  }
+  return true;
+}
+
+CascadeHqpSolver::LevelShape CascadeHqpSolver::level_shape(const HqpProblem& problem, int k) {
+  // Objective in z: equality rows in least squares (their residual at x and A_eq Z in AZ_),
+  // inequality rows through slacks w (QP variables r .. r + num_slacks).
+  const int r = rank_;
+  const auto Z = Z_.leftCols(r);
+  LevelShape shape;
+  const HqpLevel& level = problem.levels[k];
+  for (int i = 0; i < level.num_rows(); ++i) {
+    const RowKind kind = row_kind_[level_offset_[k] + i];
+    shape.num_equalities += kind == RowKind::equality;
+    shape.num_slacks += kind == RowKind::inequality;
+  }
+  const int num_equalities_counted = shape.num_equalities;
+  shape.only_equalities = num_equalities_counted > 0 && num_equalities_counted == level.num_rows();
+  if (shape.only_equalities) {   // then A_eq is the level's A itself
+    residual_.head(shape.num_equalities).noalias() = level.A * x_;
+    residual_.head(shape.num_equalities) -= level.lower;
+  } else {
+    shape.num_equalities = 0;
+    for (int i = 0; i < level.num_rows(); ++i) {
+      if (row_kind_[level_offset_[k] + i] != RowKind::equality) continue;
+      gather_.col(shape.num_equalities) = level.A.row(i).transpose();
+      residual_(shape.num_equalities) =
+          gather_.col(shape.num_equalities).dot(x_) - level.lower(i);
+      ++shape.num_equalities;
+    }
+  }
+  const int num_equalities = shape.num_equalities;
+  if (num_equalities > 0 && r > 0) {  // A_eq Z by one matrix product
+    auto AZ = AZ_.topLeftCorner(num_equalities, r);
+    if (shape.only_equalities) {
+      if (z_is_identity_) {
+        AZ = level.A;
+      } else if (detail::single_entry_rows(level.A, single_entry_column_)) {
+        // Selection-like rows (posture, joint-space tasks).
+        detail::gather_single_entry_rows(level.A, single_entry_column_, Z, AZ);
+      } else {
+        AZ.noalias() = level.A * Z;
+      }
+    } else if (z_is_identity_) {
+      AZ = gather_.leftCols(num_equalities).transpose();
+    } else {
+      AZ.noalias() = gather_.leftCols(num_equalities).transpose() * Z;
+    }
+    projected_equalities_ = num_equalities;  // reused by fix_rows
+  }
+  return shape;
+}
+
+double CascadeHqpSolver::level_objective(const HqpProblem& problem, int k, bool final_level,
+                                         const LevelShape& shape, int num_qp_variables) {
+  const int r = rank_;
+  const auto Z = Z_.leftCols(r);
+  auto H = H_.topLeftCorner(num_qp_variables, num_qp_variables);
+  H.setZero();
+  g_.head(num_qp_variables).setZero();
+  double regularization = 0.0;
+  if (final_level) {
+    // min 1/2 ||x + Z z||^2, Z orthonormal.
+    H.topLeftCorner(r, r).diagonal().setOnes();  // H is zero already
+    g_base_.head(r).noalias() = Z.transpose() * x_;
+  } else {
+    const int num_equalities = shape.num_equalities;
+    const auto AZ = AZ_.topLeftCorner(num_equalities, r);
+    H.topLeftCorner(r, r).noalias() = AZ.transpose() * AZ;
+    level_pins_x_ =
+        equalities_pin_x(problem, k, num_equalities, H.topLeftCorner(r, r));
+    // At least 1e-12 of the largest curvature, so that badly scaled rows do
+    // not make the Hessian numerically singular.
+    regularization = std::max(
+        settings_.regularization,
+        1e-12 * (r > 0 ? H.topLeftCorner(r, r).diagonal().maxCoeff() : 0.0));
+    H.topLeftCorner(r, r).diagonal().array() +=
+        regularization + problem.levels[k].damping;
+    H.bottomRightCorner(shape.num_slacks, shape.num_slacks).diagonal().setOnes();
+    g_base_.head(r).noalias() = AZ.transpose() * residual_.head(num_equalities);
+  }
+  g_.head(r) = g_base_.head(r);
+  return regularization;
+}
+
+bool CascadeHqpSolver::least_squares_step(const HqpProblem& problem, int k, double regularization,
+                                          int proximal_passes, bool& factorized) {
+  // Proximal re-solves, min f + eps/2 ||z - z_prev||^2, remove the bias of
+  // the regularisation toward z = 0 along directions f does not fix.
+  // Without own inequality rows the level is a regularised least-squares
+  // problem: one Cholesky factor gives its minimiser for every proximal
+  // pass. When every pass keeps each higher inequality row inside its
+  // bounds, it is also the QP's solution (the QP is strictly convex: its
+  // unique optimum is the unconstrained one when that one is feasible), and
+  // the rows are never projected: the usual case on the walking stack,
+  // whose contact and joint-limit rows seldom bind at the lower levels.
+  const int r = rank_;
+  auto step = step_.head(r);
+  auto L = factor_work_.topLeftCorner(r, r);
+  L = H_.topLeftCorner(r, r);
+  const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> cholesky(L);
+  factorized = cholesky.info() == Eigen::Success;
+  if (!factorized) return false;
+  step = -g_.head(r);
+  cholesky.solveInPlace(step);
+  bool solved = higher_rows_hold(problem, k, step);
+  for (int pass = 0; pass < proximal_passes; ++pass) {
+    step = regularization * step - g_base_.head(r);
+    cholesky.solveInPlace(step);
+    solved = solved && higher_rows_hold(problem, k, step);
+  }
+  return solved;
+}
+
+int CascadeHqpSolver::level_qp_rows(const HqpProblem& problem, int k, bool final_level,
+                                    int num_qp_variables, const std::vector<RowStatus>& warm) {
+  // Inequality rows: own rows with their slack, then the satisfied rows of higher levels
+  // (all levels for the final one), projected row by row: one matrix product for all of them
+  // was 4 % cheaper on the walking stack but its round-off turned one more problem of the
+  // badly scaled agreement test into a disagreement.
+  const int r = rank_;
+  int num_rows = 0;
+  // Appends a row, unless it is (nearly) constant over the remaining
+  // freedom and without slack: such a row cannot bind.
+  auto add_row = [&](int g, const HqpLevel& level, int i, int slack) {
+    C_in_.row(num_rows).head(num_qp_variables).setZero();
+    project_row(level.A.row(i), C_in_.row(num_rows).head(r));
+    if (slack < 0 &&
+        C_in_.row(num_rows).head(r).norm() <=
+            settings_.rank_tolerance * std::max(1.0, row_norm_(g))) {
+      return;
+    }
+    if (slack >= 0) C_in_(num_rows, r + slack) = -1.0;
+    set_qp_row(num_rows++, g, level.A.row(i).dot(x_), warm);
+  };
+  if (!final_level) {
+    const HqpLevel& level = problem.levels[k];
+    int slack = 0;
+    for (int i = 0; i < level.num_rows(); ++i) {
+      const int g = level_offset_[k] + i;
+      if (row_kind_[g] == RowKind::inequality) add_row(g, level, i, slack++);
+    }
+  }
+  for (int j = 0; j < k; ++j) {
+    const HqpLevel& level = problem.levels[j];
+    for (int i = 0; i < level.num_rows(); ++i) {
+      const int g = level_offset_[j] + i;
+      if (row_kind_[g] != RowKind::inequality || row_fixed_[g]) continue;
+      add_row(g, level, i, -1);
+    }
+  }
+  return num_rows;
+}
+
+bool CascadeHqpSolver::solve_level_qp(const HqpProblem& problem, int k, int num_qp_variables, int num_rows,
+                                      double regularization, int proximal_passes, HqpSolution& solution) {
+  const int r = rank_;
+  const auto check = [&](QpStatus status) {
+    solution.iterations += qp_.iterations();
+    if (status == QpStatus::optimal) return true;
+    solution.status = status == QpStatus::iteration_limit
+                          ? HqpStatus::iteration_limit
+                          : HqpStatus::numerical_failure;
+    solution.message = level_label(problem, k) +
+                       (status == QpStatus::iteration_limit
+                            ? ": QP iteration limit reached"
+                            : ": QP failed (ill-conditioned sub-problem)");
+    return false;
+  };
+  auto H = H_.topLeftCorner(num_qp_variables, num_qp_variables);
+  const auto solve_qp = [&]() {
+    return qp_.solve(H, g_.head(num_qp_variables), no_rows_, no_entries_,
+                     C_in_.topLeftCorner(num_rows, num_qp_variables),
+                     lower_.head(num_rows), upper_.head(num_rows));
+  };
+  QpStatus status = solve_qp();
+  if (status == QpStatus::infeasible) {
+    // The level QP is feasible by construction: a nearly dependent row was
+    // taken for a dependent one. Retry once with a finer dependence test.
+    solution.iterations += qp_.iterations();
+    const double dependence = qp_.settings().dependence_tolerance;
+    qp_.settings().dependence_tolerance = 1e-3 * dependence;
+    status = solve_qp();
+    qp_.settings().dependence_tolerance = dependence;
+  }
+  if (!check(status)) return false;
+  for (int pass = 0; pass < proximal_passes; ++pass) {
+    z_prev_.head(r) = qp_.x().head(r);
+    g_.head(r) = g_base_.head(r) - regularization * z_prev_.head(r);
+    if (!check(qp_.resolve(g_.head(num_qp_variables)))) return false;
+    if ((qp_.x().head(r) - z_prev_.head(r)).norm() <=
+        1e-12 * (1.0 + z_prev_.head(r).norm())) {
+      break;
     }
   }
   return true;

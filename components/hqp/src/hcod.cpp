@@ -1439,18 +1439,17 @@ void HcodSolver::keep_achieved(const HqpProblem& problem, int k) {
   }
 }
 
-bool HcodSolver::search(const HqpProblem& problem, int num_levels,
-                        bool min_norm, int damped, int& iterations,
-                        HqpSolution& solution) {
+int HcodSolver::start_search(const HqpProblem& problem, int num_levels, bool min_norm, int damped,
+                             bool warm) {
   p_ = num_levels;
   min_norm_ = min_norm;
   damped_ = damped;
   damping_ = damped >= 0 ? problem.levels[damped].damping : 0.0;
   const int p = p_;
   const int total = p == 0 ? 0 : levels_[p - 1].offset + levels_[p - 1].rows;
-  const bool warm = warm_n_ == n_ && warm_layout_ == layout_;
   for (Level& level : levels_) level.num_active = 0;
-  // Rows of the levels beyond num_levels stay inactive.
+  // Equalities are active from the start, and with a warm start the inequality rows held at
+  // a bound last time; rows of the levels beyond num_levels stay inactive.
   for (int g = 0; g < static_cast<int>(kind_.size()); ++g) {
     const double lo = lo_(g), up = up_(g);
     status_[g] = kInactive;
@@ -1471,17 +1470,145 @@ bool HcodSolver::search(const HqpProblem& problem, int num_levels,
       }
     }
   }
-
   std::fill(removals_.begin(), removals_.end(), 0);
   std::fill(locked_.begin(), locked_.end(), 0);
   last_removed_ = -1;
-  int unlocks = 0;
   cached_fixed_ = -1;  // the problem's rows may have changed
+  return total;
+}
+
+HcodSolver::RowChange HcodSolver::blocking_row(int total) const {
+  // The step x -> x + tau d, d = x* - x: the first satisfied inactive row it would violate
+  // blocks it.
+  const double ftol = settings_.feasibility_tolerance;
+  RowChange blocking;
+  for (int g = 0; g < total; ++g) {
+    if (kind_[g] != kInequality || status_[g] != kInactive) continue;
+    const double tol = ftol * std::max(1.0, row_norm_(g));
+    const double ax = ax_(g);
+    const double ad = ad_(g);
+    const double lo = lo_(g), up = up_(g);
+    if (ax < lo - tol || ax > up + tol) continue;  // already violated
+    if (ax + ad < lo - tol) {
+      const double t = std::clamp((lo - ax) / ad, 0.0, 1.0);
+      if (t < blocking.tau) {
+        blocking.tau = t;
+        blocking.row = g;
+        blocking.side = kLower;
+      }
+    } else if (ax + ad > up + tol) {
+      const double t = std::clamp((up - ax) / ad, 0.0, 1.0);
+      if (t < blocking.tau) {
+        blocking.tau = t;
+        blocking.row = g;
+        blocking.side = kUpper;
+      }
+    }
+  }
+  return blocking;
+}
+
+HcodSolver::RowChange HcodSolver::most_violated_row(int total) const {
+  // The most violated inactive row of the highest level with a violation (relative to the
+  // row's norm).
+  const double ftol = settings_.feasibility_tolerance;
+  RowChange add;
+  double worst = 0.0;
+  int add_level = p_;
+  for (int g = 0; g < total; ++g) {
+    if (level_of_[g] > add_level) break;
+    if (kind_[g] != kInequality || status_[g] != kInactive) continue;
+    const double tol = ftol * std::max(1.0, row_norm_(g));
+    const double ax = ax_(g);
+    const double scale = std::max(row_norm_(g), 1e-300);
+    if (ax < lo_(g) - tol) {
+      const double v = (lo_(g) - ax) / scale;
+      if (v > worst) {
+        worst = v;
+        add.row = g;
+        add.side = kLower;
+        add_level = level_of_[g];
+      }
+    } else if (ax > up_(g) + tol) {
+      const double v = (ax - up_(g)) / scale;
+      if (v > worst) {
+        worst = v;
+        add.row = g;
+        add.side = kUpper;
+        add_level = level_of_[g];
+      }
+    }
+  }
+  return add;
+}
+
+int HcodSolver::wrong_signed_row(const HqpProblem& problem, HqpSolution& solution) {
+  // Wrong-signed multipliers, level by level from the top: the first level with one gives
+  // the row to remove (-1: none, optimal).
+  const int p = p_;
+  int remove = -1;
+  const int last = min_norm_ ? p : p - 1;
+  std::fill(strong_.begin(), strong_.end(), 0);
+  // The final search reports each level's multipliers as it goes: the optimal pass leaves
+  // them right (report() need not recompute).
+  const bool report_now = damped_ < 0 && p == static_cast<int>(levels_.size());
+  for (int j = 0; j <= last && remove < 0; ++j) {
+    remove = multipliers(j);
+    if (report_now && j < p && !multipliers_done_[j]) report_multipliers(problem, j, solution, false);
+    bool from_verify = false;
+    // HCOD multipliers of dependent fixed rows are not unique: confirm. Without dependent
+    // active rows above j (each level's rank equals its active rows) they are unique and the
+    // check would agree.
+    bool dependent = false;
+    for (int k = 0; k < std::min(j, p) && !dependent; ++k) dependent = levels_[k].rank != levels_[k].num_active;
+    if (remove >= 0 && dependent) {
+      remove = verify_multipliers(j);
+      from_verify = true;
+    }
+    if (remove < 0 && j < p) mark_strong(j, from_verify);
+  }
+  return remove;
+}
+
+int HcodSolver::leave_active_set(int remove) {
+  const int position = position_[remove];
+  // An own-level row held at one bound whose value lies beyond the other bound (a narrow
+  // two-sided row of an infeasible level): its least-squares target switches sides, the
+  // factors (same row) stay. Removing it instead, the step ignores it (it is violated) and it
+  // re-enters at the other side one iteration later; such pairs of changes among several rows
+  // cycled (of 20000 random hierarchies, 3 with rows scaled by 10^+-2 and 4 by 10^+-1 hit the
+  // iteration limit).
+  if (const std::uint8_t other = beyond_other_bound(remove); other != kInactive) {
+    status_[remove] = other;
+    levels_[level_of_[remove]].b_act(position) = other == kUpper ? up_(remove) : lo_(remove);
+    last_removed_ = -1;
+    return p_;  // the active rows are the same
+  }
+  // Anti-cycling (see search): remember the removed row.
+  deactivate(remove);
+  last_removed_ = remove;
+  return remove_row(level_of_[remove], position);
+}
+
+bool HcodSolver::stop_at_limit(const HqpProblem& problem, int iterations, HqpSolution& solution) const {
+  solution.status = HqpStatus::iteration_limit;
+  solution.message = "HCOD active search stopped after " + std::to_string(iterations) + " iterations";
+  if (p_ > 0) solution.message += " (" + level_label(problem, 0) + " .. " + level_label(problem, p_ - 1) + ")";
+  return false;
+}
+
+bool HcodSolver::search(const HqpProblem& problem, int num_levels,
+                        bool min_norm, int damped, int& iterations,
+                        HqpSolution& solution) {
+  const bool warm = warm_n_ == n_ && warm_layout_ == layout_;
+  const int total = start_search(problem, num_levels, min_norm, damped, warm);
+  const int p = p_;
+  int unlocks = 0;
   int dirty = 0;
   bool first = true;
-  const double ftol = settings_.feasibility_tolerance;
   for (;;) {
-    // Lazy only where the active set is expected to stay: a warm start's first factorisation.
+    // 1. The hierarchical least-squares solution x* of the active rows. Lazy only where the
+    //    active set is expected to stay: a warm start's first factorisation.
     lazy_y_ = first && warm;
     factorize(problem, dirty);
     dirty = p;
@@ -1497,175 +1624,58 @@ bool HcodSolver::search(const HqpProblem& problem, int num_levels,
       x_ = target;
       products(problem, p, x_, ax_);
       first = false;
-      if (!warm && damped_ < 0 && settings_.dual_start && !dual_start(problem, iterations)) {
-        goto limit;
-      }
-      if (!warm && settings_.crash_start && !activate_violated(problem, total, iterations)) {
-        goto limit;
-      }
+      if (!warm && damped_ < 0 && settings_.dual_start && !dual_start(problem, iterations))
+        return stop_at_limit(problem, iterations, solution);
+      if (!warm && settings_.crash_start && !activate_violated(problem, total, iterations))
+        return stop_at_limit(problem, iterations, solution);
     } else {
-      // Step towards x*; the first satisfied inactive row it would violate
-      // blocks it.
+      // 2. Step towards x*, unless an inactive row blocks it: that row becomes active.
       d_ = target - x_;
       products(problem, p, d_, ad_);
-      double tau = 1.0;
-      int blocking = -1;
-      std::uint8_t side = kInactive;
-      for (int g = 0; g < total; ++g) {
-        if (kind_[g] != kInequality || status_[g] != kInactive) continue;
-        const double tol = ftol * std::max(1.0, row_norm_(g));
-        const double ax = ax_(g);
-        const double ad = ad_(g);
-        const double lo = lo_(g), up = up_(g);
-        if (ax < lo - tol || ax > up + tol) continue;  // already violated
-        if (ax + ad < lo - tol) {
-          const double t = std::clamp((lo - ax) / ad, 0.0, 1.0);
-          if (t < tau) {
-            tau = t;
-            blocking = g;
-            side = kLower;
-          }
-        } else if (ax + ad > up + tol) {
-          const double t = std::clamp((up - ax) / ad, 0.0, 1.0);
-          if (t < tau) {
-            tau = t;
-            blocking = g;
-            side = kUpper;
-          }
-        }
-      }
-      if (blocking >= 0) {
-        if (iterations >= settings_.max_iterations) goto limit;
-        // Anti-cycling: a row that blocks right after its removal (tau ~ 0)
-        // kLockAfter times is kept active from then on (round-off can make
-        // its multiplier flip sign on every removal).
-        if (blocking == last_removed_ && tau <= 1e-6 &&
-            ++removals_[blocking] >= kLockAfter) {
-          locked_[blocking] = 1;
-        }
+      const RowChange blocking = blocking_row(total);
+      if (blocking.row >= 0) {
+        if (iterations >= settings_.max_iterations) return stop_at_limit(problem, iterations, solution);
+        // Anti-cycling: a row that blocks right after its removal (tau ~ 0) kLockAfter times
+        // is kept active from then on (round-off can make its multiplier flip sign on every
+        // removal).
+        if (blocking.row == last_removed_ && blocking.tau <= 1e-6 && ++removals_[blocking.row] >= kLockAfter)
+          locked_[blocking.row] = 1;
         last_removed_ = -1;
-        x_.noalias() += tau * d_;
+        x_.noalias() += blocking.tau * d_;
         products(problem, p, x_, ax_);
-        activate(blocking, side);
-        dirty = append_row(problem, blocking);
+        activate(blocking.row, blocking.side);
+        dirty = append_row(problem, blocking.row);
         ++iterations;
         continue;
       }
       x_ = target;
       products(problem, p, x_, ax_);
     }
-    {
-      // Most violated inactive row of the highest level with a violation.
-      int add = -1;
-      std::uint8_t side = kInactive;
-      double worst = 0.0;
-      int add_level = p;
-      for (int g = 0; g < total; ++g) {
-        if (level_of_[g] > add_level) break;
-        if (kind_[g] != kInequality || status_[g] != kInactive) continue;
-        const double tol = ftol * std::max(1.0, row_norm_(g));
-        const double ax = ax_(g);
-        const double scale = std::max(row_norm_(g), 1e-300);
-        if (ax < lo_(g) - tol) {
-          const double v = (lo_(g) - ax) / scale;
-          if (v > worst) {
-            worst = v;
-            add = g;
-            side = kLower;
-            add_level = level_of_[g];
-          }
-        } else if (ax > up_(g) + tol) {
-          const double v = (ax - up_(g)) / scale;
-          if (v > worst) {
-            worst = v;
-            add = g;
-            side = kUpper;
-            add_level = level_of_[g];
-          }
-        }
-      }
-      if (add >= 0) {
-        if (iterations >= settings_.max_iterations) goto limit;
-        last_removed_ = -1;
-        activate(add, side);
-        dirty = append_row(problem, add);
-        ++iterations;
-        continue;
-      }
-    }
-    {
-      // Wrong-signed multipliers, level by level from the top.
-      int remove = -1;
-      const int last = min_norm_ ? p : p - 1;
-      std::fill(strong_.begin(), strong_.end(), 0);
-      // The final search reports each level's multipliers as it goes: the
-      // optimal pass leaves them right (report() need not recompute).
-      const bool report_now =
-          damped_ < 0 && p == static_cast<int>(levels_.size());
-      for (int j = 0; j <= last && remove < 0; ++j) {
-        remove = multipliers(j);
-        if (report_now && j < p && !multipliers_done_[j]) {
-          report_multipliers(problem, j, solution, false);
-        }
-        bool from_verify = false;
-        // HCOD multipliers of dependent fixed rows are not unique: confirm.
-        // Without dependent active rows above j (each level's rank equals
-        // its active rows) they are unique and the check would agree.
-        bool dependent = false;
-        for (int k = 0; k < std::min(j, p) && !dependent; ++k) {
-          dependent = levels_[k].rank != levels_[k].num_active;
-        }
-        if (remove >= 0 && dependent) {
-          remove = verify_multipliers(j);
-          from_verify = true;
-        }
-        if (remove < 0 && j < p) mark_strong(j, from_verify);
-      }
-      if (remove < 0) {
-        // Optimal, unless a locked row hides a wrong sign: unlock (a few
-        // times per search) and check again.
-        const bool any_locked =
-            std::find(locked_.begin(), locked_.begin() + total, 1) !=
-            locked_.begin() + total;
-        if (!any_locked || unlocks >= kMaxUnlocks) return true;
-        ++unlocks;
-        std::fill(locked_.begin(), locked_.end(), 0);
-        std::fill(removals_.begin(), removals_.end(), 0);
-        continue;
-      }
-      if (iterations >= settings_.max_iterations) goto limit;
-      const int position = position_[remove];
-      // An own-level row held at one bound whose value lies beyond the other bound (a
-      // narrow two-sided row of an infeasible level): its least-squares target switches
-      // sides, the factors (same row) stay. Removing it instead, the step ignores it (it is
-      // violated) and it re-enters at the other side one iteration later; such pairs of
-      // changes among several rows cycled (of 20000 random hierarchies, 3 with rows scaled
-      // by 10^+-2 and 4 by 10^+-1 hit the iteration limit).
-      if (const std::uint8_t other = beyond_other_bound(remove); other != kInactive) {
-        status_[remove] = other;
-        levels_[level_of_[remove]].b_act(position) =
-            other == kUpper ? up_(remove) : lo_(remove);
-        last_removed_ = -1;
-        dirty = p;  // the active rows are the same
-        ++iterations;
-        continue;
-      }
-      // Anti-cycling (see the blocking step): remember the removed row.
-      deactivate(remove);
-      last_removed_ = remove;
-      dirty = remove_row(level_of_[remove], position);
+    // 3. At x*: the most violated inactive row of the highest level enters.
+    const RowChange add = most_violated_row(total);
+    if (add.row >= 0) {
+      if (iterations >= settings_.max_iterations) return stop_at_limit(problem, iterations, solution);
+      last_removed_ = -1;
+      activate(add.row, add.side);
+      dirty = append_row(problem, add.row);
       ++iterations;
       continue;
     }
-  limit:
-    solution.status = HqpStatus::iteration_limit;
-    solution.message = "HCOD active search stopped after " +
-                       std::to_string(iterations) + " iterations";
-    if (p > 0) {
-      solution.message += " (" + level_label(problem, 0) + " .. " +
-                          level_label(problem, p - 1) + ")";
+    // 4. None violated: the first wrong-signed multiplier's row leaves; none, optimal.
+    const int remove = wrong_signed_row(problem, solution);
+    if (remove < 0) {
+      // Optimal, unless a locked row hides a wrong sign: unlock (a few times per search) and
+      // check again.
+      const bool any_locked = std::find(locked_.begin(), locked_.begin() + total, 1) != locked_.begin() + total;
+      if (!any_locked || unlocks >= kMaxUnlocks) return true;
+      ++unlocks;
+      std::fill(locked_.begin(), locked_.end(), 0);
+      std::fill(removals_.begin(), removals_.end(), 0);
+      continue;
     }
-    return false;
+    if (iterations >= settings_.max_iterations) return stop_at_limit(problem, iterations, solution);
+    dirty = leave_active_set(remove);
+    ++iterations;
   }
 }
 

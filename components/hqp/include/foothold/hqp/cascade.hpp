@@ -72,6 +72,29 @@ class CascadeHqpSolver final : public HqpSolver {
   /// could not be solved (status set in `solution`).
   bool solve_level(const HqpProblem& problem, int k, HqpSolution& solution,
                    bool recentre = false);
+  /// solve_level's steps. How many equality rows and slacks a level brings (its equality
+  /// rows projected into AZ_, their residuals in residual_).
+  struct LevelShape {
+    int num_equalities = 0;
+    int num_slacks = 0;
+    bool only_equalities = false;
+  };
+  LevelShape level_shape(const HqpProblem& problem, int k);
+  /// H_ and g_ of the level's QP in (z, w); returns the regularisation added to H.
+  double level_objective(const HqpProblem& problem, int k, bool final_level, const LevelShape& shape,
+                         int num_qp_variables);
+  /// The regularised least-squares minimiser (step_, with the proximal passes) of a level
+  /// without own inequality rows; true when it keeps the higher inequality rows inside their
+  /// bounds (then it is the QP's solution). `factorized`: whether H was positive definite.
+  bool least_squares_step(const HqpProblem& problem, int k, double regularization, int proximal_passes,
+                          bool& factorized);
+  /// The QP's inequality rows (C_in_, lower_, upper_); returns their number.
+  int level_qp_rows(const HqpProblem& problem, int k, bool final_level, int num_qp_variables,
+                    const std::vector<RowStatus>& warm);
+  /// Solves the level's QP (once more with a finer dependence test if it seems infeasible),
+  /// then its proximal passes; false with the status set in `solution`.
+  bool solve_level_qp(const HqpProblem& problem, int k, int num_qp_variables, int num_rows,
+                      double regularization, int proximal_passes, HqpSolution& solution);
   enum class FastLevel { accepted, rejected };
   /// Level k when it is feasible (the usual case for the walking stack's
   /// first levels): its equality rows are eliminated exactly (pivoted QR of

@@ -108,6 +108,27 @@ class HcodSolver final : public HqpSolver {
   /// False when stopped (status and message set in `solution`).
   bool search(const HqpProblem& problem, int num_levels, bool min_norm,
               int damped, int& iterations, HqpSolution& solution);
+  /// search's steps. A row entering or leaving the active set, at which bound, and the step
+  /// length that reaches it (blocking rows).
+  struct RowChange {
+    int row = -1;
+    std::uint8_t side = 0;
+    double tau = 1.0;
+  };
+  /// The initial active set (equalities; with `warm`, the previous bounds); returns the
+  /// number of rows of levels 0..num_levels-1.
+  int start_search(const HqpProblem& problem, int num_levels, bool min_norm, int damped, bool warm);
+  /// The first satisfied inactive row that the step towards x* (d_, ad_) would violate.
+  RowChange blocking_row(int total) const;
+  /// The most violated inactive row of the highest level with a violation, at x_.
+  RowChange most_violated_row(int total) const;
+  /// The row of the first wrong-signed multiplier, level by level from the top (-1: none).
+  int wrong_signed_row(const HqpProblem& problem, HqpSolution& solution);
+  /// Takes `remove` out of the active set (or switches its bound); returns the first level
+  /// whose factors changed.
+  int leave_active_set(int remove);
+  /// Sets the iteration-limit status and message; returns false.
+  bool stop_at_limit(const HqpProblem& problem, int iterations, HqpSolution& solution) const;
   /// After level k was solved with its damping: its rows keep their
   /// achieved values for the lower levels (effective bounds lo_, up_).
   void keep_achieved(const HqpProblem& problem, int k);
