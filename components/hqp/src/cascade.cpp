@@ -1,3 +1,19 @@
+// Hierarchical QP by a cascade of dense QPs, the scheme of Kanoun, Lamiraux and Wieber,
+// "Kinematic control of redundant manipulators: generalizing the task-priority framework to
+// inequality tasks" (IEEE Transactions on Robotics 27(4), 2011), over the null space of the
+// levels above:
+//   1. rows classified (equality, inequality, free), the search space Z = I (prepare);
+//   2. for each level k in priority order (solve_level):
+//      a. a feasible level without damping: its equalities eliminated exactly by a pivoted
+//         QR, then the smallest step keeping the higher inequality rows in their bounds
+//         (solve_feasible_level); otherwise
+//      b. min ||A_eq (x + Z z) - b||^2 + ||w||^2 over z and slacks w of its inequality rows,
+//         subject to the higher levels' satisfied inequality rows (level_shape,
+//         level_objective; least_squares_step when no inequality can bind, level_qp_rows and
+//         solve_level_qp otherwise, with proximal passes against the regularisation's bias);
+//      c. the rows the level's optimum pins (equalities, active inequalities with a nonzero
+//         multiplier) fixed for the levels below, Z shrunk to their null space (fix_rows);
+//   3. a last level: the minimum-norm x among the optima of all levels.
 #include "foothold/hqp/cascade.hpp"
 
 #include <Eigen/Cholesky>
@@ -82,12 +98,54 @@ void CascadeHqpSolver::prepare(const HqpProblem& problem,
   const int num_levels = static_cast<int>(problem.levels.size());
   level_offset_.assign(num_levels + 1, 0);
   int max_level_rows = 0;
-  int max_level_inequalities = 0;
   for (int k = 0; k < num_levels; ++k) {
     const int m = problem.levels[k].num_rows();
     level_offset_[k + 1] = level_offset_[k] + m;
     max_level_rows = std::max(max_level_rows, m);
   }
+  // The rows' kinds, norms and bounds; the largest level's inequality count.
+  int max_level_inequalities = 0;
+  const int total_inequalities = classify_rows(problem, max_level_inequalities);
+  global_of_qp_row_.assign(total_inequalities, -1);
+
+  x_.setZero(n);
+  Z_.resize(n, n);
+  Z_.setZero();  // (vectorised, unlike setIdentity)
+  Z_.diagonal().setOnes();
+  z_is_identity_ = true;
+  level_eliminated_ = false;
+  projected_equalities_ = 0;
+  x_is_min_norm_ = true;  // x = 0
+  row_work_.resize(n);
+  rank_ = n;
+  size_buffers(n, max_level_rows, max_level_inequalities, total_inequalities);
+
+  solution.x.setZero(n);
+  solution.levels.resize(num_levels);
+  for (int k = 0; k < num_levels; ++k) {
+    const int m = problem.levels[k].num_rows();
+    solution.levels[k].violation.setZero(m);
+    solution.levels[k].active_set.assign(m, RowStatus::inactive);
+    solution.levels[k].multipliers.setConstant(level_offset_[k + 1], kNaN);
+  }
+  solution.iterations = 0;
+  solution.message.clear();
+
+  if (!warm_start_matches(problem)) {
+    warm_layout_.resize(num_levels);
+    for (int k = 0; k < num_levels; ++k) {
+      warm_layout_[k] = problem.levels[k].num_rows();
+    }
+    warm_.assign(num_levels + 1, {});
+    for (int k = 0; k <= num_levels; ++k) {
+      warm_[k].assign(level_offset_[std::min(k + 1, num_levels)],
+                      RowStatus::inactive);
+    }
+  }
+}
+
+int CascadeHqpSolver::classify_rows(const HqpProblem& problem, int& max_level_inequalities) {
+  const int num_levels = static_cast<int>(problem.levels.size());
   const int total_rows = level_offset_[num_levels];
   row_kind_.assign(total_rows, RowKind::free);
   row_fixed_.assign(total_rows, 0);
@@ -125,19 +183,11 @@ void CascadeHqpSolver::prepare(const HqpProblem& problem,
     max_level_inequalities =
         std::max(max_level_inequalities, level_inequalities);
   }
-  global_of_qp_row_.assign(total_inequalities, -1);
+  return total_inequalities;
+}
 
-  x_.setZero(n);
-  Z_.resize(n, n);
-  Z_.setZero();  // (vectorised, unlike setIdentity)
-  Z_.diagonal().setOnes();
-  z_is_identity_ = true;
-  level_eliminated_ = false;
-  projected_equalities_ = 0;
-  x_is_min_norm_ = true;  // x = 0
-  row_work_.resize(n);
-  rank_ = n;
-
+void CascadeHqpSolver::size_buffers(int n, int max_level_rows, int max_level_inequalities,
+                                    int total_inequalities) {
   const int max_qp_variables = n + max_level_inequalities;
   if (max_qp_variables > qp_max_variables_ ||
       total_inequalities > qp_max_inequalities_) {
@@ -174,28 +224,6 @@ void CascadeHqpSolver::prepare(const HqpProblem& problem,
   no_rows_.resize(0, 0);
   no_entries_.resize(0);
 
-  solution.x.setZero(n);
-  solution.levels.resize(num_levels);
-  for (int k = 0; k < num_levels; ++k) {
-    const int m = problem.levels[k].num_rows();
-    solution.levels[k].violation.setZero(m);
-    solution.levels[k].active_set.assign(m, RowStatus::inactive);
-    solution.levels[k].multipliers.setConstant(level_offset_[k + 1], kNaN);
-  }
-  solution.iterations = 0;
-  solution.message.clear();
-
-  if (!warm_start_matches(problem)) {
-    warm_layout_.resize(num_levels);
-    for (int k = 0; k < num_levels; ++k) {
-      warm_layout_[k] = problem.levels[k].num_rows();
-    }
-    warm_.assign(num_levels + 1, {});
-    for (int k = 0; k <= num_levels; ++k) {
-      warm_[k].assign(level_offset_[std::min(k + 1, num_levels)],
-                      RowStatus::inactive);
-    }
-  }
 }
 
 void CascadeHqpSolver::project_gathered(int m, int first) {
@@ -259,15 +287,89 @@ void CascadeHqpSolver::eliminate_columns(int rank) {
 
 CascadeHqpSolver::FastLevel CascadeHqpSolver::solve_feasible_level(
     const HqpProblem& problem, int k, HqpSolution& solution) {
-  const HqpLevel& level = problem.levels[k];
   const int r = rank_;
   const int first_own_row = level_offset_[k];
-  const double tol = settings_.violation_tolerance;
   bool has_own_rows = false;
   for (int g = first_own_row; g < level_offset_[k + 1]; ++g) {
     has_own_rows = has_own_rows || row_kind_[g] != RowKind::free;
   }
   if (!has_own_rows) return FastLevel::rejected;  // nothing to decide
+  // 1. The level's equality rows eliminated: pivoted QR of (A_eq Z)^T, c = R11^-T e_1.
+  const int rank = factor_level_equalities(problem, k);
+  if (rank < 0) return FastLevel::rejected;
+  // Are there inequality rows for a QP after the elimination?
+  bool has_rows = false;
+  for (int g = 0; g < level_offset_[k + 1] && !has_rows; ++g) {
+    has_rows = row_kind_[g] == RowKind::inequality && !row_fixed_[g];
+  }
+  if (has_rows) {
+    x_backup_ = x_;
+    z_backup_.leftCols(r) = Z_.leftCols(r);
+  }
+  const bool was_identity = z_is_identity_;
+  // 2. The min-norm step Z Q [c; 0], then Z <- trailing columns of Z Q.
+  if (rank > 0) {
+    auto W = fixed_columns_.topLeftCorner(r, rank);
+    auto step = step_.head(r);
+    step.setZero();
+    step.head(rank) = eq_rhs_.head(rank);
+    for (int j = rank - 1; j >= 0; --j) {
+      step.tail(r - j).applyHouseholderOnTheLeft(
+          W.col(j).tail(r - j - 1), eq_tau_(j), row_work_.data());
+    }
+    if (z_is_identity_) {
+      x_ += step;
+    } else {
+      x_.noalias() += Z_.leftCols(r) * step;
+    }
+    eliminate_columns(rank);
+  }
+  // 3. The correction may push higher rows out of their bounds: the smallest step in the
+  //    remaining freedom brings them back if the level is feasible; else the state returns.
+  if (has_rows) {
+    // The QP below is min ||z||^2: when the step already keeps every
+    // candidate row inside its bounds, z = 0 is its solution, and the
+    // projection of the rows and the QP itself can be skipped.
+    has_rows = !inequality_rows_hold(problem, level_offset_[k + 1], x_);
+  }
+  int num_rows = 0;
+  if (has_rows && !restore_higher_rows(problem, k, solution, num_rows)) {
+    x_ = x_backup_;
+    Z_.leftCols(r) = z_backup_.leftCols(r);
+    rank_ = r;
+    z_is_identity_ = was_identity;
+    return FastLevel::rejected;
+  }
+  // 4. The warm start; at a feasible level the objective and its gradient vanish: every
+  //    multiplier of the level's problem is 0.
+  std::vector<RowStatus>& next_warm = warm_[k];
+  std::fill(next_warm.begin(), next_warm.end(), RowStatus::inactive);
+  for (int row = 0; row < num_rows; ++row) {
+    const int g = global_of_qp_row_[row];
+    if (g < static_cast<int>(next_warm.size()))
+      next_warm[g] = qp_.inequality_status(row);
+  }
+  Eigen::VectorXd& multipliers = solution.levels[k].multipliers;
+  for (int g = 0; g < level_offset_[k + 1]; ++g) {
+    const bool eliminated =
+        g < first_own_row && row_kind_[g] != RowKind::free && row_fixed_[g];
+    if (!eliminated) multipliers(g) = 0.0;
+  }
+  const HqpLevel& level = problem.levels[k];
+  for (int i = 0; i < level.num_rows(); ++i) {
+    const int g = first_own_row + i;
+    if (row_kind_[g] == RowKind::equality)
+      multipliers(g) = level.lower(i) - level.A.row(i).dot(x_);
+  }
+  level_eliminated_ = true;
+  return FastLevel::accepted;
+}
+
+int CascadeHqpSolver::factor_level_equalities(const HqpProblem& problem, int k) {
+  const HqpLevel& level = problem.levels[k];
+  const int r = rank_;
+  const int first_own_row = level_offset_[k];
+  const double tol = settings_.violation_tolerance;
   // Equality rows: W = (A_eq Z)^T (r x m), e = b - A_eq x.
   int m = 0;
   for (int i = 0; i < level.num_rows(); ++i) {
@@ -275,7 +377,7 @@ CascadeHqpSolver::FastLevel CascadeHqpSolver::solve_feasible_level(
   }
   // More equality rows than freedom (a posture task): consistent only in
   // degenerate cases, leave it to the least-squares path.
-  if (m > r) return FastLevel::rejected;
+  if (m > r) return -1;
   m = 0;
   double scale = 1.0;
   for (int i = 0; i < level.num_rows(); ++i) {
@@ -301,137 +403,70 @@ CascadeHqpSolver::FastLevel CascadeHqpSolver::solve_feasible_level(
     const double value = W.col(j).head(rank).dot(c);
     if (std::abs(value - eq_rhs_(j)) >
         tol * std::max(1.0, row_norm_(first_own_row + i))) {
-      return FastLevel::rejected;
+      return -1;
     }
   }
-  // Are there inequality rows for a QP after the elimination?
-  bool has_rows = false;
-  for (int g = 0; g < level_offset_[k + 1] && !has_rows; ++g) {
-    has_rows = row_kind_[g] == RowKind::inequality && !row_fixed_[g];
-  }
-  if (has_rows) {
-    x_backup_ = x_;
-    z_backup_.leftCols(r) = Z_.leftCols(r);
-  }
-  const bool was_identity = z_is_identity_;
-  // Step Z Q [c; 0], then Z <- trailing columns of Z Q.
-  if (rank > 0) {
-    auto step = step_.head(r);
-    step.setZero();
-    step.head(rank) = c;
-    for (int j = rank - 1; j >= 0; --j) {
-      step.tail(r - j).applyHouseholderOnTheLeft(
-          W.col(j).tail(r - j - 1), eq_tau_(j), row_work_.data());
-    }
-    if (z_is_identity_) {
-      x_ += step;
-    } else {
-      x_.noalias() += Z_.leftCols(r) * step;
-    }
-    eliminate_columns(rank);
-  }
-  const auto restore = [&]() {
-    x_ = x_backup_;
-    Z_.leftCols(r) = z_backup_.leftCols(r);
-    rank_ = r;
-    z_is_identity_ = was_identity;
-    return FastLevel::rejected;
-  };
-  // Row g (level j, row i) outside its (widened) bounds: the correction of
-  // the equality rows may push higher rows out, the QP brings them back if
-  // the level is feasible.
-  const auto violated = [&](int g, int j, int i) {
-    const HqpLevel& owner = problem.levels[j];
-    const double value = owner.A.row(i).dot(x_);
-    const double clamped = std::clamp(value, lower_eff_(g), upper_eff_(g));
-    return std::abs(value - clamped) >
-           tol * std::max(1.0, row_norm_(g));
-  };
-  Eigen::VectorXd& multipliers = solution.levels[k].multipliers;
-  std::vector<RowStatus>& next_warm = warm_[k];
-  if (has_rows) {
-    // The QP below is min ||z||^2: when the step already keeps every
-    // candidate row inside its bounds, z = 0 is its solution, and the
-    // projection of the rows and the QP itself can be skipped.
-    has_rows = !inequality_rows_hold(problem, level_offset_[k + 1], x_);
-  }
-  if (has_rows) {
-    // min 1/2 ||z||^2: the smallest step keeping every row in its bounds.
-    const int rz = rank_;
-    int num_rows = 0;
-    qp_.clear_warm_start();
-    const std::vector<RowStatus>& warm = warm_[k];
-    // Candidate rows a_i Z by one matrix product, then compacted.
-    int candidates = 0;
-    for (int g = 0; g < level_offset_[k + 1]; ++g) {
-      if (row_kind_[g] != RowKind::inequality || row_fixed_[g]) continue;
-      int j = 0;
-      while (level_offset_[j + 1] <= g) ++j;
-      gather_.col(candidates) =
-          problem.levels[j].A.row(g - level_offset_[j]).transpose();
-      global_of_qp_row_[candidates++] = g;
-    }
-    if (rz > 0) {
-      C_in_.topLeftCorner(candidates, rz).noalias() =
-          gather_.leftCols(candidates).transpose() * Z_.leftCols(rz);
-    }
-    for (int q = 0; q < candidates; ++q) {
-      const int g = global_of_qp_row_[q];
-      int j = 0;
-      while (level_offset_[j + 1] <= g) ++j;
-      const int i = g - level_offset_[j];
-      const double norm = gather_.col(q).norm();
-      if (rz == 0 || C_in_.row(q).head(rz).norm() <=
-                         settings_.rank_tolerance * std::max(1.0, norm)) {
-        // Constant over the remaining freedom: it must already hold.
-        if (violated(g, j, i)) return restore();
-        continue;
-      }
-      if (q != num_rows) C_in_.row(num_rows).head(rz) = C_in_.row(q).head(rz);
-      set_qp_row(num_rows++, g, gather_.col(q).dot(x_), warm);
-    }
-    if (num_rows > 0) {
-      auto H = H_.topLeftCorner(rz, rz);
-      H.setZero();
-      H.diagonal().setOnes();
-      g_.head(rz).setZero();
-      const QpStatus status =
-          qp_.solve(H, g_.head(rz), no_rows_, no_entries_,
-                    C_in_.topLeftCorner(num_rows, rz), lower_.head(num_rows),
-                    upper_.head(num_rows));
-      solution.iterations += qp_.iterations();
-      if (status != QpStatus::optimal) return restore();
-      x_.noalias() += Z_.leftCols(rz) * qp_.x();
-      for (int row = 0; row < num_rows; ++row) {
-        const int g = global_of_qp_row_[row];
-        int j = 0;
-        while (level_offset_[j + 1] <= g) ++j;
-        if (violated(g, j, g - level_offset_[j])) return restore();
-      }
-    }
-    // At a feasible level the objective and its gradient vanish: every
-    // multiplier of the level's problem is 0.
-    std::fill(next_warm.begin(), next_warm.end(), RowStatus::inactive);
-    for (int row = 0; row < num_rows; ++row) {
-      const int g = global_of_qp_row_[row];
-      if (g < static_cast<int>(next_warm.size()))
-        next_warm[g] = qp_.inequality_status(row);
-    }
-  } else {
-    std::fill(next_warm.begin(), next_warm.end(), RowStatus::inactive);
-  }
+  return rank;
+}
+
+bool CascadeHqpSolver::outside_bounds(const HqpProblem& problem, int g) const {
+  // Row g outside its (widened) bounds, at x_.
+  int j = 0;
+  while (level_offset_[j + 1] <= g) ++j;
+  const HqpLevel& owner = problem.levels[j];
+  const double value = owner.A.row(g - level_offset_[j]).dot(x_);
+  const double clamped = std::clamp(value, lower_eff_(g), upper_eff_(g));
+  return std::abs(value - clamped) > settings_.violation_tolerance * std::max(1.0, row_norm_(g));
+}
+
+bool CascadeHqpSolver::restore_higher_rows(const HqpProblem& problem, int k, HqpSolution& solution,
+                                           int& num_rows) {
+  // min 1/2 ||z||^2: the smallest step keeping every row in its bounds.
+  const int rz = rank_;
+  num_rows = 0;
+  qp_.clear_warm_start();
+  const std::vector<RowStatus>& warm = warm_[k];
+  // Candidate rows a_i Z by one matrix product, then compacted.
+  int candidates = 0;
   for (int g = 0; g < level_offset_[k + 1]; ++g) {
-    const bool eliminated =
-        g < first_own_row && row_kind_[g] != RowKind::free && row_fixed_[g];
-    if (!eliminated) multipliers(g) = 0.0;
+    if (row_kind_[g] != RowKind::inequality || row_fixed_[g]) continue;
+    int j = 0;
+    while (level_offset_[j + 1] <= g) ++j;
+    gather_.col(candidates) =
+        problem.levels[j].A.row(g - level_offset_[j]).transpose();
+    global_of_qp_row_[candidates++] = g;
   }
-  for (int i = 0; i < level.num_rows(); ++i) {
-    const int g = first_own_row + i;
-    if (row_kind_[g] == RowKind::equality)
-      multipliers(g) = level.lower(i) - level.A.row(i).dot(x_);
+  if (rz > 0) {
+    C_in_.topLeftCorner(candidates, rz).noalias() =
+        gather_.leftCols(candidates).transpose() * Z_.leftCols(rz);
   }
-  level_eliminated_ = true;
-  return FastLevel::accepted;
+  for (int q = 0; q < candidates; ++q) {
+    const int g = global_of_qp_row_[q];
+    const double norm = gather_.col(q).norm();
+    if (rz == 0 || C_in_.row(q).head(rz).norm() <=
+                       settings_.rank_tolerance * std::max(1.0, norm)) {
+      // Constant over the remaining freedom: it must already hold.
+      if (outside_bounds(problem, g)) return false;
+      continue;
+    }
+    if (q != num_rows) C_in_.row(num_rows).head(rz) = C_in_.row(q).head(rz);
+    set_qp_row(num_rows++, g, gather_.col(q).dot(x_), warm);
+  }
+  if (num_rows == 0) return true;
+  auto H = H_.topLeftCorner(rz, rz);
+  H.setZero();
+  H.diagonal().setOnes();
+  g_.head(rz).setZero();
+  const QpStatus status =
+      qp_.solve(H, g_.head(rz), no_rows_, no_entries_,
+                C_in_.topLeftCorner(num_rows, rz), lower_.head(num_rows),
+                upper_.head(num_rows));
+  solution.iterations += qp_.iterations();
+  if (status != QpStatus::optimal) return false;
+  x_.noalias() += Z_.leftCols(rz) * qp_.x();
+  for (int row = 0; row < num_rows; ++row)
+    if (outside_bounds(problem, global_of_qp_row_[row])) return false;
+  return true;
 }
 
 void CascadeHqpSolver::set_qp_row(int row, int g, double value,
@@ -470,14 +505,10 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
 
   // Multipliers of rows absent from the QP: eliminated rows are NaN (already
   // set), rows that cannot bind are 0.
-  if (multipliers != nullptr) {
-    for (int g = 0; g < first_own_row; ++g) {
-      if (row_kind_[g] == RowKind::free ||
-          (row_kind_[g] == RowKind::inequality && !row_fixed_[g])) {
+  if (multipliers != nullptr)
+    for (int g = 0; g < first_own_row; ++g)
+      if (row_kind_[g] == RowKind::free || (row_kind_[g] == RowKind::inequality && !row_fixed_[g]))
         (*multipliers)(g) = 0.0;
-      }
-    }
-  }
 
   // 2. The level's rows in z: equalities projected, inequalities counted as slacks.
   const LevelShape shape = final_level ? LevelShape{} : level_shape(problem, k);
@@ -535,7 +566,13 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
   }
 
   // 5. The warm start of the next solve and the level's multipliers.
-  std::vector<RowStatus>& next_warm = recentre ? no_warm_ : warm_[k];
+  store_level_result(problem, k, num_rows, recentre ? no_warm_ : warm_[k], multipliers);
+  return true;
+}
+
+void CascadeHqpSolver::store_level_result(const HqpProblem& problem, int k, int num_rows,
+                                          std::vector<RowStatus>& next_warm, Eigen::VectorXd* multipliers) {
+  const int first_own_row = level_offset_[k];
   std::fill(next_warm.begin(), next_warm.end(), RowStatus::inactive);
   for (int row = 0; row < num_rows; ++row) {
     const int g = global_of_qp_row_[row];
@@ -557,7 +594,6 @@ bool CascadeHqpSolver::solve_level(const HqpProblem& problem, int k,
       }
     }
   }
-  return true;
 }
 
 CascadeHqpSolver::LevelShape CascadeHqpSolver::level_shape(const HqpProblem& problem, int k) {

@@ -1,3 +1,17 @@
+// Dense strictly convex QP, the dual active-set method of Goldfarb and Idnani, "A
+// numerically stable dual method for solving strictly convex quadratic programs"
+// (Mathematical Programming 27, 1983), with two-sided inequality rows:
+//   1. equality rows eliminated (eliminate_equalities: pivoted QR of C_eq^T, a particular
+//      solution x_p and the null-space basis Z), the problem reduced to y in x = x_p + Z y
+//      (reduce_problem);
+//   2. the reduced Hessian's Cholesky factor, J = L^-T (factorize_hessian); the start is the
+//      unconstrained minimum, the warm start's rows entering first (activate_warm_start);
+//   3. the most violated inactive half-constraint enters (most_violated_half); primal and dual
+//      step directions from J and the active set's QR (R); a partial step drops the active
+//      row whose multiplier would turn negative, a full step makes the entering row active
+//      (enter_half: updates of J and R, add_to_factorization / remove_from_factorization);
+//   4. until no row is violated (optimal), or the iteration limit, or an entering row that
+//      cannot be satisfied (infeasible).
 #include "foothold/hqp/dense_qp.hpp"
 
 #include <algorithm>
@@ -373,8 +387,7 @@ QpStatus DenseQpSolver::solve(const Eigen::Ref<const Eigen::MatrixXd>& H,
   }
   std::fill(half_active_.begin(), half_active_.end(), 0);
 
-  // Reduced problem in y: min 1/2 y^T (Z^T H Z) y + (Z^T (H x_p + g))^T y,
-  // lower - C_in x_p <= C_in Z y <= upper - C_in x_p.
+  // The reduced problem in y (reduce_problem), or the problem itself without equalities.
   const Eigen::MatrixXd* hessian = nullptr;
   if (n_eq > 0) {
     eq_rank_ = 0;
@@ -384,21 +397,7 @@ QpStatus DenseQpSolver::solve(const Eigen::Ref<const Eigen::MatrixXd>& H,
       finish(QpStatus::infeasible);
       return status_;
     }
-    const int nr = n_reduced_;
-    const auto Z = z_eq_.topLeftCorner(n, nr);
-    hx_particular_.head(n).noalias() =
-        H.selfadjointView<Eigen::Lower>() * x_particular_.head(n);
-    work_.head(n) = hx_particular_.head(n) + g;
-    g_.head(nr).noalias() = Z.transpose() * work_.head(n);
-    if (n_in > 0) {
-      normals_.topLeftCorner(nr, n_in).noalias() =
-          Z.transpose() * full_normals_.topLeftCorner(n, n_in);
-      work_.head(n_in).noalias() =
-          full_normals_.topLeftCorner(n, n_in).transpose() *
-          x_particular_.head(n);
-      lower_.head(n_in) = lower - work_.head(n_in);
-      upper_.head(n_in) = upper - work_.head(n_in);
-    }
+    reduce_problem(H, g, lower, upper);
     hessian = &reduced_hessian_;
   } else {
     eq_rank_ = 0;
@@ -420,7 +419,14 @@ QpStatus DenseQpSolver::solve(const Eigen::Ref<const Eigen::MatrixXd>& H,
     return status_;
   }
 
-  for (int row = 0; row < n_in; ++row) {
+  activate_warm_start();
+  restore_dual_feasibility();
+  return run_active_set();
+}
+
+void DenseQpSolver::activate_warm_start() {
+  // The rows the previous solve held at a bound enter first.
+  for (int row = 0; row < n_in_; ++row) {
     const RowStatus guess = warm_start_[row];
     const bool upper_side = guess == RowStatus::active_upper;
     if (guess != RowStatus::active_lower && !upper_side) continue;
@@ -432,8 +438,30 @@ QpStatus DenseQpSolver::solve(const Eigen::Ref<const Eigen::MatrixXd>& H,
       half_active_[half] = 1;
     }
   }
-  restore_dual_feasibility();
-  return run_active_set();
+}
+
+void DenseQpSolver::reduce_problem(const Eigen::Ref<const Eigen::MatrixXd>& H,
+                                   const Eigen::Ref<const Eigen::VectorXd>& g,
+                                   const Eigen::Ref<const Eigen::VectorXd>& lower,
+                                   const Eigen::Ref<const Eigen::VectorXd>& upper) {
+  // In the null space Z of the equalities, about the particular solution x_p:
+  // min 1/2 y^T (Z^T H Z) y + (Z^T (H x_p + g))^T y, lower - C_in x_p <= C_in Z y <= upper - C_in x_p.
+  const int n = n_, n_in = n_in_;
+  const int nr = n_reduced_;
+  const auto Z = z_eq_.topLeftCorner(n, nr);
+  hx_particular_.head(n).noalias() =
+      H.selfadjointView<Eigen::Lower>() * x_particular_.head(n);
+  work_.head(n) = hx_particular_.head(n) + g;
+  g_.head(nr).noalias() = Z.transpose() * work_.head(n);
+  if (n_in > 0) {
+    normals_.topLeftCorner(nr, n_in).noalias() =
+        Z.transpose() * full_normals_.topLeftCorner(n, n_in);
+    work_.head(n_in).noalias() =
+        full_normals_.topLeftCorner(n, n_in).transpose() *
+        x_particular_.head(n);
+    lower_.head(n_in) = lower - work_.head(n_in);
+    upper_.head(n_in) = upper - work_.head(n_in);
+  }
 }
 
 QpStatus DenseQpSolver::resolve(const Eigen::Ref<const Eigen::VectorXd>& g) {
@@ -460,103 +488,115 @@ QpStatus DenseQpSolver::resolve(const Eigen::Ref<const Eigen::VectorXd>& g) {
 }
 
 QpStatus DenseQpSolver::run_active_set() {
-  const int n_in = n_in_;
-  const int nr = n_reduced_;
+  // Goldfarb-Idnani: the most violated constraint enters; dual steps drop active ones whose
+  // multipliers would turn negative, until it is satisfied (or found dependent).
   for (;;) {
-    // Most violated inactive half, measured in distance units.
-    int entering = -1;
-    double most_violated = -settings_.feasibility_tolerance;
-    if (n_in > 0) {
-      work_.head(n_in).noalias() =
-          normals_.topLeftCorner(nr, n_in).transpose() * y_.head(nr);
-    }
-    for (int row = 0; row < n_in; ++row) {
-      const int half = 2 * row;
-      if (!half_active_[half] && lower_(row) > -kInfinity) {
-        const double slack = (work_(row) - lower_(row)) / row_norms_(row);
-        if (slack < most_violated) {
-          most_violated = slack;
-          entering = half;
-        }
-      }
-      if (!half_active_[half + 1] && upper_(row) < kInfinity) {
-        const double slack = (upper_(row) - work_(row)) / row_norms_(row);
-        if (slack < most_violated) {
-          most_violated = slack;
-          entering = half + 1;
-        }
-      }
-    }
+    const int entering = most_violated_half();
     if (entering < 0) break;
-
-    load_normal(entering);
-    double entering_mult = 0.0;
-    for (;;) {
-      if (iterations_ >= settings_.max_iterations) {
-        finish(QpStatus::iteration_limit);
-        return status_;
-      }
-      const int q = num_active_;
-      const auto J = J_.topLeftCorner(nr, nr);
-      d_.head(nr).noalias() = J.transpose() * normal_.head(nr);
-      // Primal step direction (in the null space of the active normals)
-      // and the corresponding change of the active multipliers.
-      step_primal_.head(nr).noalias() =
-          J.rightCols(nr - q) * d_.segment(q, nr - q);
-      step_dual_.head(q) = d_.head(q);
-      R_.topLeftCorner(q, q).triangularView<Eigen::Upper>().solveInPlace(
-          step_dual_.head(q));
-      const bool dependent =
-          q >= nr || d_.segment(q, nr - q).norm() <=
-                         settings_.dependence_tolerance * d_.head(nr).norm();
-      if (dependent &&
-          -half_slack(entering) / row_norms_(row_of_half(entering)) <=
-              settings_.negligible_violation) {
-        // Round-off on a row implied by the active ones: freeing room for
-        // it with dual steps would only chase noise.
-        half_active_[entering] = kSkipped;
-        if (entering_mult > 0.0) restore_dual_feasibility();
-        break;
-      }
-      double dual_step = kInfinity;
-      int leaving = -1;
-      for (int k = 0; k < q; ++k) {
-        if (step_dual_(k) <= 0.0) continue;
-        const double ratio = active_mult_(k) / step_dual_(k);
-        if (ratio < dual_step) {
-          dual_step = ratio;
-          leaving = k;
-        }
-      }
-      double primal_step = kInfinity;
-      if (!dependent) {
-        primal_step =
-            std::max(0.0, -half_slack(entering) /
-                              step_primal_.head(nr).dot(normal_.head(nr)));
-      }
-      const double step = std::min(dual_step, primal_step);
-      if (step == kInfinity) {
-        finish(QpStatus::infeasible);
-        return status_;
-      }
-      ++iterations_;
-      if (!dependent) y_.head(nr) += step * step_primal_.head(nr);
-      active_mult_.head(q) -= step * step_dual_.head(q);
-      entering_mult += step;
-      if (primal_step <= dual_step) {
-        if (add_to_factorization(/*d_is_current=*/true)) {
-          active_[num_active_] = entering;
-          active_mult_(num_active_) = entering_mult;
-          ++num_active_;
-          half_active_[entering] = 1;
-        }
-        break;
-      }
-      remove_from_factorization(leaving);
-    }
+    if (!enter_half(entering)) return status_;
   }
   finish(QpStatus::optimal);
   return status_;
+}
+
+int DenseQpSolver::most_violated_half() {
+  const int n_in = n_in_;
+  const int nr = n_reduced_;
+  // Most violated inactive half, measured in distance units (-1: none).
+  int entering = -1;
+  double most_violated = -settings_.feasibility_tolerance;
+  if (n_in > 0) {
+    work_.head(n_in).noalias() =
+        normals_.topLeftCorner(nr, n_in).transpose() * y_.head(nr);
+  }
+  for (int row = 0; row < n_in; ++row) {
+    const int half = 2 * row;
+    if (!half_active_[half] && lower_(row) > -kInfinity) {
+      const double slack = (work_(row) - lower_(row)) / row_norms_(row);
+      if (slack < most_violated) {
+        most_violated = slack;
+        entering = half;
+      }
+    }
+    if (!half_active_[half + 1] && upper_(row) < kInfinity) {
+      const double slack = (upper_(row) - work_(row)) / row_norms_(row);
+      if (slack < most_violated) {
+        most_violated = slack;
+        entering = half + 1;
+      }
+    }
+  }
+  return entering;
+}
+
+bool DenseQpSolver::enter_half(int entering) {
+  const int nr = n_reduced_;
+  load_normal(entering);
+  double entering_mult = 0.0;
+  for (;;) {
+    if (iterations_ >= settings_.max_iterations) {
+      finish(QpStatus::iteration_limit);
+      return false;
+    }
+    const int q = num_active_;
+    const auto J = J_.topLeftCorner(nr, nr);
+    d_.head(nr).noalias() = J.transpose() * normal_.head(nr);
+    // Primal step direction (in the null space of the active normals)
+    // and the corresponding change of the active multipliers.
+    step_primal_.head(nr).noalias() =
+        J.rightCols(nr - q) * d_.segment(q, nr - q);
+    step_dual_.head(q) = d_.head(q);
+    R_.topLeftCorner(q, q).triangularView<Eigen::Upper>().solveInPlace(
+        step_dual_.head(q));
+    const bool dependent =
+        q >= nr || d_.segment(q, nr - q).norm() <=
+                       settings_.dependence_tolerance * d_.head(nr).norm();
+    if (dependent &&
+        -half_slack(entering) / row_norms_(row_of_half(entering)) <=
+            settings_.negligible_violation) {
+      // Round-off on a row implied by the active ones: freeing room for
+      // it with dual steps would only chase noise.
+      half_active_[entering] = kSkipped;
+      if (entering_mult > 0.0) restore_dual_feasibility();
+      return true;
+    }
+    double dual_step = kInfinity;
+    int leaving = -1;
+    for (int k = 0; k < q; ++k) {
+      if (step_dual_(k) <= 0.0) continue;
+      const double ratio = active_mult_(k) / step_dual_(k);
+      if (ratio < dual_step) {
+        dual_step = ratio;
+        leaving = k;
+      }
+    }
+    double primal_step = kInfinity;
+    if (!dependent) {
+      primal_step =
+          std::max(0.0, -half_slack(entering) /
+                            step_primal_.head(nr).dot(normal_.head(nr)));
+    }
+    const double step = std::min(dual_step, primal_step);
+    if (step == kInfinity) {
+      finish(QpStatus::infeasible);
+      return false;
+    }
+    ++iterations_;
+    if (!dependent) y_.head(nr) += step * step_primal_.head(nr);
+    active_mult_.head(q) -= step * step_dual_.head(q);
+    entering_mult += step;
+    if (primal_step <= dual_step) {
+      if (add_to_factorization(/*d_is_current=*/true)) {
+        active_[num_active_] = entering;
+        active_mult_(num_active_) = entering_mult;
+        ++num_active_;
+        half_active_[entering] = 1;
+      }
+      return true;
+    }
+    remove_from_factorization(leaving);
+  }
+  return true;
 }
 
 void DenseQpSolver::finish(QpStatus status) {

@@ -1,3 +1,21 @@
+// Hierarchical QP by an active-set search on a hierarchical complete orthogonal
+// decomposition, after Escande, Mansard and Wieber, "Hierarchical quadratic programming: Fast
+// online humanoid-robot motion generation" (International Journal of Robotics Research
+// 33(7), 2014); README.md gives the details and the departures:
+//   1. sizes and factors allocated once per problem layout (prepare); the active set from
+//      the equalities and the warm start (start_search);
+//   2. the HCOD of the active rows, level by level (factorize, decompose_level: B = Z^T A^T,
+//      its pivoted QR, L = W [T; 0]), and the hierarchical least-squares solution x*
+//      (solve_levels);
+//   3. a step towards x*, cut by the first inactive row it would violate, which enters
+//      (blocking_row); at x*, the most violated inactive row of the highest level enters
+//      (most_violated_row); rows enter and leave by updates of the factors (append_row,
+//      remove_row);
+//   4. with nothing violated, the lexicographic multipliers level by level from the top
+//      (multipliers, verify_multipliers where dependent rows make them ambiguous); the first
+//      wrong sign's row leaves (wrong_signed_row, leave_active_set); none: optimal;
+//   5. cold solves may start with dual steps (dual_start) or a crash start
+//      (activate_violated); damped levels and the final min-norm level are extra searches.
 #include "foothold/hqp/hcod.hpp"
 
 #include <Eigen/Cholesky>
@@ -62,97 +80,9 @@ bool HcodSolver::prepare(const HqpProblem& problem, HqpSolution& solution) {
   for (int k = 0; same && k < p; ++k) {
     same = layout_[k] == problem.levels[k].num_rows();
   }
-  if (!same) {
-    n_ = n;
-    layout_.resize(p);
-    levels_.clear();
-    levels_.resize(p);
-    int total = 0;
-    for (int k = 0; k < p; ++k) {
-      const int m = problem.levels[k].num_rows();
-      layout_[k] = m;
-      Level& level = levels_[k];
-      level.rows = m;
-      level.offset = total;
-      total += m;
-      level.active.assign(m, 0);
-      level.A_act.resize(m, n);
-      level.b_act.resize(m);
-      level.qr.resize(n, m);
-      level.qr_tau.resize(m);
-      level.perm.assign(m, 0);
-      level.Y.resize(n, n);
-      level.coupling.resize(n, m);
-      level.L.resize(m, m);
-      level.L_tau.resize(m);
-      level.x_star.resize(n);
-      level.lambda.resize(m);
-      level.W.resize(m, m);
-    }
-    level_of_.assign(total, 0);
-    local_of_.assign(total, 0);
-    for (int k = 0; k < p; ++k) {
-      for (int i = 0; i < layout_[k]; ++i) {
-        level_of_[levels_[k].offset + i] = k;
-        local_of_[levels_[k].offset + i] = i;
-      }
-    }
-    kind_.assign(total, kFree);
-    status_.assign(total, kInactive);
-    position_.assign(total, -1);
-    row_norm_.resize(total);
-    crash_order_.reserve(total);
-    dual_kappa_.resize(total);
-    dual_rows_.resize(total, n);
-    dual_rows_index_.assign(total, 0);
-    dual_rows_end_.assign(p, 0);
-    dual_r_.resize(total);
-    dual_a_.resize(n);
-    dual_c_.resize(n);
-    dual_z_.resize(n);
-    identity_ = Eigen::MatrixXd::Identity(n, n);
-    int max_m = 1;
-    for (int k = 0; k < p; ++k) max_m = std::max(max_m, layout_[k]);
-    x_.resize(n);
-    x_star_.resize(n);
-    d_.resize(n);
-    g_.resize(n);
-    work_.resize(std::max(n, total) + 2 * max_m + 1);
-    lo_.resize(total);
-    ax_.resize(total);
-    ad_.resize(total);
-    up_.resize(total);
-    ref_.resize(n);
-    basis_work_.resize(n);
-    y_work_.resize(n);
-    w_stacked_.resize(n);
-    z_work_.resize(n, n);
-    damp_c_.resize(n);
-    damp_y_.resize(max_m);
-    damp_m_.resize(max_m, max_m);
-    multipliers_done_.assign(p, 0);
-    reflector_work_.resize(std::max(n, max_m));
-    damp_t_.resize(max_m, max_m);
-    damp_f_.resize(max_m);
-    act_work_.resize(max_m);
-    single_entry_column_.assign(max_m, -1);
-    damp_r_.resize(max_m + 1, max_m + 1);
-    deflate_pivot_.assign(max_m, 0);
-    rhs_.resize(4 * max_m + n + 1);
-    strong_.assign(total, 0);
-    locked_.assign(total, 0);
-    removals_.assign(total, 0);
-    strong_level_.assign(total, 0);
-    verified_.resize(total + 1);
-    fixed_.resize(n, total);
-    bound_.resize(n, total);
-    fixed_tau_.resize(total + 1);
-    bound_tau_.resize(total + 1);
-    lambda_.resize(total + 1);
-    bound_rows_.assign(total + 1, 0);
-    fixed_rows_.assign(total + 1, 0);
-    cached_fixed_rows_.assign(total + 1, 0);
-    bound_perm_.assign(total + 1, 0);
+  if (!same) {   // a new layout: every buffer sized once for it
+    const int total = allocate_levels(problem);
+    allocate_work(total);
   }
   solution.x.resize(n);
   solution.levels.resize(p);
@@ -166,6 +96,107 @@ bool HcodSolver::prepare(const HqpProblem& problem, HqpSolution& solution) {
     out.multipliers.resize(offset);
   }
   return same;
+}
+
+int HcodSolver::allocate_levels(const HqpProblem& problem) {
+  const int n = problem.num_variables;
+  const int p = static_cast<int>(problem.levels.size());
+  n_ = n;
+  layout_.resize(p);
+  levels_.clear();
+  levels_.resize(p);
+  int total = 0;
+  for (int k = 0; k < p; ++k) {
+    const int m = problem.levels[k].num_rows();
+    layout_[k] = m;
+    Level& level = levels_[k];
+    level.rows = m;
+    level.offset = total;
+    total += m;
+    level.active.assign(m, 0);
+    level.A_act.resize(m, n);
+    level.b_act.resize(m);
+    level.qr.resize(n, m);
+    level.qr_tau.resize(m);
+    level.perm.assign(m, 0);
+    level.Y.resize(n, n);
+    level.coupling.resize(n, m);
+    level.L.resize(m, m);
+    level.L_tau.resize(m);
+    level.x_star.resize(n);
+    level.lambda.resize(m);
+    level.W.resize(m, m);
+  }
+  level_of_.assign(total, 0);
+  local_of_.assign(total, 0);
+  for (int k = 0; k < p; ++k) {
+    for (int i = 0; i < layout_[k]; ++i) {
+      level_of_[levels_[k].offset + i] = k;
+      local_of_[levels_[k].offset + i] = i;
+    }
+  }
+  return total;
+}
+
+void HcodSolver::allocate_work(int total) {
+  const int n = n_;
+  const int p = static_cast<int>(layout_.size());
+  kind_.assign(total, kFree);
+  status_.assign(total, kInactive);
+  position_.assign(total, -1);
+  row_norm_.resize(total);
+  crash_order_.reserve(total);
+  dual_kappa_.resize(total);
+  dual_rows_.resize(total, n);
+  dual_rows_index_.assign(total, 0);
+  dual_rows_end_.assign(p, 0);
+  dual_r_.resize(total);
+  dual_a_.resize(n);
+  dual_c_.resize(n);
+  dual_z_.resize(n);
+  identity_ = Eigen::MatrixXd::Identity(n, n);
+  int max_m = 1;
+  for (int k = 0; k < p; ++k) max_m = std::max(max_m, layout_[k]);
+  x_.resize(n);
+  x_star_.resize(n);
+  d_.resize(n);
+  g_.resize(n);
+  work_.resize(std::max(n, total) + 2 * max_m + 1);
+  lo_.resize(total);
+  ax_.resize(total);
+  ad_.resize(total);
+  up_.resize(total);
+  ref_.resize(n);
+  basis_work_.resize(n);
+  y_work_.resize(n);
+  w_stacked_.resize(n);
+  z_work_.resize(n, n);
+  damp_c_.resize(n);
+  damp_y_.resize(max_m);
+  damp_m_.resize(max_m, max_m);
+  multipliers_done_.assign(p, 0);
+  reflector_work_.resize(std::max(n, max_m));
+  damp_t_.resize(max_m, max_m);
+  damp_f_.resize(max_m);
+  act_work_.resize(max_m);
+  single_entry_column_.assign(max_m, -1);
+  damp_r_.resize(max_m + 1, max_m + 1);
+  deflate_pivot_.assign(max_m, 0);
+  rhs_.resize(4 * max_m + n + 1);
+  strong_.assign(total, 0);
+  locked_.assign(total, 0);
+  removals_.assign(total, 0);
+  strong_level_.assign(total, 0);
+  verified_.resize(total + 1);
+  fixed_.resize(n, total);
+  bound_.resize(n, total);
+  fixed_tau_.resize(total + 1);
+  bound_tau_.resize(total + 1);
+  lambda_.resize(total + 1);
+  bound_rows_.assign(total + 1, 0);
+  fixed_rows_.assign(total + 1, 0);
+  cached_fixed_rows_.assign(total + 1, 0);
+  bound_perm_.assign(total + 1, 0);
 }
 
 void HcodSolver::activate(int global, std::uint8_t side) {
@@ -476,7 +507,6 @@ void HcodSolver::factorize_level(const HqpProblem& problem, int k) {
 
 void HcodSolver::decompose_level(const HqpProblem& problem, int k) {
   Level& level = levels_[k];
-  const HqpLevel& data = problem.levels[k];
   const int n = n_;
   const int m = level.num_active;
   // Z_{k-1} and x*_{k-1}.
@@ -500,6 +530,37 @@ void HcodSolver::decompose_level(const HqpProblem& problem, int k) {
   // Y_k = Z_{k-1} Q_k is kept as Q_k's reflectors (see "Lazy Y" in README.md): a warm solve
   // whose active set stays needs only products with vectors; a row update forms it (form_y).
   level.y_formed = false;
+  gather_active_rows(problem, k);
+  level.w_mode = false;
+  if (m == 0 || r == 0) {
+    // Dependent rows only (r == 0): W = I, T empty.
+    if (m > 0) factor_w(level, m);
+    return;
+  }
+  // 1. B = M^T = Z^T A_act^T (r x m); 2. its pivoted QR, B P = Q R.
+  project_active_rows(k, r, *zsource, zcol);
+  const int rank = pivoted_level_qr(level, r, m);
+  level.rank = rank;
+  if (rank == 0) {
+    factor_w(level, m);
+    return;
+  }
+  // 3. L = R^T in pivoted row order (m x rank), then L = W [T; 0]; without
+  // dependent rows (rank == m) L stays R^T, lower triangular (W = I).
+  auto B = level.qr.topLeftCorner(r, m);
+  auto L = level.L.topLeftCorner(m, rank);
+  for (int c = 0; c < rank; ++c) {
+    for (int i = 0; i < m; ++i) L(i, c) = i >= c ? B(c, i) : 0.0;
+  }
+  if (rank == m) return;
+  factor_w(level, m);
+}
+
+void HcodSolver::gather_active_rows(const HqpProblem& problem, int k) {
+  // The level's active rows in A_act and their targets in b_act, unpivoted.
+  Level& level = levels_[k];
+  const HqpLevel& data = problem.levels[k];
+  const int m = level.num_active;
   bool contiguous = true;  // active rows = a range of A's rows, in order
   for (int t = 0; t < m; ++t) {
     const int i = level.active[t];
@@ -513,13 +574,12 @@ void HcodSolver::decompose_level(const HqpProblem& problem, int k) {
   } else {
     for (int t = 0; t < m; ++t) level.A_act.row(t) = data.A.row(level.active[t]);
   }
-  level.w_mode = false;
-  if (m == 0 || r == 0) {
-    // Dependent rows only (r == 0): W = I, T empty.
-    if (m > 0) factor_w(level, m);
-    return;
-  }
-  // B = M^T = Z^T A_act^T (r x m).
+}
+
+void HcodSolver::project_active_rows(int k, int r, const Eigen::MatrixXd& zsource, int zcol) {
+  Level& level = levels_[k];
+  const int n = n_;
+  const int m = level.num_active;
   auto B = level.qr.topLeftCorner(r, m);
   const auto A = level.A_act.topRows(m);
   if (k == 0) {
@@ -532,7 +592,7 @@ void HcodSolver::decompose_level(const HqpProblem& problem, int k) {
       z_columns(k, level.Y.leftCols(r));
       level.z_explicit = true;
     }
-    const Eigen::MatrixXd& zstore = formed ? *zsource : level.Y;
+    const Eigen::MatrixXd& zstore = formed ? zsource : level.Y;
     const auto Z = zstore.block(0, formed ? zcol : 0, n, r);
     if (detail::single_entry_rows(A, single_entry_column_)) {
       // Selection-like rows: column t of B is one scaled row of Z.
@@ -567,6 +627,12 @@ void HcodSolver::decompose_level(const HqpProblem& problem, int k) {
       }
     }
   }
+}
+
+int HcodSolver::pivoted_level_qr(Level& level, int r, int m) {
+  // Householder QR of B with column pivoting in place (level.qr, level.qr_tau, level.perm).
+  const int n = n_;
+  auto B = level.qr.topLeftCorner(r, m);
   const double tol = settings_.rank_tolerance;
   int rank = 0;
   const int steps = std::min(r, m);
@@ -604,19 +670,7 @@ void HcodSolver::decompose_level(const HqpProblem& problem, int k) {
     if (j + 1 < m) detail::downdate_column_norms(B, j, r, m, partial2, exact2);
     ++rank;
   }
-  level.rank = rank;
-  if (rank == 0) {
-    factor_w(level, m);
-    return;
-  }
-  // L = R^T in pivoted row order (m x rank), then L = W [T; 0]; without
-  // dependent rows (rank == m) L stays R^T, lower triangular (W = I).
-  auto L = level.L.topLeftCorner(m, rank);
-  for (int c = 0; c < rank; ++c) {
-    for (int i = 0; i < m; ++i) L(i, c) = i >= c ? B(c, i) : 0.0;
-  }
-  if (rank == m) return;
-  factor_w(level, m);
+  return rank;
 }
 
 Eigen::Block<const Eigen::MatrixXd> HcodSolver::z_above(int k) const {
@@ -1119,14 +1173,41 @@ void HcodSolver::lambda_from(Level& level, Eigen::Ref<Eigen::VectorXd> t) {
 }
 
 int HcodSolver::verify_multipliers(int j) {
-  const int p = p_;
-  const int n = n_;
   double worst_value;
   int worst = gradient(j, worst_value);
   if (worst >= 0) return worst;  // own-level residual of the wrong sign
   const double threshold =
       settings_.multiplier_tolerance * std::max(1.0, g_.norm());
+  // 1. The active rows above j: fixed (equalities, rows off their bound, strong rows) or
+  //    bound (inequalities at their bound, whose multipliers are in question).
   int nf = 0, nb = 0;
+  split_fixed_and_bound_rows(j, nf, nb);
+  if (nb == 0) return -1;
+  // 2. The fixed rows' QR, applied to g and the bound rows; 3. the bound rows' multipliers
+  //    on its complement, by least squares.
+  const int rf = factor_fixed_rows(nf, nb);
+  const int rb = bound_row_multipliers(rf, nb);
+  if (rb == 0) return -1;
+  const auto lam = work_.head(rb);
+  // 4. The worst wrong sign among them.
+  worst = -1;
+  worst_value = 0.0;
+  for (int q = 0; q < nb; ++q) verified_(bound_rows_[q]) = 0.0;
+  for (int q = 0; q < rb; ++q) verified_(bound_rows_[bound_perm_[q]]) = lam(q);
+  for (int q = 0; q < rb; ++q) {
+    const int global = bound_rows_[bound_perm_[q]];
+    const double wrong =
+        (status_[global] == kLower ? -lam(q) : lam(q)) * row_norm_(global);
+    if (wrong > threshold && wrong > worst_value && !locked_[global]) {
+      worst_value = wrong;
+      worst = global;
+    }
+  }
+  return worst;
+}
+
+void HcodSolver::split_fixed_and_bound_rows(int j, int& nf, int& nb) {
+  const int p = p_;
   for (int k = 0; k < std::min(j, p); ++k) {
     const Level& level = levels_[k];
     for (int a = 0; a < level.num_active; ++a) {
@@ -1143,7 +1224,10 @@ int HcodSolver::verify_multipliers(int j) {
       }
     }
   }
-  if (nb == 0) return -1;
+}
+
+int HcodSolver::factor_fixed_rows(int nf, int nb) {
+  const int n = n_;
   // Householder QR of the fixed rows (n x nf), rank revealing by column
   // pivoting, kept while the fixed rows are the same (within a search);
   // then Q^T applied to g and to the bound rows.
@@ -1202,6 +1286,11 @@ int HcodSolver::verify_multipliers(int j) {
   }
   cached_fixed_ = nf;
   cached_rank_ = rf;
+  return rf;
+}
+
+int HcodSolver::bound_row_multipliers(int rf, int nb) {
+  const int n = n_;
   // Least squares on the complement: min || B2 lambda - g2 ||, B2 the last
   // n - rf rows of Q^T B, by pivoted QR (basic solution).
   const int rows = n - rf;
@@ -1234,24 +1323,11 @@ int HcodSolver::verify_multipliers(int j) {
         B2.col(rb).tail(rows - rb - 1), bound_tau_(rb), work_.data());
     ++rb;
   }
-  if (rb == 0) return -1;
+  if (rb == 0) return 0;
   auto lam = work_.head(rb);
   lam = g2.head(rb);
   B2.topLeftCorner(rb, rb).triangularView<Eigen::Upper>().solveInPlace(lam);
-  worst = -1;
-  worst_value = 0.0;
-  for (int q = 0; q < nb; ++q) verified_(bound_rows_[q]) = 0.0;
-  for (int q = 0; q < rb; ++q) verified_(bound_rows_[bound_perm_[q]]) = lam(q);
-  for (int q = 0; q < rb; ++q) {
-    const int global = bound_rows_[bound_perm_[q]];
-    const double wrong =
-        (status_[global] == kLower ? -lam(q) : lam(q)) * row_norm_(global);
-    if (wrong > threshold && wrong > worst_value && !locked_[global]) {
-      worst_value = wrong;
-      worst = global;
-    }
-  }
-  return worst;
+  return rb;
 }
 
 void HcodSolver::mark_strong(int j,
@@ -1747,25 +1823,27 @@ bool HcodSolver::activate_violated(const HqpProblem& problem, int total, int& it
 // equality rows below held inequality rows, or at a violated row that no step can satisfy
 // (the level is infeasible with the higher ones), keeping the active set it reached: the
 // primal search goes on from there, as after the crash start.
-bool HcodSolver::dual_start(const HqpProblem& problem, int& iterations) {
-  const int p = p_;
+bool HcodSolver::dual_start_applies() const {
   // Only where the first iterate meets every equality row (a level of equality rows beyond
   // the freedom left, e.g. a posture level, sets the lower levels' optimum far from the
   // minimum-norm one, and rows entering the levels above it refactorise the levels between:
   // the walking-sized cold solve took 18 iterations instead of 10) and violates some
   // inequality row (else the primal search has no row to add).
   bool violated = false;
-  for (int g = 0; g < static_cast<int>(kind_.size()) && level_of_[g] < p; ++g) {
+  for (int g = 0; g < static_cast<int>(kind_.size()) && level_of_[g] < p_; ++g) {
     const double tol = settings_.feasibility_tolerance * std::max(1.0, row_norm_(g));
-    if (kind_[g] == kEquality && !(std::abs(ax_(g) - lo_(g)) <= tol)) return true;
+    if (kind_[g] == kEquality && !(std::abs(ax_(g) - lo_(g)) <= tol)) return false;
     if (kind_[g] == kInequality && (ax_(g) < lo_(g) - tol || ax_(g) > up_(g) + tol)) {
       violated = true;
     }
   }
-  if (!violated) return true;
+  return violated;
+}
+
+void HcodSolver::gather_dual_rows(const HqpProblem& problem) {
   // The inequality rows, gathered: a step updates only their values (A z), level by level.
   int gathered = 0;
-  for (int k = 0; k < p; ++k) {
+  for (int k = 0; k < p_; ++k) {
     const Level& level = levels_[k];
     const Eigen::MatrixXd& A = problem.levels[k].A;
     const int first = gathered;
@@ -1779,11 +1857,38 @@ bool HcodSolver::dual_start(const HqpProblem& problem, int& iterations) {
     }
     dual_rows_end_[k] = gathered;
   }
+}
+
+HcodSolver::RowChange HcodSolver::most_violated_dual_row(int k) const {
+  // The most violated inactive inequality row of levels 0..k, relative to ||a_i||.
+  RowChange add;
+  double worst = 0.0;
+  for (int i = 0; i < dual_rows_end_[k]; ++i) {
+    const int g = dual_rows_index_[i];
+    if (status_[g] != kInactive) continue;
+    const double tol = settings_.feasibility_tolerance * std::max(1.0, row_norm_(g));
+    const double below = lo_(g) - ax_(g), above = ax_(g) - up_(g);
+    const double violation = std::max(below, above);
+    if (violation <= tol) continue;
+    const double relative = violation / std::max(row_norm_(g), 1e-300);
+    if (relative > worst) {
+      worst = relative;
+      add.row = g;
+      add.side = below > above ? kLower : kUpper;
+    }
+  }
+  return add;
+}
+
+bool HcodSolver::dual_start(const HqpProblem& problem, int& iterations) {
+  const int p = p_;
+  if (!dual_start_applies()) return true;
+  gather_dual_rows(problem);
   const bool min_norm = min_norm_;
   min_norm_ = true;
-  bool ok = true, changed = false;
+  bool ok = true, changed = false, stop = false;
   int current = p;  // levels_[current..] are stale once `changed`
-  for (int k = 0; k < p; ++k) {
+  for (int k = 0; k < p && !stop; ++k) {
     Level& level = levels_[k];
     // Equality rows below held inequality rows: stop. Entering one by one (a step each, with
     // partial steps), they made QPs with a least-squares cost level ~18 % slower: the steps
@@ -1806,44 +1911,26 @@ bool HcodSolver::dual_start(const HqpProblem& problem, int& iterations) {
       x_ = x_star_;
       products(problem, k + 1, x_, ax_);
     }
-    for (;;) {
-      // The most violated inactive inequality row of levels 0..k, relative to ||a_i||.
-      int add = -1;
-      std::uint8_t side = kInactive;
-      double worst = 0.0;
-      for (int i = 0; i < dual_rows_end_[k]; ++i) {
-        const int g = dual_rows_index_[i];
-        if (status_[g] != kInactive) continue;
-        const double tol = settings_.feasibility_tolerance * std::max(1.0, row_norm_(g));
-        const double below = lo_(g) - ax_(g), above = ax_(g) - up_(g);
-        const double violation = std::max(below, above);
-        if (violation <= tol) continue;
-        const double relative = violation / std::max(row_norm_(g), 1e-300);
-        if (relative > worst) {
-          worst = relative;
-          add = g;
-          side = below > above ? kLower : kUpper;
-        }
-      }
-      if (add < 0) break;
-      dual_kappa_(add) = 0.0;  // accumulates over partial steps
+    // Dual steps: the most violated row of levels 0..k enters, the held rows' multipliers
+    // keep their signs, until none is violated.
+    for (RowChange add = most_violated_dual_row(k); add.row >= 0 && !stop; add = most_violated_dual_row(k)) {
+      dual_kappa_(add.row) = 0.0;  // accumulates over partial steps
       int outcome = 0;
       while (outcome == 0) {
         if (iterations >= settings_.max_iterations) {
           ok = false;
           break;
         }
-        outcome = dual_step(problem, k, add, side);
+        outcome = dual_step(problem, k, add.row, add.side);
         if (outcome >= 0) {
           changed = true;
           ++iterations;
           ++dual_iterations_;
         }
       }
-      if (outcome < 0 || !ok) goto done;  // infeasible with the higher levels, or the cap
+      stop = outcome < 0 || !ok;  // infeasible with the higher levels, or the cap
     }
   }
-done:
   p_ = p;
   min_norm_ = min_norm;
   if (changed) factorize(problem, current);

@@ -66,6 +66,10 @@ class CascadeHqpSolver final : public HqpSolver {
   enum class RowKind : std::uint8_t { free, equality, inequality };
 
   void prepare(const HqpProblem& problem, HqpSolution& solution);
+  /// prepare's steps: each row's kind, norm and (effective) bounds, returning the number of
+  /// inequality rows (and the largest level's); the work buffers for those sizes.
+  int classify_rows(const HqpProblem& problem, int& max_level_inequalities);
+  void size_buffers(int n, int max_level_rows, int max_level_inequalities, int total_inequalities);
   bool warm_start_matches(const HqpProblem& problem) const;
   /// QP of level k (or of the final min-norm level when k == num levels,
   /// or with `recentre` the min-norm step over levels 0..k-1); false if it
@@ -95,6 +99,9 @@ class CascadeHqpSolver final : public HqpSolver {
   /// then its proximal passes; false with the status set in `solution`.
   bool solve_level_qp(const HqpProblem& problem, int k, int num_qp_variables, int num_rows,
                       double regularization, int proximal_passes, HqpSolution& solution);
+  /// The QP rows' statuses as the next warm start, and level k's multipliers (if asked).
+  void store_level_result(const HqpProblem& problem, int k, int num_rows, std::vector<RowStatus>& next_warm,
+                          Eigen::VectorXd* multipliers);
   enum class FastLevel { accepted, rejected };
   /// Level k when it is feasible (the usual case for the walking stack's
   /// first levels): its equality rows are eliminated exactly (pivoted QR of
@@ -104,6 +111,15 @@ class CascadeHqpSolver final : public HqpSolver {
   /// turns out infeasible: the slack formulation then decides.
   FastLevel solve_feasible_level(const HqpProblem& problem, int k,
                                  HqpSolution& solution);
+  /// solve_feasible_level's steps: the pivoted QR of level k's equality rows (in
+  /// fixed_columns_, c = R11^-T e_1 in eq_rhs_); its rank, or -1 when the level cannot be
+  /// solved that way (more equalities than freedom, dependent rows that disagree).
+  int factor_level_equalities(const HqpProblem& problem, int k);
+  /// The smallest step in the remaining freedom that brings the higher inequality rows back
+  /// inside their bounds (its QP rows: num_rows); false when the level is infeasible.
+  bool restore_higher_rows(const HqpProblem& problem, int k, HqpSolution& solution, int& num_rows);
+  /// Global row g outside its (widened) bounds at x_.
+  bool outside_bounds(const HqpProblem& problem, int g) const;
   /// Columns first.. first+m-1 of fixed_columns_ (r rows) = (A_rows Z)^T
   /// for the rows gathered as the first m columns of gather_ (one matrix
   /// product).

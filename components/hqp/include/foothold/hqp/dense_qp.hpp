@@ -134,6 +134,16 @@ class DenseQpSolver {
   void solve_on_active_set();  // y, active multipliers from scratch
   void restore_dual_feasibility();
   QpStatus run_active_set();  // main Goldfarb-Idnani loop, then finish()
+  /// solve's steps: the reduced problem in the equalities' null space (g_, normals_, bounds);
+  /// the warm start's rows entering first.
+  void reduce_problem(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
+                      const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper);
+  void activate_warm_start();
+  /// run_active_set's steps: the most violated inactive half-constraint (-1: none); its
+  /// entry (primal and dual steps until it is active or skipped as dependent), false when
+  /// the QP stops (iteration limit, infeasible: status_ set).
+  int most_violated_half();
+  bool enter_half(int entering);
   void finish(QpStatus status);
 
   DenseQpSettings settings_;

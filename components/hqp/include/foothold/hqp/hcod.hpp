@@ -103,6 +103,10 @@ class HcodSolver final : public HqpSolver {
   };
 
   bool prepare(const HqpProblem& problem, HqpSolution& solution);
+  /// prepare's steps for a new layout: the levels' factors (returns the number of rows) and
+  /// the search's work buffers.
+  int allocate_levels(const HqpProblem& problem);
+  void allocate_work(int total);
   /// Active search over levels 0..num_levels-1 (then min ||x||^2 if
   /// min_norm), level `damped` (the last one, or -1) damped towards ref_.
   /// False when stopped (status and message set in `solution`).
@@ -144,12 +148,25 @@ class HcodSolver final : public HqpSolver {
   void factorize_level(const HqpProblem& problem, int k);
   /// Level k's QR and L (or W [T; 0]) factors; Y_k stays as Q_k's reflectors.
   void decompose_level(const HqpProblem& problem, int k);
+  /// decompose_level's steps: the active rows of level k (A_act, b_act); B = Z^T A_act^T into
+  /// level.qr (Z: the higher levels' null space, `zsource` from column `zcol`, or their
+  /// reflectors); B's pivoted Householder QR, returning its rank.
+  void gather_active_rows(const HqpProblem& problem, int k);
+  void project_active_rows(int k, int r, const Eigen::MatrixXd& zsource, int zcol);
+  int pivoted_level_qr(Level& level, int r, int m);
   void solve_levels();
   /// Exact check of level j's sign-constrained multipliers, used when the
   /// HCOD ones have a wrong sign (they are not unique when the fixed rows
   /// are dependent): projects out the span of the fixed rows. Returns the
   /// worst wrong-signed row or -1.
   int verify_multipliers(int j);
+  /// verify_multipliers' steps: the active rows above j sorted into fixed_rows_ (nf) and
+  /// bound_ / bound_rows_ (nb); the fixed rows' pivoted QR (cached within a search), applied to
+  /// g_ and the bound rows, returning its rank; the bound rows' least-squares multipliers on
+  /// its complement (work_.head(rank)), returning their rank.
+  void split_fixed_and_bound_rows(int j, int& nf, int& nb);
+  int factor_fixed_rows(int nf, int nb);
+  int bound_row_multipliers(int rf, int nb);
   /// g_ = gradient of level j at x; returns the own-level row whose residual
   /// has the wrong sign (worst), or -1.
   int gradient(int j, double& worst_value);
@@ -214,6 +231,11 @@ class HcodSolver final : public HqpSolver {
   /// Dual start (see HcodSettings::dual_start); false at the iteration cap. Leaves the
   /// factors current and x_ = x* of the active set it reached.
   bool dual_start(const HqpProblem& problem, int& iterations);
+  /// dual_start's steps: whether it applies (every equality met, some inequality violated);
+  /// the inequality rows gathered in dual_rows_; the most violated of levels 0..k.
+  bool dual_start_applies() const;
+  void gather_dual_rows(const HqpProblem& problem);
+  RowChange most_violated_dual_row(int k) const;
   /// One iteration of the dual start at levels 0..k for the violated row `add`: a full step
   /// activates it, a partial one drops the active row whose multiplier reaches zero first.
   /// Returns 1 (added), 0 (dropped a row) or -1 (infeasible: no step).
