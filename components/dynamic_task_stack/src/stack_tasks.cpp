@@ -17,6 +17,22 @@ Eigen::Vector3d orientation_error(const Eigen::Matrix3d& R, const Eigen::Matrix3
   return aa.angle() * aa.axis();
 }
 
+/// A frame's Jacobian (into J), drift, velocity and placement, in world-aligned axes.
+struct FrameState {
+  model::Vector6d drift;
+  model::Motion velocity;
+  const model::SE3& placement;
+};
+
+FrameState frame_state(const TaskContext& context, model::FrameIndex frame, Eigen::MatrixXd& J) {
+  const auto& model = context.model;
+  auto& data = context.data;
+  model::frame_jacobian(model, data, frame, model::ReferenceFrame::LocalWorldAligned, J);
+  const model::Vector6d drift = model::frame_drift(model, data, frame, model::ReferenceFrame::LocalWorldAligned);
+  const model::Motion velocity = model::frame_velocity(model, data, frame, model::ReferenceFrame::LocalWorldAligned);
+  return FrameState{drift, velocity, model::frame_placement(data, frame)};
+}
+
 }  // namespace
 
 void Dynamics::write(const TaskContext& context, LevelRows& rows) {
@@ -85,12 +101,10 @@ void CenterOfMass::write(const TaskContext& context, LevelRows& rows) {
 }
 
 void Waist::write(const TaskContext& context, LevelRows& rows) {
-  const auto& model = context.model;
-  auto& data = context.data;
-  model::frame_jacobian(model, data, frame_, model::ReferenceFrame::LocalWorldAligned, J_);
-  const model::Vector6d drift6 = model::frame_drift(model, data, frame_, model::ReferenceFrame::LocalWorldAligned);
-  const model::Motion velocity = model::frame_velocity(model, data, frame_, model::ReferenceFrame::LocalWorldAligned);
-  const model::SE3& waist = model::frame_placement(data, frame_);
+  const FrameState frame = frame_state(context, frame_, J_);
+  const model::Vector6d& drift6 = frame.drift;
+  const model::Motion& velocity = frame.velocity;
+  const model::SE3& waist = frame.placement;
   // Roll/pitch error: the tilt of the waist's z axis (world x, y of z_waist x z).
   const Eigen::Vector3d tilt = waist.rotation.col(2).cross(Eigen::Vector3d::UnitZ());
   const double kp = kp_, kv = 2.0 * std::sqrt(kp);
@@ -117,12 +131,10 @@ void SwingFoot::set_target(SwingFootTask& trajectory, const Eigen::Vector3d& ank
 }
 
 void SwingFoot::write(const TaskContext& context, LevelRows& rows) {
-  const auto& model = context.model;
-  auto& data = context.data;
-  model::frame_jacobian(model, data, frame_, model::ReferenceFrame::LocalWorldAligned, J_);
-  const model::Vector6d drift = model::frame_drift(model, data, frame_, model::ReferenceFrame::LocalWorldAligned);
-  const model::Motion velocity = model::frame_velocity(model, data, frame_, model::ReferenceFrame::LocalWorldAligned);
-  const model::SE3& placement = model::frame_placement(data, frame_);
+  const FrameState frame = frame_state(context, frame_, J_);
+  const model::Vector6d& drift = frame.drift;
+  const model::Motion& velocity = frame.velocity;
+  const model::SE3& placement = frame.placement;
   Eigen::Vector3d linear;
   if (context.time < landing_time_) {
     linear = trajectory_->reference(context.time, placement.translation, velocity.linear);
