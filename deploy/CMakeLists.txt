@@ -1,7 +1,7 @@
 find_package(urdfdom REQUIRED)   # the Foxglove channels draw the URDF's visuals
 add_executable(foothold foothold_main.cpp record_commands.cpp foxglove_tap.cpp campaign.cpp
   describe_command.cpp)
-target_link_libraries(foothold PRIVATE foothold::runtime foothold::robot_model foothold::scene
+target_link_libraries(foothold PRIVATE foothold::runtime foothold::model foothold::scene
   urdfdom::urdfdom_model)
 target_compile_options(foothold PRIVATE ${FOOTHOLD_WARNINGS})
 set_target_properties(foothold PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")

@@ -182,7 +182,7 @@ class FoxgloveTap final : public runtime::RecordingTap {
  public:
   FoxgloveTap(mcap::Writer& writer, const std::string& urdf, const std::string& urdf_name,
               std::optional<sim::Scene> scene, std::uint16_t robot_state, int contacts)
-      : model_(model::RobotModel::fromUrdfString(urdf, urdf_name)), data_(model::make_data(model_)),
+      : model_(model::RobotModel::from_urdf_string(urdf, urdf_name)), data_(model::make_data(model_)),
         scene_(std::move(scene)), robot_state_(robot_state), contacts_(contacts) {
     const auto schema_tf = writer.add_schema("foxglove::FrameTransforms", "omgidl", kFoxgloveIdl);
     const auto schema_scene = writer.add_schema("foxglove::SceneUpdate", "omgidl", kFoxgloveIdl);
@@ -268,10 +268,10 @@ class FoxgloveTap final : public runtime::RecordingTap {
     std::vector<Arrow> arrows;
     for (const auto& w : state.contact_wrenches()) {
       const std::string frame = w.frame().to_string();
-      if (!w.in_contact() || !model_.hasFrame(frame)) continue;
+      if (!w.in_contact() || !model_.has_frame(frame)) continue;
       const Eigen::Vector3d force(w.measured().force()[0], w.measured().force()[1], w.measured().force()[2]);
       if (!(force.norm() > 1.0) || !force.allFinite()) continue;
-      const auto& at = data_.oMf[static_cast<std::size_t>(model_.frameIndex(frame))];
+      const auto& at = data_.oMf[static_cast<std::size_t>(model_.frame_index(frame))];
       Arrow arrow;
       arrow.position = at.translation;
       arrow.orientation = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitX(), force);

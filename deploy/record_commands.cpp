@@ -347,7 +347,7 @@ int view(const std::vector<std::string>& args, const std::string& output_option,
 
   const auto* robot = robot_attachment(reader);
   if (!robot) throw std::runtime_error(input + ": the recording holds no robot description (URDF attachment)");
-  const model::RobotModel model = model::RobotModel::fromUrdfString(robot->data, input + ":" + robot->name);
+  const model::RobotModel model = model::RobotModel::from_urdf_string(robot->data, input + ":" + robot->name);
   std::string joints = "[";
   for (const auto& joint : model.joints()) joints += (joints.size() > 1 ? "," : "") + json_string(joint.name);
   joints += "]";

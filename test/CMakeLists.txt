@@ -171,7 +171,7 @@ endif()
 if(TARGET foothold_hqp_json)
   add_executable(foothold_parser_fuzz_tests parser_fuzz_test.cpp cdr_fuzz_test.cpp)
   target_link_libraries(foothold_parser_fuzz_tests PRIVATE foothold::runtime foothold::scene
-    foothold::robot_model foothold_hqp_json GTest::gtest_main)
+    foothold::model foothold_hqp_json GTest::gtest_main)
   target_compile_options(foothold_parser_fuzz_tests PRIVATE ${FOOTHOLD_WARNINGS})
   target_compile_definitions(foothold_parser_fuzz_tests PRIVATE FOOTHOLD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(foothold_parser_fuzz_tests TEST_PREFIX "fuzz.")

@@ -124,7 +124,7 @@ TEST(ParserFuzz, Urdf) {
   // urdfdom reports no line numbers: the file name is what a message must carry.
   const Counts c = fuzz<foothold::model::ModelError>(
       base, "hrp2.urdf", 2000, 3,
-      [](const std::string& text) { foothold::model::RobotModel::fromUrdfString(text, "hrp2.urdf"); }, false);
+      [](const std::string& text) { foothold::model::RobotModel::from_urdf_string(text, "hrp2.urdf"); }, false);
   EXPECT_GT(c.rejected, c.cases / 20);
   EXPECT_GT(c.accepted, 0);
 }

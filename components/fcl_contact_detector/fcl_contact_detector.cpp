@@ -46,7 +46,7 @@ class FclContactDetector final : public Component {
   void configure(const ConfigureContext& context) override {
     if (robot_.empty()) throw std::invalid_argument("parameter 'robot' is required: a robot description or a URDF");
     const model::RobotDescription description = model::read_robot_description(context.resolve_path(robot_));
-    model_ = std::make_unique<model::RobotModel>(model::RobotModel::fromUrdfFile(description.urdf));
+    model_ = std::make_unique<model::RobotModel>(model::RobotModel::from_urdf_file(description.urdf));
     data_ = model::make_data(*model_);
     const std::vector<std::string> names = model::described_feet(description, feet_);
     const model::SoleBox first = model::foot_sole(description.urdf, names, model::described_sole(description, sole_box_));
@@ -56,7 +56,7 @@ class FclContactDetector final : public Component {
     std::vector<contacts::Foot> feet;
     frames_.clear();
     for (const std::string& name : names) {
-      if (!model_->hasFrame(name))
+      if (!model_->has_frame(name))
         throw std::invalid_argument("parameter 'feet': no link '" + name + "' in " + description.urdf);
       contacts::Foot foot{name, {}};
       // A grid over the sole's bottom face (2 x 2: its corners), x from the front, y from the
@@ -70,7 +70,7 @@ class FclContactDetector final : public Component {
           foot.sole_points.emplace_back(x_max - first.size.x() * i / (nx - 1),
                                         mirror * (y_min + first.size.y() * j / (ny - 1)), first.height());
       feet.push_back(std::move(foot));
-      frames_.push_back(model_->frameIndex(name));
+      frames_.push_back(model_->frame_index(name));
     }
     if (grid_[0] * grid_[1] * static_cast<double>(feet.size()) > 32)
       throw std::invalid_argument("parameter 'sole_grid': more than 32 sole points in all (the capacity of a ContactSet)");

@@ -2,7 +2,7 @@
 # Works standalone (cmake -S components/robot_model) and via add_subdirectory().
 if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   cmake_minimum_required(VERSION 3.25)
-  project(foothold_robot_model CXX)
+  project(foothold_model CXX)
   set(CMAKE_CXX_STANDARD 17)
   set(CMAKE_CXX_STANDARD_REQUIRED ON)
   set(CMAKE_CXX_EXTENSIONS OFF)
@@ -22,7 +22,7 @@ find_package(benchmark QUIET)
 
 set(_foothold_model_warnings -Wall -Wextra -Wpedantic)
 
-add_library(foothold_robot_model
+add_library(foothold_model
   src/urdf_loader.cpp
   src/configuration.cpp
   src/kinematics.cpp
@@ -30,16 +30,16 @@ add_library(foothold_robot_model
   src/rotor_inertia.cpp
   src/sole.cpp
   src/robot_description.cpp)
-add_library(foothold::robot_model ALIAS foothold_robot_model)
-target_include_directories(foothold_robot_model PUBLIC
+add_library(foothold::model ALIAS foothold_model)
+target_include_directories(foothold_model PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(foothold_robot_model
+target_link_libraries(foothold_model
   PUBLIC Eigen3::Eigen
   PRIVATE urdfdom::urdfdom_model tinyxml2::tinyxml2 ${console_bridge_LIBRARIES})
-target_include_directories(foothold_robot_model SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS} ${console_bridge_INCLUDE_DIRS})
-target_compile_features(foothold_robot_model PUBLIC cxx_std_17)
-target_compile_options(foothold_robot_model PRIVATE ${_foothold_model_warnings})
-set_target_properties(foothold_robot_model PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(foothold_model SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS} ${console_bridge_INCLUDE_DIRS})
+target_compile_features(foothold_model PUBLIC cxx_std_17)
+target_compile_options(foothold_model PRIVATE ${_foothold_model_warnings})
+set_target_properties(foothold_model PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Reference model in Simbody, built from a RobotModel (used by tests, later by the Simbody plant).
 if(Simbody_FOUND)
@@ -48,14 +48,14 @@ if(Simbody_FOUND)
   target_include_directories(foothold_simbody_model PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
   target_include_directories(foothold_simbody_model SYSTEM PUBLIC ${Simbody_INCLUDE_DIR})
-  target_link_libraries(foothold_simbody_model PUBLIC foothold_robot_model ${Simbody_LIBRARIES})
+  target_link_libraries(foothold_simbody_model PUBLIC foothold_model ${Simbody_LIBRARIES})
   target_compile_options(foothold_simbody_model PRIVATE ${_foothold_model_warnings})
   # Simbody 3.7's inline State code crashes (State::updU) when compiled with NDEBUG: every
   # user of this library compiles without it.
   target_compile_options(foothold_simbody_model PUBLIC -UNDEBUG)
   set_target_properties(foothold_simbody_model PROPERTIES POSITION_INDEPENDENT_CODE ON)
 else()
-  message(STATUS "foothold_robot_model: Simbody not found, foothold_simbody_model and its tests are skipped")
+  message(STATUS "foothold_model: Simbody not found, foothold_simbody_model and its tests are skipped")
 endif()
 
 # Where the shared robot descriptions live: $FOOTHOLD_SHARED_DIR at run time, else this default.
@@ -68,7 +68,7 @@ if(GTest_FOUND)
     list(APPEND _model_test_sources test/test_simbody_comparison.cpp)
   endif()
   add_executable(foothold_robot_model_tests ${_model_test_sources})
-  target_link_libraries(foothold_robot_model_tests PRIVATE foothold_robot_model GTest::gtest GTest::gtest_main)
+  target_link_libraries(foothold_robot_model_tests PRIVATE foothold_model GTest::gtest GTest::gtest_main)
   if(TARGET foothold_simbody_model)
     target_link_libraries(foothold_robot_model_tests PRIVATE foothold_simbody_model)
     target_compile_definitions(foothold_robot_model_tests PRIVATE FOOTHOLD_HAVE_SIMBODY=1)
@@ -81,7 +81,7 @@ endif()
 
 if(TARGET benchmark::benchmark)
   add_executable(foothold_robot_model_bench bench/model_bench.cpp)
-  target_link_libraries(foothold_robot_model_bench PRIVATE foothold_robot_model benchmark::benchmark)
+  target_link_libraries(foothold_robot_model_bench PRIVATE foothold_model benchmark::benchmark)
   if(TARGET foothold_simbody_model)
     target_link_libraries(foothold_robot_model_bench PRIVATE foothold_simbody_model)
     target_compile_definitions(foothold_robot_model_bench PRIVATE FOOTHOLD_HAVE_SIMBODY=1)

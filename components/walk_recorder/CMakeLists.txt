@@ -6,16 +6,17 @@ add_library(foothold_png_canvas INTERFACE)
 add_library(foothold::png_canvas ALIAS foothold_png_canvas)
 target_include_directories(foothold_png_canvas INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 
-add_library(foothold_walk_log STATIC src/walk_log.cpp)
-add_library(foothold::walk_log ALIAS foothold_walk_log)
-target_include_directories(foothold_walk_log PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(foothold_walk_log PRIVATE foothold::png_canvas)
-target_compile_options(foothold_walk_log PRIVATE ${FOOTHOLD_WARNINGS})
+add_library(foothold_recorder STATIC src/walk_log.cpp)
+add_library(foothold::recorder ALIAS foothold_recorder)
+target_include_directories(foothold_recorder PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  ${PROJECT_SOURCE_DIR}/interfaces/include)   # foothold/foot.hpp, header only
+target_link_libraries(foothold_recorder PRIVATE foothold::png_canvas)
+target_compile_options(foothold_recorder PRIVATE ${FOOTHOLD_WARNINGS})
 
-foothold_add_plugin(walk_recorder SOURCES walk_recorder.cpp LIBRARIES foothold::walk_log)
+foothold_add_plugin(walk_recorder SOURCES walk_recorder.cpp LIBRARIES foothold::recorder)
 
 add_executable(foothold_walk_log_tests test/walk_log_test.cpp)
-target_link_libraries(foothold_walk_log_tests PRIVATE foothold::walk_log GTest::gtest_main)
+target_link_libraries(foothold_walk_log_tests PRIVATE foothold::recorder GTest::gtest_main)
 target_compile_options(foothold_walk_log_tests PRIVATE ${FOOTHOLD_WARNINGS})
 gtest_discover_tests(foothold_walk_log_tests TEST_PREFIX "walk_recorder.")
 

@@ -101,13 +101,13 @@ const char* check_sample(const msg::WalkingReference& s) {
   c.require(finite(s.com_position()) && finite(s.com_velocity()) && finite(s.com_acceleration()) &&
                 finite(s.zmp()),
             "non-finite CoM or ZMP");
-  c.require(in_range(s.phase(), msg::SUPPORT_RIGHT), "phase out of range");
+  c.require(in_range(s.phase(), msg::SUPPORT_LEFT), "phase out of range");
   // +infinity is the documented "standing" value.
   c.require(!std::isnan(s.phase_time_left()), "phase_time_left is NaN");
   check_pose(c, s.left_foot(), "non-finite left_foot", "left_foot orientation is not a unit quaternion");
   check_pose(c, s.right_foot(), "non-finite right_foot", "right_foot orientation is not a unit quaternion");
   for (const auto& step : s.next_steps()) {
-    c.require(in_range(step.foot(), msg::FOOT_RIGHT), "next_steps foot out of range");
+    c.require(in_range(step.foot(), msg::FOOT_LEFT), "next_steps foot out of range");
     check_pose(c, step.sole_pose(), "non-finite next_steps pose",
                "next_steps orientation is not a unit quaternion");
     c.require(std::isfinite(step.landing_time()), "non-finite next_steps landing_time");

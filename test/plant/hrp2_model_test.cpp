@@ -18,7 +18,7 @@ const std::string kPosture = source("sim/robots/hrp2/half_sitting.txt");
 using foothold::model::RobotModel;
 
 TEST(Hrp2Model, ThirtyRevoluteJointsWithLimits) {
-  const RobotModel model = RobotModel::fromUrdfFile(kUrdf);
+  const RobotModel model = RobotModel::from_urdf_file(kUrdf);
   ASSERT_EQ(model.nj(), 30);
   EXPECT_EQ(model.bodies()[0].name, "BODY");   // the waist is the free-flyer base
   for (const auto& joint : model.joints()) {
@@ -31,32 +31,32 @@ TEST(Hrp2Model, ThirtyRevoluteJointsWithLimits) {
     EXPECT_TRUE(std::isfinite(joint.effort_limit)) << joint.name;
   }
   for (const char* prefix : {"RLEG_JOINT", "LLEG_JOINT"})
-    for (int k = 0; k < 6; ++k) EXPECT_NO_THROW(model.jointIndex(prefix + std::to_string(k)));
+    for (int k = 0; k < 6; ++k) EXPECT_NO_THROW(model.joint_index(prefix + std::to_string(k)));
   for (const char* prefix : {"RARM_JOINT", "LARM_JOINT"})
-    for (int k = 0; k < 7; ++k) EXPECT_NO_THROW(model.jointIndex(prefix + std::to_string(k)));
+    for (int k = 0; k < 7; ++k) EXPECT_NO_THROW(model.joint_index(prefix + std::to_string(k)));
   for (const char* name : {"CHEST_JOINT0", "CHEST_JOINT1", "HEAD_JOINT0", "HEAD_JOINT1"})
-    EXPECT_NO_THROW(model.jointIndex(name));
+    EXPECT_NO_THROW(model.joint_index(name));
   // The order deploy/stand_flat.xml and the README rely on.
-  EXPECT_EQ(model.jointIndex("CHEST_JOINT0"), 0);
-  EXPECT_EQ(model.jointIndex("HEAD_JOINT0"), 2);
-  EXPECT_EQ(model.jointIndex("LARM_JOINT0"), 4);
-  EXPECT_EQ(model.jointIndex("RARM_JOINT0"), 11);
-  EXPECT_EQ(model.jointIndex("LLEG_JOINT0"), 18);
-  EXPECT_EQ(model.jointIndex("RLEG_JOINT0"), 24);
+  EXPECT_EQ(model.joint_index("CHEST_JOINT0"), 0);
+  EXPECT_EQ(model.joint_index("HEAD_JOINT0"), 2);
+  EXPECT_EQ(model.joint_index("LARM_JOINT0"), 4);
+  EXPECT_EQ(model.joint_index("RARM_JOINT0"), 11);
+  EXPECT_EQ(model.joint_index("LLEG_JOINT0"), 18);
+  EXPECT_EQ(model.joint_index("RLEG_JOINT0"), 24);
 }
 
 TEST(Hrp2Model, MassAndHalfSittingCentreOfMass) {
-  const RobotModel model = RobotModel::fromUrdfFile(kUrdf);
-  EXPECT_NEAR(model.totalMass(), 58.0, 3.0);
+  const RobotModel model = RobotModel::from_urdf_file(kUrdf);
+  EXPECT_NEAR(model.total_mass(), 58.0, 3.0);
   Eigen::VectorXd q = Eigen::VectorXd::Zero(model.nq());
   q[6] = 1.0;   // identity quaternion (x, y, z, w)
   const auto posture = foothold::plant::load_posture(kPosture);
   EXPECT_EQ(posture.size(), 30u);
-  for (const auto& [name, angle] : posture) q[7 + model.jointIndex(name)] = angle;
+  for (const auto& [name, angle] : posture) q[7 + model.joint_index(name)] = angle;
   auto data = foothold::model::make_data(model);
   foothold::model::forward_kinematics(model, data, q);
-  const auto& right = foothold::model::frame_placement(data, model.frameIndex("RLEG_LINK5"));
-  const auto& left = foothold::model::frame_placement(data, model.frameIndex("LLEG_LINK5"));
+  const auto& right = foothold::model::frame_placement(data, model.frame_index("RLEG_LINK5"));
+  const auto& left = foothold::model::frame_placement(data, model.frame_index("LLEG_LINK5"));
   // Feet flat, level, 0.105 m ankle height: the soles are on z = sole_z.
   EXPECT_NEAR(right.translation.z(), left.translation.z(), 1e-12);
   EXPECT_TRUE(right.rotation.isIdentity(1e-6));
@@ -131,6 +131,6 @@ TEST(Hrp2Model, SharedJvrc1LoadsWhenPresent) {
   const std::string shared = env ? env : source("../shared");
   const std::string urdf = shared + "/robots/jvrc1/jvrc1.urdf";
   if (!std::ifstream(urdf)) GTEST_SKIP() << urdf << " not found";
-  const RobotModel model = RobotModel::fromUrdfFile(urdf);
+  const RobotModel model = RobotModel::from_urdf_file(urdf);
   EXPECT_GT(model.nj(), 20);
 }

@@ -111,10 +111,10 @@ TEST(PlantStand, StandFlatDeploymentHoldsTheHalfSittingPostureFile) {
   std::istringstream in(controller->parameters.at("posture").value);
   std::vector<double> posture;
   for (double v; in >> v;) posture.push_back(v);
-  const auto model = foothold::model::RobotModel::fromUrdfFile(test::hrp2_urdf());
+  const auto model = foothold::model::RobotModel::from_urdf_file(test::hrp2_urdf());
   ASSERT_EQ(posture.size(), static_cast<std::size_t>(model.nj()));
   for (const auto& [joint, angle] : plant::load_posture(test::source("sim/robots/hrp2/half_sitting.txt")))
-    EXPECT_DOUBLE_EQ(posture[static_cast<std::size_t>(model.jointIndex(joint))], angle) << joint;
+    EXPECT_DOUBLE_EQ(posture[static_cast<std::size_t>(model.joint_index(joint))], angle) << joint;
 }
 
 TEST(PlantStand, DroppedFromFiveCentimetresItRestsWithoutSlidingAndBalancesItsWeight) {

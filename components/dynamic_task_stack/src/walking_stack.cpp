@@ -28,15 +28,6 @@ std::array<SoleGeometry, 2> make_soles(const WalkingStackParameters& p) {
 
 }  // namespace
 
-const char* to_string(FootMode mode) {
-  switch (mode) {
-    case FootMode::support: return "support";
-    case FootMode::swing: return "swing";
-    case FootMode::landing: return "landing";
-  }
-  return "?";
-}
-
 void WalkingStackParameters::validate() const {
   auto positive = [](double value, const char* name) {
     require(std::isfinite(value) && value > 0.0, std::string("parameter '") + name + "' must be > 0");
@@ -91,15 +82,15 @@ WalkingStack::WalkingStack(const model::RobotModel& model, const WalkingStackPar
   data_ = model::make_data(model_);
   for (int f = 0; f < 2; ++f) {
     const std::string& name = p_.feet[static_cast<std::size_t>(f)];
-    require(model_.hasFrame(name), "parameter 'feet': no link '" + name + "' in the robot");
-    foot_frames_[static_cast<std::size_t>(f)] = model_.frameIndex(name);
+    require(model_.has_frame(name), "parameter 'feet': no link '" + name + "' in the robot");
+    foot_frames_[static_cast<std::size_t>(f)] = model_.frame_index(name);
   }
-  require(model_.hasFrame(p_.waist), "parameter 'waist': no link '" + p_.waist + "' in the robot");
-  waist_frame_ = model_.frameIndex(p_.waist);
+  require(model_.has_frame(p_.waist), "parameter 'waist': no link '" + p_.waist + "' in the robot");
+  waist_frame_ = model_.frame_index(p_.waist);
   require(p_.posture.empty() || static_cast<int>(p_.posture.size()) == model_.nj(),
           "parameter 'posture' has " + std::to_string(p_.posture.size()) + " values, the robot " +
               std::to_string(model_.nj()) + " joints");
-  weight_ = model_.totalMass() * 9.81;
+  weight_ = model_.total_mass() * 9.81;
   const std::vector<double> damping =
       model::per_joint_values(p_.joint_damping, static_cast<std::size_t>(model_.nj()), "parameter 'joint_damping'");
   damping_ = Eigen::Map<const Eigen::VectorXd>(damping.data(), model_.nj());

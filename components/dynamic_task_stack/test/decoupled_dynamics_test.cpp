@@ -20,7 +20,7 @@ const std::vector<Eigen::Vector3d> kRightSole = {
     {0.11, 0.07, -0.105}, {-0.08, -0.045, -0.105}, {0.11, -0.045, -0.105}, {-0.08, 0.07, -0.105}};
 
 model::RobotModel hrp2() {
-  return model::RobotModel::fromUrdfFile(std::string(FOOTHOLD_SOURCE_DIR) +
+  return model::RobotModel::from_urdf_file(std::string(FOOTHOLD_SOURCE_DIR) +
                                          "/sim/robots/hrp2/hrp2.urdf");
 }
 
@@ -56,7 +56,7 @@ TEST_P(KernelAndDrift, MatchADirectComputationWithThePointJacobians) {
   const int expected_rank = points == 1 ? 3 : points == 2 ? 5 : 6;
   const model::RobotModel m = hrp2();
   model::RobotData data = model::make_data(m);
-  const model::FrameIndex foot = m.frameIndex("RLEG_LINK5");
+  const model::FrameIndex foot = m.frame_index("RLEG_LINK5");
   std::mt19937_64 rng(7 + points);
   DecoupledDynamics dynamics;
   for (int sample = 0; sample < 20; ++sample) {
@@ -115,7 +115,7 @@ TEST(DecoupledDynamics, TorquesOfEq8ReproduceTheAccelerationsOfEq10) {
     Eigen::MatrixXd J_f(15, m.nv());
     for (int i = 0; i < 5; ++i) {
       Eigen::MatrixXd J(3, m.nv());
-      model::point_jacobian(m, data, m.frameIndex(i < 4 ? "RLEG_LINK5" : "LLEG_LINK5"),
+      model::point_jacobian(m, data, m.frame_index(i < 4 ? "RLEG_LINK5" : "LLEG_LINK5"),
                             i < 4 ? kRightSole[static_cast<std::size_t>(i)] : left_sole[0], J);
       J_f.middleRows(3 * i, 3) = J;
     }
@@ -126,8 +126,8 @@ TEST(DecoupledDynamics, TorquesOfEq8ReproduceTheAccelerationsOfEq10) {
     const Eigen::MatrixXd A = model::crba(m, data, q);
     const Eigen::VectorXd b = model::nonlinear_effects(m, data, q, v);
     // 4 points on the right foot, 1 on the left one: rank 6 + 3.
-    dynamics.compute(A, b, {contact_body(m, data, m.frameIndex("RLEG_LINK5"), kRightSole, 4),
-                            contact_body(m, data, m.frameIndex("LLEG_LINK5"), left_sole, 1)});
+    dynamics.compute(A, b, {contact_body(m, data, m.frame_index("RLEG_LINK5"), kRightSole, 4),
+                            contact_body(m, data, m.frame_index("LLEG_LINK5"), left_sole, 1)});
     ASSERT_EQ(dynamics.rank(), 9);
     // Any forces; u from the torque-free rows (7) (least squares: exactly, they are 6 rows).
     Eigen::VectorXd f(dynamics.contact_dimension());

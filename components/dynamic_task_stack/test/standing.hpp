@@ -25,7 +25,7 @@ inline WalkingStackParameters hrp2_parameters() {
 }
 
 struct Standing {
-  model::RobotModel model = model::RobotModel::fromUrdfFile(kRobot);
+  model::RobotModel model = model::RobotModel::from_urdf_file(kRobot);
   Eigen::VectorXd q, v;
   Standing() {
     q = model::neutral_configuration(model);
@@ -44,7 +44,7 @@ struct Standing {
     }
     model::RobotData data = model::make_data(model);
     model::forward_kinematics(model, data, q);
-    const double ankle = model::frame_placement(data, model.frameIndex("RLEG_LINK5")).translation.z();
+    const double ankle = model::frame_placement(data, model.frame_index("RLEG_LINK5")).translation.z();
     q[2] += 0.105 - ankle;
     v = Eigen::VectorXd::Zero(model.nv());
   }

@@ -156,7 +156,7 @@ TEST(WalkingStack, NewContactsAreRampedIn) {
   // row of the contact level, capped at half the weight 0.05 s into a 0.1 s ramp.
   const hqp::HqpLevel* contact = level(stack.problem(), "contact_and_limits");
   ASSERT_NE(contact, nullptr);
-  const double weight = w.s.model.totalMass() * 9.81;
+  const double weight = w.s.model.total_mass() * 9.81;
   EXPECT_NEAR(contact->upper[0], 0.5 * weight, 1e-9 * weight);
   EXPECT_EQ(contact->lower[0], 0.0);
 }
@@ -212,7 +212,7 @@ TEST(WalkingStack, APointEnteringTheSolverLateIsRampedFromThen) {
   ASSERT_EQ(stack.foot(0).point_since.size(), stack.foot(0).points.size());
   const hqp::HqpLevel* contact = level(stack.problem(), "contact_and_limits");
   ASSERT_NE(contact, nullptr);
-  const double weight = w.s.model.totalMass() * 9.81;
+  const double weight = w.s.model.total_mass() * 9.81;
   int half_ramped = 0, full = 0;
   for (int k = 0; k < 4; ++k) {
     const double cap = contact->upper[5 * k];
@@ -303,7 +303,7 @@ TEST(WalkingStack, TorquesOfItsOutputMapRealiseItsAccelerationsThroughTheModel) 
     EXPECT_GE(fz, -1e-9);
     total += fz;
   }
-  EXPECT_NEAR(total, s.model.totalMass() * 9.81, 0.05 * s.model.totalMass() * 9.81);
+  EXPECT_NEAR(total, s.model.total_mass() * 9.81, 0.05 * s.model.total_mass() * 9.81);
 }
 
 TEST(WalkingStack, CollinearContactsAreNotASupport) {

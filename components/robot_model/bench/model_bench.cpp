@@ -40,14 +40,14 @@ Fixture& fixture(bool jvrc1) {
   if (!f) {
     f = std::make_unique<Fixture>();
     if (jvrc1) {
-      f->model = std::make_unique<fm::RobotModel>(fm::RobotModel::fromUrdfFile(jvrc1Path()));
+      f->model = std::make_unique<fm::RobotModel>(fm::RobotModel::from_urdf_file(jvrc1Path()));
       for (const char* name : {"R_ANKLE_P_S", "L_ANKLE_P_S", "R_WRIST_Y_S", "L_WRIST_Y_S"}) {
-        f->contact_frames.push_back(f->model->frameIndex(name));
+        f->contact_frames.push_back(f->model->frame_index(name));
       }
     } else {
-      f->model = std::make_unique<fm::RobotModel>(fm::RobotModel::fromUrdfFile(hrp2Path()));
+      f->model = std::make_unique<fm::RobotModel>(fm::RobotModel::from_urdf_file(hrp2Path()));
       for (const char* name : {"RLEG_LINK5", "LLEG_LINK5", "RARM_LINK6", "LARM_LINK6"})
-        f->contact_frames.push_back(f->model->frameIndex(name));
+        f->contact_frames.push_back(f->model->frame_index(name));
     }
     f->data = fm::make_data(*f->model);
     std::mt19937_64 rng(5);
@@ -148,7 +148,7 @@ void BM_SimbodyCalcM(benchmark::State& state) {
   if (skipIfMissing(state, jvrc1)) return;
   Fixture& f = fixture(jvrc1);
   fm::SimbodyRobot simbody(*f.model);
-  simbody.setState(f.q, f.v);
+  simbody.set_state(f.q, f.v);
   SimTK::Matrix M;
   simbody.matter().calcM(simbody.state(), M);
   for (auto _ : state) {

@@ -65,11 +65,11 @@ void rneaImpl(const RobotModel& model, RobotData& data, const Eigen::Ref<const E
     const auto parent = static_cast<std::size_t>(body.parent);
     const Eigen::Index iv = 6 + body.joint;
     const Inertia& I = body.inertia;
-    data.a_rnea[i] = data.liMi[i].actInv(data.a_rnea[parent]);
+    data.a_rnea[i] = data.liMi[i].act_inv(data.a_rnea[parent]);
     if (with_acceleration) data.a_rnea[i] += internal::jointMotion(body, vdot[iv]);
     if (with_velocity) {
       const Motion joint_twist = internal::jointMotion(body, v[iv]);
-      data.v_rnea[i] = data.liMi[i].actInv(data.v_rnea[parent]) + joint_twist;
+      data.v_rnea[i] = data.liMi[i].act_inv(data.v_rnea[parent]) + joint_twist;
       data.a_rnea[i] += data.v_rnea[i].cross(joint_twist);
       data.f[i] = I * data.a_rnea[i] + data.v_rnea[i].cross(I * data.v_rnea[i]);
     } else {
@@ -136,7 +136,7 @@ double kinetic_energy(const RobotModel& model, RobotData& data, const Eigen::Ref
   double energy = data.v_rnea[0].dot(bodies[0].inertia * data.v_rnea[0]);
   for (std::size_t i = 1; i < bodies.size(); ++i) {
     const Body& body = bodies[i];
-    data.v_rnea[i] = data.liMi[i].actInv(data.v_rnea[static_cast<std::size_t>(body.parent)]) +
+    data.v_rnea[i] = data.liMi[i].act_inv(data.v_rnea[static_cast<std::size_t>(body.parent)]) +
                      internal::jointMotion(body, v[6 + body.joint]);
     energy += data.v_rnea[i].dot(body.inertia * data.v_rnea[i]);
   }

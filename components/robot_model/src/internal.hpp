@@ -39,7 +39,7 @@ inline double jointProject(const Body& body, const Force& f) {
 /// Placement of body i (i >= 1) in its parent for joint position qj.
 inline SE3 jointPlacement(const Body& body, double qj) {
   if (isRevolute(body)) {
-    return {body.joint_placement.rotation * axisAngleRotation(body.axis, qj), body.joint_placement.translation};
+    return {body.joint_placement.rotation * axis_angle_rotation(body.axis, qj), body.joint_placement.translation};
   }
   return {body.joint_placement.rotation, body.joint_placement.translation + body.joint_placement.rotation * (body.axis * qj)};
 }

@@ -67,7 +67,7 @@ void fillPointColumns(const RobotModel& model, const RobotData& data, int body, 
     ang->template middleCols<3>(0).setZero();
     ang->template middleCols<3>(3) = base.rotation;
   }
-  for (int j : model.supportChain(body)) {
+  for (int j : model.support_chain(body)) {
     if (j == 0) break;
     const auto ju = static_cast<std::size_t>(j);
     const Eigen::Vector3d& axis = data.world_axis[ju];
@@ -117,8 +117,8 @@ void forward_kinematics(const RobotModel& model, RobotData& data, const Eigen::R
     const Body& body = bodies[i];
     const auto parent = static_cast<std::size_t>(body.parent);
     const Motion joint_twist = internal::jointMotion(body, v[6 + body.joint]);
-    data.v[i] = data.liMi[i].actInv(data.v[parent]) + joint_twist;
-    data.a[i] = data.liMi[i].actInv(data.a[parent]) + data.v[i].cross(joint_twist);
+    data.v[i] = data.liMi[i].act_inv(data.v[parent]) + joint_twist;
+    data.a[i] = data.liMi[i].act_inv(data.a[parent]) + data.v[i].cross(joint_twist);
   }
   data.has_velocity = true;
 }
@@ -132,7 +132,7 @@ Motion frame_velocity(const RobotModel& model, const RobotData& data, FrameIndex
   checkFrame(model, frame, "frame_velocity");
   requireVelocity(data, "frame_velocity");
   const Frame& fr = model.frames()[static_cast<std::size_t>(frame)];
-  const Motion local = fr.placement.actInv(data.v[static_cast<std::size_t>(fr.body)]);
+  const Motion local = fr.placement.act_inv(data.v[static_cast<std::size_t>(fr.body)]);
   if (rf == ReferenceFrame::Local) return local;
   const Eigen::Matrix3d& R = data.oMf[static_cast<std::size_t>(frame)].rotation;
   return {R * local.linear, R * local.angular};
@@ -163,7 +163,7 @@ Vector6d frame_drift(const RobotModel& model, const RobotData& data, FrameIndex 
   requireVelocity(data, "frame_drift");
   const Frame& fr = model.frames()[static_cast<std::size_t>(frame)];
   const auto body = static_cast<std::size_t>(fr.body);
-  const Motion a_local = fr.placement.actInv(data.a[body]);
+  const Motion a_local = fr.placement.act_inv(data.a[body]);
   Vector6d out;
   if (rf == ReferenceFrame::Local) {
     out << a_local.linear, a_local.angular;
@@ -205,7 +205,7 @@ void subtreeCom(const RobotModel& model, RobotData& data) {
     data.subtree_mass[parent] += data.subtree_mass[i];
     data.subtree_com[parent] += data.subtree_com[i];
   }
-  data.com = data.subtree_com[0] / model.totalMass();
+  data.com = data.subtree_com[0] / model.total_mass();
 }
 }  // namespace
 
@@ -215,14 +215,14 @@ const Eigen::Vector3d& center_of_mass(const RobotModel& model, RobotData& data) 
   for (std::size_t i = 0; i < bodies.size(); ++i) {
     weighted += bodies[i].inertia.mass * data.oMi[i].act(bodies[i].inertia.com);
   }
-  data.com = weighted / model.totalMass();
+  data.com = weighted / model.total_mass();
   return data.com;
 }
 
 const Eigen::Matrix<double, 3, Eigen::Dynamic>& com_jacobian(const RobotModel& model, RobotData& data) {
   subtreeCom(model, data);
   const auto& bodies = model.bodies();
-  const double inv_mass = 1.0 / model.totalMass();
+  const double inv_mass = 1.0 / model.total_mass();
   const SE3& base = data.oMi[0];
   data.Jcom.leftCols<3>() = base.rotation;
   data.Jcom.middleCols<3>(3).noalias() = -skew(data.com - base.translation) * base.rotation;
@@ -247,7 +247,7 @@ const Eigen::Vector3d& com_drift(const RobotModel& model, RobotData& data) {
     if (bodies[i].inertia.mass <= 0.0) continue;
     weighted += bodies[i].inertia.mass * classicalPointAcceleration(data, static_cast<int>(i), bodies[i].inertia.com);
   }
-  data.com_drift = weighted / model.totalMass();
+  data.com_drift = weighted / model.total_mass();
   return data.com_drift;
 }
 

@@ -31,7 +31,7 @@ std::vector<double> per_joint_values(const std::vector<double>& values, std::siz
 }
 
 RobotModel load_with_rotor_inertia(const std::string& urdf_path, const std::vector<double>& rotor_inertia) {
-  RobotModel plain = RobotModel::fromUrdfFile(urdf_path);
+  RobotModel plain = RobotModel::from_urdf_file(urdf_path);
   const std::vector<double> rotor = per_joint_values(rotor_inertia, plain.joints().size(), "rotor_inertia");
   bool any = false;
   for (double i : rotor) {
@@ -82,11 +82,11 @@ RobotModel load_with_rotor_inertia(const std::string& urdf_path, const std::vect
   }
   tinyxml2::XMLPrinter printer;
   document.Print(&printer);
-  return RobotModel::fromUrdfString(printer.CStr(), urdf_path);
+  return RobotModel::from_urdf_string(printer.CStr(), urdf_path);
 }
 
 JointDrives joint_drives_from_urdf(const std::string& urdf_path) {
-  const RobotModel model = RobotModel::fromUrdfFile(urdf_path);   // names and order
+  const RobotModel model = RobotModel::from_urdf_file(urdf_path);   // names and order
   const std::size_t n = model.joints().size();
   JointDrives drives{std::vector<double>(n, 0.0), std::vector<double>(n, 0.0)};
   tinyxml2::XMLDocument document;

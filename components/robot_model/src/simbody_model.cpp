@@ -18,7 +18,7 @@ SimTK::Transform toSim(const SE3& M) { return {toSim(M.rotation), toSim(M.transl
 SimTK::Body makeBody(const Inertia& in) {
   if (in.mass <= 0.0) return SimTK::Body::Massless();
   // Simbody wants the inertia about the body origin.
-  const Eigen::Matrix3d Io = in.inertiaAboutOrigin();
+  const Eigen::Matrix3d Io = in.inertia_about_origin();
   const SimTK::Inertia inertia(Io(0, 0), Io(1, 1), Io(2, 2), Io(0, 1), Io(0, 2), Io(1, 2));
   return SimTK::Body::Rigid(SimTK::MassProperties(in.mass, toSim(in.com), inertia));
 }
@@ -69,7 +69,7 @@ SimbodyRobot::SimbodyRobot(const RobotModel& model)
   }
 }
 
-void SimbodyRobot::setState(const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
+void SimbodyRobot::set_state(const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
   const SE3 base = base_placement(q);
   const auto& free = static_cast<const SimTK::MobilizedBody::Free&>(mobilized_bodies_[0]);
   free.setQToFitTransform(state_, toSim(base));
@@ -82,10 +82,10 @@ void SimbodyRobot::setState(const Eigen::VectorXd& q, const Eigen::VectorXd& v) 
   system_.realize(state_, SimTK::Stage::Velocity);
 }
 
-Eigen::Matrix3d SimbodyRobot::baseRotation() const { return bodyPlacement(0).rotation; }
+Eigen::Matrix3d SimbodyRobot::base_rotation() const { return body_placement(0).rotation; }
 
-Eigen::VectorXd SimbodyRobot::toSimbodyU(const Eigen::VectorXd& v) const {
-  const Eigen::Matrix3d R = baseRotation();
+Eigen::VectorXd SimbodyRobot::to_simbody_u(const Eigen::VectorXd& v) const {
+  const Eigen::Matrix3d R = base_rotation();
   Eigen::VectorXd u(nv_);
   Eigen::VectorXd v_world = v;
   v_world.head<3>() = R * v.head<3>();
@@ -94,28 +94,28 @@ Eigen::VectorXd SimbodyRobot::toSimbodyU(const Eigen::VectorXd& v) const {
   return u;
 }
 
-Eigen::MatrixXd SimbodyRobot::velocityMap() const {
+Eigen::MatrixXd SimbodyRobot::velocity_map() const {
   // u = P v: base twist rotated from base to world axes, coordinates reordered.
   Eigen::MatrixXd order = Eigen::MatrixXd::Zero(nv_, nv_);
   for (int k = 0; k < nv_; ++k) order(u_index_[static_cast<std::size_t>(k)], k) = 1.0;
-  const Eigen::Matrix3d R = baseRotation();
+  const Eigen::Matrix3d R = base_rotation();
   Eigen::MatrixXd rot = Eigen::MatrixXd::Identity(nv_, nv_);
   rot.block<3, 3>(0, 0) = R;
   rot.block<3, 3>(3, 3) = R;
   return order * rot;
 }
 
-Eigen::MatrixXd SimbodyRobot::massMatrix() const {
+Eigen::MatrixXd SimbodyRobot::mass_matrix() const {
   SimTK::Matrix M;
   matter_.calcM(state_, M);
   Eigen::MatrixXd Msim(nv_, nv_);
   for (int r = 0; r < nv_; ++r)
     for (int c = 0; c < nv_; ++c) Msim(r, c) = M(r, c);
-  const Eigen::MatrixXd P = velocityMap();
+  const Eigen::MatrixXd P = velocity_map();
   return P.transpose() * Msim * P;   // A = P^T M P
 }
 
-Eigen::MatrixXd SimbodyRobot::frameJacobian(int body, const Eigen::Vector3d& point) const {
+Eigen::MatrixXd SimbodyRobot::frame_jacobian(int body, const Eigen::Vector3d& point) const {
   // Simbody: 6 x nu, rows (angular; linear) in Ground, for the frame at `point` on the body.
   SimTK::Matrix J;
   matter_.calcFrameJacobian(state_, mobilized_bodies_[static_cast<std::size_t>(body)].getMobilizedBodyIndex(),
@@ -126,12 +126,12 @@ Eigen::MatrixXd SimbodyRobot::frameJacobian(int body, const Eigen::Vector3d& poi
       J_u(r, c) = J(3 + r, c);   // linear first, as foothold orders twists
       J_u(3 + r, c) = J(r, c);
     }
-  return J_u * velocityMap();
+  return J_u * velocity_map();
 }
 
-Eigen::VectorXd SimbodyRobot::inverseDynamics(const Eigen::VectorXd& vdot) const {
+Eigen::VectorXd SimbodyRobot::inverse_dynamics(const Eigen::VectorXd& vdot) const {
   // udot = P vdot + Pdot v; Pdot v only has the base linear term R (w_local x v_local).
-  const SE3 base = bodyPlacement(0);
+  const SE3 base = body_placement(0);
   const SimTK::SpatialVec V = mobilized_bodies_[0].getBodyVelocity(state_);  // (w, v) world
   const Eigen::Vector3d w_local = base.rotation.transpose() * toEigen(V[0]);
   const Eigen::Vector3d v_local = base.rotation.transpose() * toEigen(V[1]);
@@ -163,8 +163,8 @@ std::unique_ptr<SimbodyRobot> make_simbody_robot(const RobotModel& model) {
   return std::make_unique<SimbodyRobot>(model);
 }
 
-Eigen::VectorXd SimbodyRobot::footholdConfiguration() const {
-  const SE3 base = bodyPlacement(0);
+Eigen::VectorXd SimbodyRobot::foothold_configuration() const {
+  const SE3 base = body_placement(0);
   const Eigen::Quaterniond quat(base.rotation);
   Eigen::VectorXd q(nq());
   q.head<3>() = base.translation;
@@ -175,8 +175,8 @@ Eigen::VectorXd SimbodyRobot::footholdConfiguration() const {
   return q;
 }
 
-Eigen::VectorXd SimbodyRobot::footholdVelocity() const {
-  const Eigen::Matrix3d R = baseRotation();
+Eigen::VectorXd SimbodyRobot::foothold_velocity() const {
+  const Eigen::Matrix3d R = base_rotation();
   const SimTK::Vector& u = state_.getU();
   Eigen::VectorXd v(nv_);
   for (int k = 0; k < nv_; ++k) v[k] = u[u_index_[static_cast<std::size_t>(k)]];
@@ -185,11 +185,11 @@ Eigen::VectorXd SimbodyRobot::footholdVelocity() const {
   return v;
 }
 
-Eigen::Vector3d SimbodyRobot::centerOfMass() const {
+Eigen::Vector3d SimbodyRobot::center_of_mass() const {
   return toEigen(matter_.calcSystemMassCenterLocationInGround(state_));
 }
 
-SE3 SimbodyRobot::bodyPlacement(int body) const {
+SE3 SimbodyRobot::body_placement(int body) const {
   const SimTK::Transform& X = mobilized_bodies_[static_cast<std::size_t>(body)].getBodyTransform(state_);
   Eigen::Matrix3d R;
   for (int r = 0; r < 3; ++r)

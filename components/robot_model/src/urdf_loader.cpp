@@ -250,7 +250,7 @@ class ModelBuilder {
   RobotModel model_;
 };
 
-RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string& source_name) {
+RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::string& source_name) {
   CapturingOutputHandler capture;
   console_bridge::OutputHandler* previous = console_bridge::getOutputHandler();
   console_bridge::useOutputHandler(&capture);
@@ -269,15 +269,15 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
   return ModelBuilder(*parsed, source_name).build();
 }
 
-RobotModel RobotModel::fromUrdfFile(const std::string& path) {
+RobotModel RobotModel::from_urdf_file(const std::string& path) {
   std::ifstream file(path);
   if (!file) throw ModelError(path + ": cannot open URDF file");
   std::stringstream text;
   text << file.rdbuf();
-  return fromUrdfString(text.str(), path);
+  return from_urdf_string(text.str(), path);
 }
 
-FrameIndex RobotModel::frameIndex(const std::string& name) const {
+FrameIndex RobotModel::frame_index(const std::string& name) const {
   for (FrameType type : {FrameType::Link, FrameType::FixedJoint, FrameType::Joint}) {
     for (int f = 0; f < nframes(); ++f) {
       if (frames_[static_cast<std::size_t>(f)].type == type && frames_[static_cast<std::size_t>(f)].name == name) return f;
@@ -286,11 +286,11 @@ FrameIndex RobotModel::frameIndex(const std::string& name) const {
   throw ModelError("robot '" + name_ + "' has no frame named '" + name + "'");
 }
 
-bool RobotModel::hasFrame(const std::string& name) const {
+bool RobotModel::has_frame(const std::string& name) const {
   return std::any_of(frames_.begin(), frames_.end(), [&](const Frame& f) { return f.name == name; });
 }
 
-int RobotModel::jointIndex(const std::string& name) const {
+int RobotModel::joint_index(const std::string& name) const {
   for (int j = 0; j < nj(); ++j) {
     if (joints_[static_cast<std::size_t>(j)].name == name) return j;
   }
@@ -306,16 +306,16 @@ Eigen::VectorXd collect(const std::vector<JointInfo>& joints, Getter get) {
 }
 }  // namespace
 
-Eigen::VectorXd RobotModel::lowerPositionLimits() const {
+Eigen::VectorXd RobotModel::lower_position_limits() const {
   return collect(joints_, [](const JointInfo& j) { return j.lower_position; });
 }
-Eigen::VectorXd RobotModel::upperPositionLimits() const {
+Eigen::VectorXd RobotModel::upper_position_limits() const {
   return collect(joints_, [](const JointInfo& j) { return j.upper_position; });
 }
-Eigen::VectorXd RobotModel::velocityLimits() const {
+Eigen::VectorXd RobotModel::velocity_limits() const {
   return collect(joints_, [](const JointInfo& j) { return j.velocity_limit; });
 }
-Eigen::VectorXd RobotModel::effortLimits() const {
+Eigen::VectorXd RobotModel::effort_limits() const {
   return collect(joints_, [](const JointInfo& j) { return j.effort_limit; });
 }
 

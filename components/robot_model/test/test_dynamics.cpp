@@ -31,7 +31,7 @@ TEST_P(Dynamics, MassMatrixIsSymmetricPositiveDefinite) {
     const Eigen::VectorXd eig = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(A).eigenvalues();
     ASSERT_GT(eig.minCoeff(), 0.0) << "sample " << s;
     // Base block = total spatial inertia: mass on the translational diagonal.
-    ASSERT_NEAR(A(0, 0), model.totalMass(), 1e-12 * model.totalMass());
+    ASSERT_NEAR(A(0, 0), model.total_mass(), 1e-12 * model.total_mass());
   }
 }
 
@@ -69,7 +69,7 @@ TEST_P(Dynamics, BiasAtRestIsGravityAndQuadraticInVelocity) {
     ASSERT_LT(relativeError(c2, 4.0 * c1), 1e-11);
     // Gravity on the base: total weight, expressed in the base frame.
     const Eigen::Matrix3d R = base_placement(q).rotation;
-    ASSERT_LT((g.head<3>() + R.transpose() * (model.totalMass() * model.gravity())).norm(), 1e-10);
+    ASSERT_LT((g.head<3>() + R.transpose() * (model.total_mass() * model.gravity())).norm(), 1e-10);
   }
 }
 
@@ -80,7 +80,7 @@ TEST_P(Dynamics, GravityIsGradientOfPotential) {
   const double h = 1e-6;
   auto potential = [&](const Eigen::VectorXd& q) {
     forward_kinematics(model, other, q);
-    return -model.totalMass() * model.gravity().dot(center_of_mass(model, other));
+    return -model.total_mass() * model.gravity().dot(center_of_mass(model, other));
   };
   for (int s = 0; s < kSamples; ++s) {
     const Eigen::VectorXd q = random_configuration(model, rng);

@@ -89,8 +89,8 @@ TEST_P(Kinematics, FrameJacobiansMatchFiniteDifferences) {
       ASSERT_LT((Jv_local.head<3>() - R.transpose() * Jv.head<3>()).norm(), 1e-12);
       ASSERT_LT((Jv_local.tail<3>() - R.transpose() * Jv.tail<3>()).norm(), 1e-12);
       // frame_velocity agrees with J v in both conventions.
-      ASSERT_LT((frame_velocity(model, data, f, ReferenceFrame::LocalWorldAligned).toVector() - Jv).norm(), 1e-12);
-      ASSERT_LT((frame_velocity(model, data, f, ReferenceFrame::Local).toVector() - Jv_local).norm(), 1e-12);
+      ASSERT_LT((frame_velocity(model, data, f, ReferenceFrame::LocalWorldAligned).to_vector() - Jv).norm(), 1e-12);
+      ASSERT_LT((frame_velocity(model, data, f, ReferenceFrame::Local).to_vector() - Jv_local).norm(), 1e-12);
     }
   }
 }

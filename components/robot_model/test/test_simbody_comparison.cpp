@@ -25,34 +25,34 @@ TEST_P(SimbodyComparison, MassMatrixBiasCenterOfMassPosesAndJacobians) {
     const Eigen::VectorXd q = random_configuration(model, rng);
     const Eigen::VectorXd v = random_velocity(model, rng, 1.5);
     const Eigen::VectorXd vdot = random_velocity(model, rng, 3.0);
-    simbody.setState(q, v);
+    simbody.set_state(q, v);
 
     forward_kinematics(model, data, q, v);
     for (int i = 0; i < model.nbodies(); ++i) {
-      const SE3 X = simbody.bodyPlacement(i);
+      const SE3 X = simbody.body_placement(i);
       ASSERT_LT((X.rotation - data.oMi[static_cast<std::size_t>(i)].rotation).norm(), 1e-12) << "body " << i;
       ASSERT_LT((X.translation - data.oMi[static_cast<std::size_t>(i)].translation).norm(), 1e-12) << "body " << i;
     }
-    ASSERT_LT((simbody.centerOfMass() - center_of_mass(model, data)).norm(), 1e-12);
+    ASSERT_LT((simbody.center_of_mass() - center_of_mass(model, data)).norm(), 1e-12);
     // Frame Jacobians (world-aligned, about every frame's origin) of every frame.
     Eigen::MatrixXd J(6, model.nv());
     for (FrameIndex f = 0; f < model.nframes(); ++f) {
       const Frame& frame = model.frames()[static_cast<std::size_t>(f)];
       frame_jacobian(model, data, f, ReferenceFrame::LocalWorldAligned, J);
-      ASSERT_LT(relativeError(J, simbody.frameJacobian(frame.body, frame.placement.translation)), kRelTol)
+      ASSERT_LT(relativeError(J, simbody.frame_jacobian(frame.body, frame.placement.translation)), kRelTol)
           << "frame " << frame.name << ", sample " << s;
     }
-    ASSERT_LT(relativeError(crba(model, data, q), simbody.massMatrix()), kRelTol) << "sample " << s;
-    ASSERT_LT(relativeError(nonlinear_effects(model, data, q, v), simbody.inverseDynamics(Eigen::VectorXd::Zero(model.nv()))),
+    ASSERT_LT(relativeError(crba(model, data, q), simbody.mass_matrix()), kRelTol) << "sample " << s;
+    ASSERT_LT(relativeError(nonlinear_effects(model, data, q, v), simbody.inverse_dynamics(Eigen::VectorXd::Zero(model.nv()))),
               kRelTol)
         << "sample " << s;
-    ASSERT_LT(relativeError(rnea(model, data, q, v, vdot), simbody.inverseDynamics(vdot)), kRelTol) << "sample " << s;
+    ASSERT_LT(relativeError(rnea(model, data, q, v, vdot), simbody.inverse_dynamics(vdot)), kRelTol) << "sample " << s;
     // State read-back (the Simbody plant's path): same placement (quaternion up to sign), same v.
-    const Eigen::VectorXd q_back = simbody.footholdConfiguration();
+    const Eigen::VectorXd q_back = simbody.foothold_configuration();
     ASSERT_LT((base_placement(q_back).rotation - base_placement(q).rotation).norm(), 1e-12);
     ASSERT_LT((q_back.head<3>() - q.head<3>()).norm(), 1e-12);
     ASSERT_LT((q_back.tail(model.nj()) - q.tail(model.nj())).norm(), 1e-12);
-    ASSERT_LT((simbody.footholdVelocity() - v).norm(), 1e-12);
+    ASSERT_LT((simbody.foothold_velocity() - v).norm(), 1e-12);
   }
 }
 

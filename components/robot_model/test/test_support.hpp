@@ -131,12 +131,12 @@ inline std::string jvrc1Path() {
 
 /// The models the property tests iterate over: name -> loader.
 inline RobotModel loadNamed(const std::string& name) {
-  if (name == "pendulum") return RobotModel::fromUrdfString(kPendulumUrdf, "pendulum");
-  if (name == "tree") return RobotModel::fromUrdfString(kTreeUrdf, "tree");
+  if (name == "pendulum") return RobotModel::from_urdf_string(kPendulumUrdf, "pendulum");
+  if (name == "tree") return RobotModel::from_urdf_string(kTreeUrdf, "tree");
   // foothold's own HRP-2-class robot (sim/robots/hrp2), shipped with the repository.
   if (name == "hrp2")
-    return RobotModel::fromUrdfFile(std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/hrp2.urdf");
-  return RobotModel::fromUrdfFile(jvrc1Path());
+    return RobotModel::from_urdf_file(std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/hrp2.urdf");
+  return RobotModel::from_urdf_file(jvrc1Path());
 }
 
 }  // namespace foothold::model::test

@@ -13,68 +13,68 @@ using test::kPendulumUrdf;
 using test::kTreeUrdf;
 
 TEST(UrdfLoading, PendulumStructure) {
-  const RobotModel model = RobotModel::fromUrdfString(kPendulumUrdf, "pendulum");
+  const RobotModel model = RobotModel::from_urdf_string(kPendulumUrdf, "pendulum");
   EXPECT_EQ(model.name(), "pendulum");
   EXPECT_EQ(model.nj(), 2);
   EXPECT_EQ(model.nq(), 9);
   EXPECT_EQ(model.nv(), 8);
   EXPECT_EQ(model.nbodies(), 3);
-  EXPECT_EQ(model.jointNames(), (std::vector<std::string>{"shoulder", "elbow"}));
-  EXPECT_NEAR(model.totalMass(), 3.7, 1e-12);
+  EXPECT_EQ(model.joint_names(), (std::vector<std::string>{"shoulder", "elbow"}));
+  EXPECT_NEAR(model.total_mass(), 3.7, 1e-12);
   EXPECT_EQ(model.joints()[1].idx_q, 8);
   EXPECT_EQ(model.joints()[1].idx_v, 7);
-  EXPECT_DOUBLE_EQ(model.lowerPositionLimits()[1], -1.5);
-  EXPECT_DOUBLE_EQ(model.upperPositionLimits()[1], 2.5);
-  EXPECT_DOUBLE_EQ(model.velocityLimits()[0], 5.0);
-  EXPECT_DOUBLE_EQ(model.effortLimits()[1], 30.0);
+  EXPECT_DOUBLE_EQ(model.lower_position_limits()[1], -1.5);
+  EXPECT_DOUBLE_EQ(model.upper_position_limits()[1], 2.5);
+  EXPECT_DOUBLE_EQ(model.velocity_limits()[0], 5.0);
+  EXPECT_DOUBLE_EQ(model.effort_limits()[1], 30.0);
   EXPECT_NEAR(model.bodies()[2].axis.norm(), 1.0, 1e-15);  // axis normalized
 }
 
 TEST(UrdfLoading, TreeMergesFixedJointsAndKeepsFrames) {
-  const RobotModel model = RobotModel::fromUrdfString(kTreeUrdf, "tree");
+  const RobotModel model = RobotModel::from_urdf_string(kTreeUrdf, "tree");
   // Depth-first from the root, siblings in joint-name order: at the pelvis imu_joint < r_hip <
   // torso_fixed, so the leg comes before the arm hanging below the (fixed) chest.
-  EXPECT_EQ(model.jointNames(),
+  EXPECT_EQ(model.joint_names(),
             (std::vector<std::string>{"r_hip", "r_knee", "r_ankle", "l_shoulder", "l_telescope", "l_spin"}));
   EXPECT_EQ(model.nbodies(), 7);
   EXPECT_EQ(model.nv(), 12);
-  EXPECT_NEAR(model.totalMass(), 5.0 + 8.0 + 1.5 + 0.8 + 0.3 + 3.0 + 2.0 + 1.0, 1e-12);
+  EXPECT_NEAR(model.total_mass(), 5.0 + 8.0 + 1.5 + 0.8 + 0.3 + 3.0 + 2.0 + 1.0, 1e-12);
   // The chest (fixed) is merged into the base body.
   EXPECT_NEAR(model.bodies()[0].inertia.mass, 13.0, 1e-12);
   EXPECT_EQ(model.bodies()[0].name, "pelvis");
   for (const char* name : {"pelvis", "imu", "chest", "head_camera", "l_upper", "l_slide", "l_wheel", "r_thigh",
                            "r_shank", "r_foot", "r_sole", "imu_joint", "torso_fixed", "r_knee"}) {
-    EXPECT_TRUE(model.hasFrame(name)) << name;
+    EXPECT_TRUE(model.has_frame(name)) << name;
   }
-  const Frame& camera = model.frames()[static_cast<std::size_t>(model.frameIndex("head_camera"))];
+  const Frame& camera = model.frames()[static_cast<std::size_t>(model.frame_index("head_camera"))];
   EXPECT_EQ(camera.body, 0);
   EXPECT_EQ(camera.type, FrameType::Link);
-  const Frame& sole = model.frames()[static_cast<std::size_t>(model.frameIndex("r_sole"))];
+  const Frame& sole = model.frames()[static_cast<std::size_t>(model.frame_index("r_sole"))];
   EXPECT_EQ(model.bodies()[static_cast<std::size_t>(sole.body)].name, "r_foot");
   EXPECT_NEAR((sole.placement.translation - Eigen::Vector3d(0.05, 0, -0.06)).norm(), 0.0, 1e-15);
   // Continuous joint: unbounded.
-  const JointInfo& spin = model.joints()[static_cast<std::size_t>(model.jointIndex("l_spin"))];
+  const JointInfo& spin = model.joints()[static_cast<std::size_t>(model.joint_index("l_spin"))];
   EXPECT_EQ(spin.type, JointType::Continuous);
   EXPECT_TRUE(std::isinf(spin.lower_position) && std::isinf(spin.upper_position));
   EXPECT_EQ(model.joints()[4].type, JointType::Prismatic);
-  EXPECT_THROW(model.frameIndex("nope"), ModelError);
-  EXPECT_THROW(model.jointIndex("imu_joint"), ModelError);
+  EXPECT_THROW(model.frame_index("nope"), ModelError);
+  EXPECT_THROW(model.joint_index("imu_joint"), ModelError);
 }
 
 TEST(UrdfLoading, Jvrc1) {
   FOOTHOLD_REQUIRE_JVRC1(path);
-  const RobotModel model = RobotModel::fromUrdfFile(path);
+  const RobotModel model = RobotModel::from_urdf_file(path);
   EXPECT_EQ(model.nj(), 44);
   EXPECT_EQ(model.nq(), 51);
   EXPECT_EQ(model.nv(), 50);
   EXPECT_EQ(model.bodies()[0].name, "base_link");
-  EXPECT_GT(model.totalMass(), 30.0);
+  EXPECT_GT(model.total_mass(), 30.0);
   EXPECT_EQ(model.nframes(), 60 + 59);  // every link + every joint
   for (const auto& joint : model.joints()) {
     EXPECT_LT(joint.lower_position, joint.upper_position) << joint.name;
   }
-  EXPECT_TRUE(model.hasFrame("R_ANKLE_P_S"));
-  EXPECT_TRUE(model.hasFrame("L_ANKLE_P_S"));
+  EXPECT_TRUE(model.has_frame("R_ANKLE_P_S"));
+  EXPECT_TRUE(model.has_frame("L_ANKLE_P_S"));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -82,7 +82,7 @@ TEST(UrdfLoading, Jvrc1) {
 // ---------------------------------------------------------------------------------------------
 std::string loadError(const std::string& xml) {
   try {
-    RobotModel::fromUrdfString(xml, "sample.urdf");
+    RobotModel::from_urdf_string(xml, "sample.urdf");
   } catch (const ModelError& e) {
     return e.what();
   }
@@ -102,7 +102,7 @@ std::string robot(const std::string& body) { return "<robot name=\"bad\">" + bod
 
 TEST(UrdfLoading, SingleRigidBody) {
   // No joints at all: a free-floating rigid body, A is its spatial inertia.
-  const RobotModel model = RobotModel::fromUrdfString(robot(link("solo")), "solo");
+  const RobotModel model = RobotModel::from_urdf_string(robot(link("solo")), "solo");
   EXPECT_EQ(model.nj(), 0);
   EXPECT_EQ(model.nv(), 6);
   RobotData data = make_data(model);
@@ -112,7 +112,7 @@ TEST(UrdfLoading, SingleRigidBody) {
   EXPECT_NEAR(generalized_gravity(model, data, q)[2], 9.81, 1e-12);  // holds its weight
   Eigen::MatrixXd J(6, 6);
   forward_kinematics(model, data, q);
-  frame_jacobian(model, data, model.frameIndex("solo"), ReferenceFrame::LocalWorldAligned, J);
+  frame_jacobian(model, data, model.frame_index("solo"), ReferenceFrame::LocalWorldAligned, J);
   EXPECT_LT((J - Eigen::MatrixXd::Identity(6, 6)).norm(), 1e-15);
 }
 
@@ -169,13 +169,13 @@ TEST(UrdfLoading, RejectsBadInertia) {
 
 TEST(UrdfLoading, MasslessLinks) {
   // A massless leaf on a fixed joint is fine (becomes a frame).
-  EXPECT_NO_THROW(RobotModel::fromUrdfString(robot(link("a") + link("tip", "") + joint("f", "fixed", "a", "tip"))));
+  EXPECT_NO_THROW(RobotModel::from_urdf_string(robot(link("a") + link("tip", "") + joint("f", "fixed", "a", "tip"))));
   // A massless leaf on a moving joint makes A singular: rejected, naming the joint.
   const std::string leaf = loadError(robot(link("a") + link("tip", "") + joint("spin", "revolute", "a", "tip")));
   EXPECT_NE(leaf.find("joint 'spin'"), std::string::npos) << leaf;
   EXPECT_NE(leaf.find("singular"), std::string::npos) << leaf;
   // A massless intermediate link is fine when the subtree has inertia on every axis.
-  EXPECT_NO_THROW(RobotModel::fromUrdfString(robot(link("a") + link("mid", "") + link("c") +
+  EXPECT_NO_THROW(RobotModel::from_urdf_string(robot(link("a") + link("mid", "") + link("c") +
                                                    joint("j1", "revolute", "a", "mid") +
                                                    joint("j2", "revolute", "mid", "c", "1 0 0"))));
   // ... but two collinear axes moving the same body through a massless link are singular.
@@ -202,7 +202,7 @@ TEST(UrdfLoading, WrapsParserAndFileErrors) {
   const std::string xml = loadError("<robot name=\"x\"><link name=\"a\"></robot>");
   EXPECT_NE(xml.find("sample.urdf"), std::string::npos) << xml;
   try {
-    RobotModel::fromUrdfFile("/nonexistent/robot.urdf");
+    RobotModel::from_urdf_file("/nonexistent/robot.urdf");
     FAIL() << "expected ModelError";
   } catch (const ModelError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/robot.urdf"), std::string::npos);
@@ -294,7 +294,7 @@ TEST(FootSole, ErrorsNameTheFileAndTheLink) {
 // read in model order; HRP-2's are those the deployments listed twice before.
 TEST(JointDrives, Hrp2DrivesComeFromItsUrdf) {
   const std::string urdf = std::string(FOOTHOLD_SOURCE_DIR) + "/sim/robots/hrp2/hrp2.urdf";
-  const foothold::model::RobotModel model = foothold::model::RobotModel::fromUrdfFile(urdf);
+  const foothold::model::RobotModel model = foothold::model::RobotModel::from_urdf_file(urdf);
   const foothold::model::JointDrives drives = foothold::model::joint_drives_from_urdf(urdf);
   ASSERT_EQ(drives.damping.size(), model.joints().size());
   ASSERT_EQ(drives.rotor_inertia.size(), model.joints().size());

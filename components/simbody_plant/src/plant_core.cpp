@@ -83,7 +83,7 @@ class PlantCore::ContactForce final : public SimTK::Force::Custom::Implementatio
       const int index = p.joint_u_[j];
       mobility_forces[index] += p.torque_[j] - p.damping_[j] * u[index];
     }
-    const auto& bodies = p.robot_->mobilizedBodies();
+    const auto& bodies = p.robot_->mobilized_bodies();
     const PlantOptions& o = p.options_;
     for (std::size_t i = 0; i < p.points_.size(); ++i) {
       const ContactPoint& point = p.points_[i];
@@ -161,7 +161,7 @@ class PlantCore::ContactForce final : public SimTK::Force::Custom::Implementatio
     PlantCore& p = plant_;
     const SoleFace& sole = p.soles_[f];
     const auto& edges = p.terrain_.top_edges();
-    const SimTK::MobilizedBody& body = p.robot_->mobilizedBodies()[static_cast<std::size_t>(sole.body)];
+    const SimTK::MobilizedBody& body = p.robot_->mobilized_bodies()[static_cast<std::size_t>(sole.body)];
     const SimTK::Transform& X_GB = body.getBodyTransform(state);
     const Eigen::Matrix3d R_GB = to_eigen(X_GB.R());
     sim::Face face;
@@ -210,7 +210,7 @@ class PlantCore::ContactForce final : public SimTK::Force::Custom::Implementatio
 PlantCore::PlantCore(const std::string& urdf_path, const sim::Scene& scene,
                      const PlantOptions& options)
     : options_(options),
-      model_(std::make_unique<model::RobotModel>(model::RobotModel::fromUrdfFile(urdf_path))),
+      model_(std::make_unique<model::RobotModel>(model::RobotModel::from_urdf_file(urdf_path))),
       terrain_(scene) {
   try {
     model_ = std::make_unique<model::RobotModel>(model::load_with_rotor_inertia(urdf_path, options_.rotor_inertia));
@@ -235,7 +235,7 @@ PlantCore::PlantCore(const std::string& urdf_path, const sim::Scene& scene,
   state = system.getDefaultState();
   if (!options_.gravity) robot_->forces().setForceIsDisabled(state, SimTK::ForceIndex(0), true);
   system.realizeModel(state);
-  const auto& bodies = robot_->mobilizedBodies();
+  const auto& bodies = robot_->mobilized_bodies();
   for (const auto& joint : joints) {
     joint_u_.push_back(bodies[static_cast<std::size_t>(joint.body)].getFirstUIndex(state));
     joint_q_.push_back(bodies[static_cast<std::size_t>(joint.body)].getFirstQIndex(state));
@@ -246,7 +246,7 @@ PlantCore::PlantCore(const std::string& urdf_path, const sim::Scene& scene,
     // when every other coordinate, the floating base included, is free, 1 / (A^-1)_jj. The
     // diagonal A_jj (every other coordinate locked) overstates it tenfold for the chest yaw
     // (the upper body against the light waist), and a PD sized on it chatters at 1 kHz.
-    const Eigen::MatrixXd inverse = robot_->massMatrix().inverse();
+    const Eigen::MatrixXd inverse = robot_->mass_matrix().inverse();
     joint_inertia_.resize(torque_.size());
     for (std::size_t j = 0; j < torque_.size(); ++j)
       joint_inertia_[j] = 1.0 / inverse(6 + static_cast<Eigen::Index>(j), 6 + static_cast<Eigen::Index>(j));
@@ -285,7 +285,7 @@ void PlantCore::build_contact_points(const std::string& urdf_path) {
   const urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDFFile(urdf_path);
   if (!urdf) throw PlantError(urdf_path + ": urdfdom cannot read the collision shapes");
   auto add = [this](const std::string& link, const Eigen::Vector3d& local, double radius, int foot) {
-    const model::Frame& frame = model_->frames()[static_cast<std::size_t>(model_->frameIndex(link))];
+    const model::Frame& frame = model_->frames()[static_cast<std::size_t>(model_->frame_index(link))];
     ContactPoint point;
     point.link = link;
     point.body = frame.body;
@@ -307,7 +307,7 @@ void PlantCore::build_contact_points(const std::string& urdf_path) {
     const model::SoleBox sole = foot == 0 ? first : first.mirrored();
     const Eigen::Matrix3d R = sole.rotation;
     const Eigen::Vector3d c = sole.centre, size = sole.size;
-    const model::Frame& frame = model_->frames()[static_cast<std::size_t>(model_->frameIndex(name))];
+    const model::Frame& frame = model_->frames()[static_cast<std::size_t>(model_->frame_index(name))];
     foot_frames_.emplace_back(frame.body, frame.placement.translation);
     const double hx = size.x() / 2, hy = size.y() / 2, hz = size.z() / 2;
     if (options_.edge_contacts && 2 * hz <= sim::kEdgeEntryDepth)
@@ -378,10 +378,10 @@ void PlantCore::place_initially() {
     q[7 + (it - joints.begin())] = angle;
   }
   const Eigen::VectorXd v = Eigen::VectorXd::Zero(model_->nv());
-  robot_->setState(q, v);
+  robot_->set_state(q, v);
   // Lift (or lower) the robot so that its lowest sole point is drop_height above the terrain.
   double lowest = std::numeric_limits<double>::infinity();
-  const auto& bodies = robot_->mobilizedBodies();
+  const auto& bodies = robot_->mobilized_bodies();
   for (const auto& point : points_) {
     if (point.foot < 0) continue;
     const Eigen::Vector3d p = to_eigen(bodies[static_cast<std::size_t>(point.body)].findStationLocationInGround(
@@ -396,7 +396,7 @@ void PlantCore::place_initially() {
   } else {
     q[2] += 1.0 + options_.drop_height;   // no terrain under the feet: start 1 m up
   }
-  robot_->setState(q, v);
+  robot_->set_state(q, v);
 }
 
 void PlantCore::set_torques(const double* torque) {
@@ -409,7 +409,7 @@ void PlantCore::set_torques(const double* torque) {
     // Rewriting one u (with its own value) through Simbody's compiled setter invalidates the
     // Velocity stage and everything above it, forces included (see euler_step on why not
     // State's inline invalidation).
-    const SimTK::MobilizedBody& body = robot_->mobilizedBodies()[1];
+    const SimTK::MobilizedBody& body = robot_->mobilized_bodies()[1];
     body.setOneU(robot_->state(), 0, body.getOneU(robot_->state(), 0));
   }
 }
@@ -442,7 +442,7 @@ void PlantCore::euler_step(double h) {
   norm = std::sqrt(norm);
   for (int i = 0; i < 4; ++i) k.q[k.base_quaternion + i] /= norm;
   SimTK::State& out = robot_->state();
-  const auto& bodies = robot_->mobilizedBodies();
+  const auto& bodies = robot_->mobilized_bodies();
   for (int i = 0; i < k.u.size(); ++i) {
     const auto& [body, which] = k.u_owner[static_cast<std::size_t>(i)];
     bodies[static_cast<std::size_t>(body)].setOneU(out, which, k.u[i]);
@@ -471,7 +471,7 @@ void PlantCore::set_state(const std::vector<double>& q, const std::vector<double
   if (!std::isfinite(time)) throw PlantError("saved plant state: non-finite time");
   // The compiled setters, as in euler_step (Debian's inline State mutators are unsafe).
   const auto write = [&](SimTK::State& into) {
-    for (const auto& body : robot_->mobilizedBodies()) {
+    for (const auto& body : robot_->mobilized_bodies()) {
       for (int i = 0; i < body.getNumQ(into); ++i)
         body.setOneQ(into, i, q[static_cast<std::size_t>(body.getFirstQIndex(into) + i)]);
       for (int i = 0; i < body.getNumU(into); ++i)
@@ -537,26 +537,26 @@ void PlantCore::evaluate_contacts_for_output() {
 
 Eigen::Vector3d PlantCore::foot_origin(int foot) const {
   const auto& [body, origin] = foot_frames_[static_cast<std::size_t>(foot)];
-  return to_eigen(robot_->mobilizedBodies()[static_cast<std::size_t>(body)].findStationLocationInGround(
+  return to_eigen(robot_->mobilized_bodies()[static_cast<std::size_t>(body)].findStationLocationInGround(
       state(), to_simbody(origin)));
 }
 
 Eigen::Vector3d PlantCore::base_position() const {
-  return to_eigen(robot_->mobilizedBodies()[0].getBodyTransform(state()).p());
+  return to_eigen(robot_->mobilized_bodies()[0].getBodyTransform(state()).p());
 }
 
 Eigen::Vector4d PlantCore::base_quaternion_wxyz() const {
   const SimTK::Quaternion quat =
-      robot_->mobilizedBodies()[0].getBodyTransform(state()).R().convertRotationToQuaternion();
+      robot_->mobilized_bodies()[0].getBodyTransform(state()).R().convertRotationToQuaternion();
   return {quat[0], quat[1], quat[2], quat[3]};
 }
 
 Eigen::Vector3d PlantCore::base_linear_velocity() const {
-  return to_eigen(robot_->mobilizedBodies()[0].getBodyVelocity(state())[1]);
+  return to_eigen(robot_->mobilized_bodies()[0].getBodyVelocity(state())[1]);
 }
 
 Eigen::Vector3d PlantCore::base_angular_velocity() const {
-  return to_eigen(robot_->mobilizedBodies()[0].getBodyVelocity(state())[0]);
+  return to_eigen(robot_->mobilized_bodies()[0].getBodyVelocity(state())[0]);
 }
 
 double PlantCore::joint_position(int joint) const { return state().getQ()[joint_q_[static_cast<std::size_t>(joint)]]; }

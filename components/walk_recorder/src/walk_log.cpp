@@ -180,15 +180,6 @@ void plot_foot(const std::vector<WalkSample>& samples, bool left, const std::str
 
 }  // namespace
 
-const char* to_string(FootMode mode) {
-  switch (mode) {
-    case FootMode::support: return "support";
-    case FootMode::swing: return "swing";
-    case FootMode::landing: return "landing";
-  }
-  return "?";
-}
-
 WalkLog::WalkLog(double period, double planned_duration)
     : period_(period), planned_duration_(planned_duration) {
   if (!(period > 0.0) || !std::isfinite(period))

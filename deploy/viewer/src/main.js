@@ -9,7 +9,7 @@ import { Plots } from "./plots.js";
 
 const $ = (id) => document.getElementById(id);
 const nextFrame = () => new Promise((resolve) => requestAnimationFrame(() => resolve()));
-const PHASES = ["double support", "left support", "right support"];
+const PHASES = ["double support", "right support", "left support"];   // idl/walking.idl SupportPhase
 const MODES = ["support", "swing", "landing"];
 
 let resolveReady, rejectReady;

@@ -74,10 +74,10 @@ export class Plots {
           times: wr.times,
           com: [null, wr.com],
           feet: { right: [null, wr.feet.right], left: [null, wr.feet.left] },
-          // SUPPORT_LEFT (1): the right foot swings; SUPPORT_RIGHT (2): the left foot swings.
+          // SUPPORT_RIGHT (1): the left foot swings; SUPPORT_LEFT (2): the right foot swings.
           shading: {
-            right: offGroundIntervals(wr.times, Uint8Array.from(wr.phase, (p) => (p === 1 ? 1 : 0))),
-            left: offGroundIntervals(wr.times, Uint8Array.from(wr.phase, (p) => (p === 2 ? 1 : 0))),
+            right: offGroundIntervals(wr.times, Uint8Array.from(wr.phase, (p) => (p === 2 ? 1 : 0))),
+            left: offGroundIntervals(wr.times, Uint8Array.from(wr.phase, (p) => (p === 1 ? 1 : 0))),
           },
           note: "walking_reference only: no measured values",
         };

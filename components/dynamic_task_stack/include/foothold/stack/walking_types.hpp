@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "foothold/foot.hpp"
 #include "foothold/stack/foot_rotation.hpp"
 
 namespace foothold::stack {
@@ -87,8 +88,7 @@ struct ObservedContact {
   Eigen::Vector3d local = Eigen::Vector3d::Zero();   ///< in the foot frame, m
 };
 
-enum class FootMode { support, swing, landing };
-const char* to_string(FootMode mode);
+using foothold::FootMode;   // foothold/foot.hpp: one FootMode for every component
 
 struct FootState {
   FootMode mode = FootMode::support;

@@ -20,8 +20,8 @@
 
 namespace foothold::walking {
 
-enum class Foot : std::uint8_t { left, right };
-enum class SupportPhase : std::uint8_t { double_support, left_support, right_support };
+enum class Foot : std::uint8_t { right, left };   // the order of every component: right 0, left 1
+enum class SupportPhase : std::uint8_t { double_support, right_support, left_support };
 
 /// Most footsteps previewed by the horizon (also the bound of WalkingReference::next_steps).
 constexpr int kMaxPreviewedSteps = 4;

@@ -102,13 +102,13 @@ enum class ReferenceFrame {
   LocalWorldAligned,  ///< world axes, linear part = velocity of the frame origin
 };
 
-/// Immutable kinematic/inertial description. Build with fromUrdfFile / fromUrdfString.
+/// Immutable kinematic/inertial description. Build with from_urdf_file / from_urdf_string.
 class RobotModel {
  public:
   /// Parse a URDF file. Throws ModelError (message contains the file name).
-  static RobotModel fromUrdfFile(const std::string& path);
+  static RobotModel from_urdf_file(const std::string& path);
   /// Parse URDF XML text; source_name is used in error messages.
-  static RobotModel fromUrdfString(const std::string& xml, const std::string& source_name = "<string>");
+  static RobotModel from_urdf_string(const std::string& xml, const std::string& source_name = "<string>");
 
   const std::string& name() const { return name_; }
   int nq() const { return 7 + nj(); }
@@ -116,29 +116,29 @@ class RobotModel {
   int nj() const { return static_cast<int>(joints_.size()); }
   int nbodies() const { return static_cast<int>(bodies_.size()); }
   int nframes() const { return static_cast<int>(frames_.size()); }
-  double totalMass() const { return total_mass_; }
+  double total_mass() const { return total_mass_; }
   const Eigen::Vector3d& gravity() const { return gravity_; }
 
   const std::vector<Body>& bodies() const { return bodies_; }
   const std::vector<JointInfo>& joints() const { return joints_; }
   const std::vector<Frame>& frames() const { return frames_; }
-  const std::vector<std::string>& jointNames() const { return joint_names_; }
+  const std::vector<std::string>& joint_names() const { return joint_names_; }
 
   /// Frame index by name (links first, then fixed joints, then moving joints on name clashes).
   /// Throws ModelError if absent.
-  FrameIndex frameIndex(const std::string& name) const;
-  bool hasFrame(const std::string& name) const;
+  FrameIndex frame_index(const std::string& name) const;
+  bool has_frame(const std::string& name) const;
   /// Actuated joint index by name (throws if absent).
-  int jointIndex(const std::string& name) const;
+  int joint_index(const std::string& name) const;
 
   /// Position/velocity/effort limits in actuated-joint order (size nj).
-  Eigen::VectorXd lowerPositionLimits() const;
-  Eigen::VectorXd upperPositionLimits() const;
-  Eigen::VectorXd velocityLimits() const;
-  Eigen::VectorXd effortLimits() const;
+  Eigen::VectorXd lower_position_limits() const;
+  Eigen::VectorXd upper_position_limits() const;
+  Eigen::VectorXd velocity_limits() const;
+  Eigen::VectorXd effort_limits() const;
 
   /// Bodies on the path from `body` up to the base, inclusive, ordered body, parent, ..., 0.
-  const std::vector<int>& supportChain(int body) const { return support_[static_cast<std::size_t>(body)]; }
+  const std::vector<int>& support_chain(int body) const { return support_[static_cast<std::size_t>(body)]; }
 
  private:
   friend class ModelBuilder;

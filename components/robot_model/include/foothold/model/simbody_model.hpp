@@ -1,7 +1,7 @@
 // Simbody 3.7 twin of a foothold RobotModel (reference for tests; reused by the Simbody plant).
 //
 // Mapping (see robot_model.hpp for the foothold convention):
-//  * body i of the RobotModel -> mobilizedBodies()[i]; the base uses MobilizedBody::Free with
+//  * body i of the RobotModel -> mobilized_bodies()[i]; the base uses MobilizedBody::Free with
 //    F = Ground frame and M = base body frame; each revolute/continuous joint is a
 //    MobilizedBody::Pin whose F/M frames have their z axis along the joint axis, each prismatic
 //    joint a MobilizedBody::Slider with x along the axis, so Simbody's joint q/u equal foothold's.
@@ -39,31 +39,31 @@ class SimbodyRobot {
   SimTK::GeneralForceSubsystem& forces() { return forces_; }
   SimTK::State& state() { return state_; }
   /// Index = foothold body index.
-  const std::vector<SimTK::MobilizedBody>& mobilizedBodies() const { return mobilized_bodies_; }
+  const std::vector<SimTK::MobilizedBody>& mobilized_bodies() const { return mobilized_bodies_; }
 
   /// Sets state q/u from foothold q (nq) and v (nv) and realizes to Stage::Velocity.
-  void setState(const Eigen::VectorXd& q, const Eigen::VectorXd& v);
+  void set_state(const Eigen::VectorXd& q, const Eigen::VectorXd& v);
   /// Reads back foothold q (nq) / v (nv) from the Simbody state (e.g. after a Simbody step).
-  Eigen::VectorXd footholdConfiguration() const;
-  Eigen::VectorXd footholdVelocity() const;
+  Eigen::VectorXd foothold_configuration() const;
+  Eigen::VectorXd foothold_velocity() const;
   /// u = P v at the current base orientation. P is orthogonal, so the same map turns foothold
   /// generalized forces into Simbody mobility forces (tau_sim = P tau).
-  Eigen::VectorXd toSimbodyU(const Eigen::VectorXd& v) const;
+  Eigen::VectorXd to_simbody_u(const Eigen::VectorXd& v) const;
   /// P (nv x nv) with u = P v at the current base orientation.
-  Eigen::MatrixXd velocityMap() const;
+  Eigen::MatrixXd velocity_map() const;
   /// 6 x nv Jacobian (linear; angular, world axes, wrt foothold v) of the frame of foothold
   /// body `body` moved to `point` (body coordinates), from Simbody's calcFrameJacobian.
-  Eigen::MatrixXd frameJacobian(int body, const Eigen::Vector3d& point) const;
+  Eigen::MatrixXd frame_jacobian(int body, const Eigen::Vector3d& point) const;
   /// A = P^T M P at the current state (nv x nv).
-  Eigen::MatrixXd massMatrix() const;
+  Eigen::MatrixXd mass_matrix() const;
   /// Generalized forces (foothold coordinates) P^T (M udot + c - gravity) for foothold vdot.
-  Eigen::VectorXd inverseDynamics(const Eigen::VectorXd& vdot) const;
-  Eigen::Vector3d centerOfMass() const;
+  Eigen::VectorXd inverse_dynamics(const Eigen::VectorXd& vdot) const;
+  Eigen::Vector3d center_of_mass() const;
   /// World placement of foothold body i at the current state.
-  SE3 bodyPlacement(int body) const;
+  SE3 body_placement(int body) const;
 
  private:
-  Eigen::Matrix3d baseRotation() const;
+  Eigen::Matrix3d base_rotation() const;
   int nv_;
   SimTK::MultibodySystem system_;
   SimTK::SimbodyMatterSubsystem matter_;

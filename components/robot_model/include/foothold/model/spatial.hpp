@@ -47,7 +47,7 @@ struct Motion {
   /// Dual cross product (this x* f).
   inline Force cross(const Force& f) const;
   inline double dot(const Force& f) const;
-  Vector6d toVector() const {
+  Vector6d to_vector() const {
     Vector6d r;
     r << linear, angular;
     return r;
@@ -68,7 +68,7 @@ struct Force {
     angular += o.angular;
     return *this;
   }
-  Vector6d toVector() const {
+  Vector6d to_vector() const {
     Vector6d r;
     r << linear, angular;
     return r;
@@ -93,7 +93,7 @@ struct SE3 {
   SE3 inverse() const { return {rotation.transpose(), -(rotation.transpose() * translation)}; }
 
   Eigen::Vector3d act(const Eigen::Vector3d& point) const { return rotation * point + translation; }
-  Eigen::Vector3d actInv(const Eigen::Vector3d& point) const { return rotation.transpose() * (point - translation); }
+  Eigen::Vector3d act_inv(const Eigen::Vector3d& point) const { return rotation.transpose() * (point - translation); }
 
   /// Express a child-frame motion in the parent frame.
   Motion act(const Motion& m) const {
@@ -101,17 +101,17 @@ struct SE3 {
     return {rotation * m.linear + translation.cross(w), w};
   }
   /// Express a parent-frame motion in the child frame.
-  Motion actInv(const Motion& m) const {
+  Motion act_inv(const Motion& m) const {
     return {rotation.transpose() * (m.linear - translation.cross(m.angular)), rotation.transpose() * m.angular};
   }
   Force act(const Force& f) const {
     const Eigen::Vector3d force = rotation * f.linear;
     return {force, rotation * f.angular + translation.cross(force)};
   }
-  Force actInv(const Force& f) const {
+  Force act_inv(const Force& f) const {
     return {rotation.transpose() * f.linear, rotation.transpose() * (f.angular - translation.cross(f.linear))};
   }
-  Eigen::Matrix4d toHomogeneous() const {
+  Eigen::Matrix4d to_homogeneous() const {
     Eigen::Matrix4d h = Eigen::Matrix4d::Identity();
     h.topLeftCorner<3, 3>() = rotation;
     h.topRightCorner<3, 1>() = translation;
@@ -155,7 +155,7 @@ struct Inertia {
     return {mass, M.act(com), M.rotation * inertia_com * M.rotation.transpose()};
   }
   /// Rotational inertia about the frame origin.
-  Eigen::Matrix3d inertiaAboutOrigin() const {
+  Eigen::Matrix3d inertia_about_origin() const {
     return inertia_com + mass * (com.squaredNorm() * Eigen::Matrix3d::Identity() - com * com.transpose());
   }
   /// Dense 6x6 matrix for [linear; angular] ordering.
@@ -171,7 +171,7 @@ struct Inertia {
 };
 
 /// Rotation exp(axis * angle) for a unit axis.
-inline Eigen::Matrix3d axisAngleRotation(const Eigen::Vector3d& unit_axis, double angle) {
+inline Eigen::Matrix3d axis_angle_rotation(const Eigen::Vector3d& unit_axis, double angle) {
   return Eigen::AngleAxisd(angle, unit_axis).toRotationMatrix();
 }
 

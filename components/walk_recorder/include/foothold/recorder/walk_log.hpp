@@ -10,12 +10,13 @@
 #include <string>
 #include <vector>
 
+#include "foothold/foot.hpp"
+
 namespace foothold::recorder {
 
 using Vec3 = std::array<double, 3>;
 
-enum class FootMode : std::uint8_t { support, swing, landing };
-const char* to_string(FootMode mode);
+using foothold::FootMode;   // foothold/foot.hpp
 
 struct FootSample {
   FootMode mode = FootMode::support;
