@@ -42,6 +42,15 @@ bool matches(const std::uint8_t* bytes, std::size_t length, std::uint64_t i) {
   return true;
 }
 
+/// The reader's next sample is sample i; it is released.
+void expect_next(LockstepRing& reader, std::uint64_t i) {
+  std::size_t length = 0;
+  const std::uint8_t* bytes = reader.peek(&length);
+  ASSERT_NE(bytes, nullptr);
+  EXPECT_TRUE(matches(bytes, length, i));
+  reader.release();
+}
+
 void write_one(LockstepRing& ring, std::uint64_t i) {
   std::size_t capacity = 0;
   std::uint8_t* slot = ring.next_slot(&capacity);
@@ -106,11 +115,7 @@ TEST(LockstepRing, WriterWaitsForAReaderBehindAndNotForOneThatLeft) {
   EXPECT_FALSE(writer->wait_for_space(std::chrono::milliseconds(30)));
   EXPECT_GE(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(30));
 
-  std::size_t length = 0;
-  const std::uint8_t* bytes = reader->peek(&length);
-  ASSERT_NE(bytes, nullptr);
-  EXPECT_TRUE(matches(bytes, length, 0));
-  reader->release();
+  expect_next(*reader, 0);
   EXPECT_TRUE(writer->wait_for_space(std::chrono::milliseconds(30)));
   write_one(*writer, LockstepRing::kSlots);
   EXPECT_EQ(writer->next_slot(&capacity), nullptr);
@@ -131,13 +136,13 @@ TEST(LockstepRing, ReaderWakesWhenTheWriterPublishesAndTimesOutOtherwise) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     write_one(*writer, 7);
   });
-  // No spin: the reader sleeps on the futex and the publication wakes it.
+  // No spin: the reader sleeps on the futex and the publication wakes it, long before the
+  // 5 s timeout after which it would find the sample without any wake-up.
+  const auto start = std::chrono::steady_clock::now();
   EXPECT_TRUE(reader->wait_for_sample(std::chrono::nanoseconds(0), std::chrono::seconds(5)));
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(2));
   later.join();
-  std::size_t length = 0;
-  const std::uint8_t* bytes = reader->peek(&length);
-  ASSERT_NE(bytes, nullptr);
-  EXPECT_TRUE(matches(bytes, length, 7));
+  expect_next(*reader, 7);
 }
 
 TEST(LockstepRing, AttachSaysWhyItCannot) {

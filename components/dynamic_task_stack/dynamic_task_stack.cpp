@@ -135,8 +135,7 @@ class DynamicTaskStack final : public Component {
   void configure(const ConfigureContext& context) override {
     // The robot as described once beside its URDF (links, sole, drives), unless a parameter
     // of this component says otherwise.
-    if (robot_.empty()) throw std::invalid_argument("parameter 'robot' is required: a robot description or a URDF");
-    const model::RobotDescription description = model::read_robot_description(context.resolve_path(robot_));
+    const model::RobotDescription description = model::read_robot_parameter(robot_, context.resolve_path(robot_));
     const std::string& robot = description.urdf;
     model::JointDrives drives = model::joint_drives(robot, joint_damping_, rotor_inertia_);
     p_.joint_damping = std::move(drives.damping);

@@ -44,8 +44,7 @@ class FclContactDetector final : public Component {
   }
 
   void configure(const ConfigureContext& context) override {
-    if (robot_.empty()) throw std::invalid_argument("parameter 'robot' is required: a robot description or a URDF");
-    const model::RobotDescription description = model::read_robot_description(context.resolve_path(robot_));
+    const model::RobotDescription description = model::read_robot_parameter(robot_, context.resolve_path(robot_));
     model_ = std::make_unique<model::RobotModel>(model::RobotModel::from_urdf_file(description.urdf));
     data_ = model::make_data(*model_);
     const std::vector<std::string> names = model::described_feet(description, feet_);

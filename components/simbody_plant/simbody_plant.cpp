@@ -107,8 +107,7 @@ class SimbodyPlant final : public Component {
   void configure(const ConfigureContext& context) override {
     options_.sole_grid_x = static_cast<int>(sole_grid_[0]);
     options_.sole_grid_y = static_cast<int>(sole_grid_[1]);
-    if (robot_.empty()) throw std::invalid_argument("parameter 'robot' is required: a robot description or a URDF");
-    const model::RobotDescription description = model::read_robot_description(context.resolve_path(robot_));
+    const model::RobotDescription description = model::read_robot_parameter(robot_, context.resolve_path(robot_));
     options_.feet = model::described_feet(description, feet_);
     options_.sole_box = model::described_sole(description, sole_box_);
     if (options_.feet.size() > 8) throw std::invalid_argument("parameter 'feet': at most 8 feet");
@@ -117,7 +116,7 @@ class SimbodyPlant final : public Component {
     options_.initial_base_xy = {base_xy_[0], base_xy_[1]};
     options_.initial_joints.clear();
     const std::string posture =
-        model::described_posture(description, posture_, posture_.empty() ? "" : context.resolve_path(posture_));
+        model::described_posture(description, posture_.empty() ? "" : context.resolve_path(posture_));
     if (!posture.empty()) options_.initial_joints = plant::load_posture(posture);
     // The robot's drives, written once beside its links, unless the deployment says otherwise.
     const std::string& robot = description.urdf;

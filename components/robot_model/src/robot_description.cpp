@@ -111,9 +111,14 @@ std::vector<double> described_sole(const RobotDescription& robot, const std::vec
   return sole_parameter.empty() ? robot.sole_box : sole_parameter;
 }
 
-std::string described_posture(const RobotDescription& robot, const std::string& posture_parameter,
-                              const std::string& resolved_parameter) {
-  return posture_parameter.empty() ? robot.posture : resolved_parameter;
+std::string described_posture(const RobotDescription& robot, const std::string& resolved_parameter) {
+  return resolved_parameter.empty() ? robot.posture : resolved_parameter;
+}
+
+RobotDescription read_robot_parameter(const std::string& value, const std::string& resolved) {
+  if (value.empty())
+    throw std::invalid_argument("parameter 'robot' is required: a robot description or a URDF");
+  return read_robot_description(resolved);
 }
 
 }  // namespace foothold::model

@@ -77,8 +77,14 @@ TEST(RobotDescription, ParametersWinOverTheDescription) {
   EXPECT_EQ(described_feet(robot, "LEFT RIGHT"), (std::vector<std::string>{"LEFT", "RIGHT"}));
   EXPECT_EQ(described_waist(robot, "CHEST"), "CHEST");
   EXPECT_EQ(described_sole(robot, {0, 0, -0.1, 0.2, 0.1, 0.02}).size(), 6u);
-  EXPECT_EQ(described_posture(robot, "", ""), robot.posture);
-  EXPECT_EQ(described_posture(robot, "mine.txt", "/root/mine.txt"), "/root/mine.txt");
+  EXPECT_EQ(described_posture(robot, ""), robot.posture);
+  EXPECT_EQ(described_posture(robot, "/root/mine.txt"), "/root/mine.txt");
+  try {
+    read_robot_parameter("", "/anything");
+    FAIL() << "an empty robot parameter was accepted";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("parameter 'robot' is required"), std::string::npos) << error.what();
+  }
 }
 
 TEST(RobotDescription, ReadsASoleAndResolvesPathsAgainstItsFolder) {

@@ -47,10 +47,6 @@ class ContactForces final : public StackTask {
   const std::vector<double>& caps() const { return caps_; }   ///< N, +inf: no cap
   void write(const TaskContext& context, LevelRows& rows) override;
 
-  /// The caps of the last tick (a runtime swap hands them over).
-  template <class Self, class Archive>
-  static void state_fields(Self& task, Archive& a) { a.vector(task.caps_, true); }
-
  private:
   double friction_, ramp_time_, unload_time_, weight_;
   std::vector<double> caps_;   // per point, N

@@ -34,6 +34,9 @@ struct RobotDescription {
 /// Reads a description, or takes a URDF as one. Throws std::invalid_argument with
 /// "file:line: what" on malformed XML, unknown elements or attributes, a missing URDF.
 RobotDescription read_robot_description(const std::string& path);
+/// The same for a component's `robot` parameter: `value` as written in the deployment (empty:
+/// an error naming the parameter), `resolved` the path it names.
+RobotDescription read_robot_parameter(const std::string& value, const std::string& resolved);
 
 /// The component's `feet` parameter (link names separated by spaces) if it is set, else the
 /// description's; throws naming the parameter and the file when neither gives them.
@@ -42,8 +45,8 @@ std::vector<std::string> described_feet(const RobotDescription& robot, const std
 std::string described_waist(const RobotDescription& robot, const std::string& waist_parameter);
 /// The `sole_box` parameter if set, else the description's (may be empty: the URDF's boxes).
 std::vector<double> described_sole(const RobotDescription& robot, const std::vector<double>& sole_parameter);
-/// The `posture` parameter if set, else the description's (may be empty).
-std::string described_posture(const RobotDescription& robot, const std::string& posture_parameter,
-                              const std::string& resolved_parameter);
+/// The `posture` parameter's resolved path if set (non-empty), else the description's (may be
+/// empty).
+std::string described_posture(const RobotDescription& robot, const std::string& resolved_parameter);
 
 }  // namespace foothold::model
