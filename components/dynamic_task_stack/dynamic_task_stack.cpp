@@ -162,7 +162,7 @@ class DynamicTaskStack final : public Component {
   // The walk goes on where it was: the stack's state machine and the last reference (same
   // robot and parameters expected: the sizes are checked).
   bool save_state(SavedState& state) const override {
-    StateWriter out(state, "dynamic_task_stack", 1);
+    StateWriter out(state, "dynamic_task_stack", 2);
     stack_->save_state(out);
     out.value(target_);
     out.value(have_target_);
@@ -171,7 +171,7 @@ class DynamicTaskStack final : public Component {
     return true;
   }
   bool restore_state(const SavedState& state) override {
-    StateReader in(state, "dynamic_task_stack", 1);
+    StateReader in(state, "dynamic_task_stack", 2);
     if (!in.valid()) return false;
     stack_->restore_state(in);
     in.value(target_);

@@ -13,7 +13,12 @@
 // episode, status warning); a non-finite command is ignored, the last valid one holds, and
 // counted (status warning); a failed MPC solve follows the previous plan (status warning).
 // No CoM feedback: the generator runs open loop (its own state), as Herdt et al. do.
+// With `scene`, footsteps are planned in 3D on its terrain (SceneGround): height and tilt of
+// each step from the terrain under its sole, the CoM height following the feet, a next step
+// over an edge moved to the nearest flat place (a warning when none is feasible).
+#include <array>
 #include <cmath>
+#include <memory>
 #include <limits>
 #include <optional>
 #include <stdexcept>
@@ -21,6 +26,8 @@
 
 #include "foothold/plugin.hpp"
 #include "foothold/saved_state_io.hpp"
+#include "foothold/sim/scene.hpp"
+#include "foothold/sim/terrain.hpp"
 #include "foothold/walking/pattern_generator.hpp"
 
 namespace foothold::components {
@@ -38,15 +45,56 @@ walking::Box2d box_from(const std::vector<double>& v, const char* name) {
   return walking::Box2d{v[0], v[1], v[2], v[3]};
 }
 
-void to_pose(const walking::FootReference& foot, double ground, msg::Pose& pose) {
+void to_pose(const walking::FootReference& foot, msg::Pose& pose) {
   pose.position()[0] = foot.pose.position.x();
   pose.position()[1] = foot.pose.position.y();
-  pose.position()[2] = ground + foot.height;
-  pose.orientation()[0] = std::cos(foot.pose.yaw / 2);  // (w, x, y, z), yaw about z
-  pose.orientation()[1] = 0.0;
-  pose.orientation()[2] = 0.0;
-  pose.orientation()[3] = std::sin(foot.pose.yaw / 2);
+  pose.position()[2] = foot.pose.z + foot.height;
+  Eigen::Quaterniond q(std::cos(foot.pose.yaw / 2), 0.0, 0.0, std::sin(foot.pose.yaw / 2));   // yaw about z
+  // A tilted sole: the heading turned onto the ground (the tilt that takes z to the normal).
+  if (foot.pose.normal != Eigen::Vector3d::UnitZ())
+    q = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), foot.pose.normal) * q;
+  pose.orientation()[0] = q.w();   // (w, x, y, z)
+  pose.orientation()[1] = q.x();
+  pose.orientation()[2] = q.y();
+  pose.orientation()[3] = q.z();
 }
+
+/// The scene's terrain under the footsteps (3D footsteps): a sole rests on the plane fitted to
+/// the terrain under it (its rectangle grown by `margin` on every side, for the landing's
+/// error); where an edge runs under it (the plane does not fit within `flatness`) or the
+/// plane is steeper than `max_tilt`, it does not rest flat: the step is planned level at the
+/// lowest point under it, as the paper lands on unknown ground, and the task stack's landing
+/// (section IV-D) finds the rest.
+class SceneGround final : public walking::GroundModel {
+ public:
+  SceneGround(const sim::Scene& scene, const walking::Box2d& right_sole, double margin, double flatness,
+              double max_tilt)
+      : terrain_(scene),
+        right_{right_sole.x_min - margin, right_sole.x_max + margin, right_sole.y_min - margin,
+               right_sole.y_max + margin},
+        left_{right_[0], right_[1], -right_[3], -right_[2]},
+        flatness_(flatness),
+        cos_max_tilt_(std::cos(max_tilt)) {}
+
+  bool place(FootPose& sole, walking::Foot foot) const override {
+    const sim::SupportPlane plane =
+        terrain_.sole_support(sole.position, sole.yaw, foot == walking::Foot::left ? left_ : right_);
+    if (!plane.found) return false;   // nothing under the sole: keep the last height
+    if (plane.unevenness <= flatness_ && plane.normal.z() >= cos_max_tilt_) {
+      sole.z = plane.height;
+      sole.normal = plane.normal;
+      return true;
+    }
+    sole.z = plane.lowest;
+    sole.normal = Eigen::Vector3d::UnitZ();
+    return false;
+  }
+
+ private:
+  sim::Terrain terrain_;
+  std::array<double, 4> right_, left_;
+  double flatness_, cos_max_tilt_;
+};
 
 }  // namespace
 
@@ -124,6 +172,24 @@ class HerdtPatternGeneratorComponent final : public Component {
                 {1e-9, 1.0});
     d.parameter("initial_right_foot", initial_right_foot_, {0.0, -p.standing_feet_distance / 2, 0.0},
                 "standing right sole: x y (m) yaw (rad); the left one beside it", {-1e3, 1e3}, 3);
+    d.parameter("scene", scene_, "",
+                "terrain scene file the footsteps are planned on (3D footsteps: height and tilt of "
+                "each step from the terrain under its sole); empty: the plane z = ground_height");
+    d.parameter("scene_seed", scene_seed_, -1,
+                "seed of the scene's random obstacles (-1: the file's); the plant's and the "
+                "detector's", {-1, 1000000000000000});
+    d.parameter("footstep_flatness", footstep_flatness_, 0.005,
+                "m: a sole whose terrain leaves a larger gap under its fitted plane does not rest "
+                "flat (an edge under it): planned level at the lowest point under it", {0.0, 1.0});
+    d.parameter("max_footstep_tilt", max_footstep_tilt_, 0.35,
+                "rad: a steeper fitted plane does not rest flat either", {0.0, 1.2});
+    d.parameter("footstep_margin", footstep_margin_, 0.01,
+                "m added to the sole on every side when the terrain under a step is looked at",
+                {0.0, 0.2});
+    d.parameter("footstep_search_radius", p_.footstep_search_radius, 0.15,
+                "m: with a scene, a next step that does not rest flat moves to the nearest place "
+                "within this radius where it does, the MPC solved again with it there (0: off)",
+                {0.0, 0.5});
     d.parameter("initial_feet", initial_feet_, "configured",
                 "where the first plan starts: configured (initial_right_foot) or measured (the "
                 "feet and CoM of the first walking_status: a restart away from the start)",
@@ -140,6 +206,13 @@ class HerdtPatternGeneratorComponent final : public Component {
     p_.reachability = box_from(reachability_, "reachability");
     generator_.reset();
     generator_.emplace(p_);  // validates (names the parameter) and preallocates
+    ground_.reset();
+    if (!scene_.empty()) {
+      ground_ = std::make_unique<SceneGround>(
+          sim::load_scene(context.resolve_path(scene_), sim::SceneOverrides{scene_seed_}), p_.right_sole,
+          footstep_margin_, footstep_flatness_, max_footstep_tilt_);
+      generator_->set_ground_model(ground_.get());
+    }
     initial_right_ = FootPose{Eigen::Vector2d(initial_right_foot_[0], initial_right_foot_[1]),
                               initial_right_foot_[2]};
   }
@@ -195,6 +268,14 @@ class HerdtPatternGeneratorComponent final : public Component {
       status = UpdateStatus::warning;
     }
 
+    if (generator_->unplaceable_steps() != unplaceable_reported_) {
+      unplaceable_reported_ = generator_->unplaceable_steps();
+      report("the next step rests over an edge and no flat place within footstep_search_radius was "
+             "feasible (%llu so far): it lands where the MPC put it",
+             static_cast<unsigned long long>(unplaceable_reported_));
+      status = UpdateStatus::warning;
+    }
+
     msg::WalkingReference& out = reference_out_.sample();
     for (int k = 0; k < 3; ++k) {
       out.com_position()[k] = s.com_position(k);
@@ -207,15 +288,14 @@ class HerdtPatternGeneratorComponent final : public Component {
               : s.phase == walking::SupportPhase::left_support ? msg::SUPPORT_LEFT
                                                                : msg::SUPPORT_RIGHT);
     out.phase_time_left(s.phase_time_left);  // +infinity while standing
-    const double ground = generator_->parameters().ground_height;
-    to_pose(s.left_foot, ground, out.left_foot());
-    to_pose(s.right_foot, ground, out.right_foot());
+    to_pose(s.left_foot, out.left_foot());
+    to_pose(s.right_foot, out.right_foot());
     out.next_steps().resize(static_cast<std::size_t>(s.num_planned_steps));  // within capacity
     for (int j = 0; j < s.num_planned_steps; ++j) {
       const walking::PlannedStep& step = s.planned_steps[static_cast<std::size_t>(j)];
       msg::Footstep& f = out.next_steps()[static_cast<std::size_t>(j)];
       f.foot(step.foot == walking::Foot::left ? msg::FOOT_LEFT : msg::FOOT_RIGHT);
-      to_pose(walking::FootReference{step.pose, 0.0, true}, ground, f.sole_pose());
+      to_pose(walking::FootReference{step.pose, 0.0, true}, f.sole_pose());
       f.landing_time(step.landing_time);
     }
     reference_out_.publish();
@@ -228,16 +308,18 @@ class HerdtPatternGeneratorComponent final : public Component {
   // the horizon sizes are checked) and the component's bookkeeping.
   bool save_state(SavedState& state) const override {
     if (!generator_ || !started_at_tick_) return false;
-    StateWriter out(state, "herdt_pattern_generator", 1);
+    StateWriter out(state, "herdt_pattern_generator", 2);
     generator_->save_state(out);
     out.value(failure_reported_);
+    out.value(unplaceable_reported_);
     return true;
   }
   bool restore_state(const SavedState& state) override {
-    StateReader in(state, "herdt_pattern_generator", 1);
+    StateReader in(state, "herdt_pattern_generator", 2);
     if (!in.valid()) return false;
     generator_->restore_state(in);
     in.value(failure_reported_);
+    in.value(unplaceable_reported_);
     restored_ = true;
     return true;
   }
@@ -282,13 +364,16 @@ class HerdtPatternGeneratorComponent final : public Component {
   std::int64_t horizon_ = 16, velocity_window_ = 16, stopping_steps_ = 1,
                qp_max_iterations_ = 200;
   std::vector<double> right_sole_, reachability_, initial_right_foot_;
-  std::string initial_feet_;
+  std::string initial_feet_, scene_;
+  std::int64_t scene_seed_ = -1;
+  double footstep_flatness_ = 0.005, max_footstep_tilt_ = 0.35, footstep_margin_ = 0.01;
+  std::unique_ptr<SceneGround> ground_;   // before generator_: the generator points to it
   bool waiting_reported_ = false;
   FootPose initial_right_;
   std::optional<HerdtPatternGenerator> generator_;
   bool started_at_tick_ = false;
   bool restored_ = false;   // restore_state() before activate()
-  std::uint64_t failure_reported_ = 0;
+  std::uint64_t failure_reported_ = 0, unplaceable_reported_ = 0;
 };
 
 }  // namespace foothold::components

@@ -1,6 +1,7 @@
 // Scene files: the shipped scenes load; malformed ones are rejected with file:line.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -305,4 +306,40 @@ TEST(Scene, HeightBelowWithoutGroundEndsAndFindsTheBoxesThatAreThere) {
   EXPECT_EQ(beside, -std::numeric_limits<double>::infinity());
   EXPECT_NEAR(on_top, 0.1, 1e-9);
   EXPECT_EQ(empty, -std::numeric_limits<double>::infinity());
+}
+
+// The terrain under a sole (the pattern generator's 3D footsteps): exact on a ramp and on
+// level ground; an edge under the sole is flagged as unevenness; heights are exact ray casts.
+TEST(Terrain, SoleSupportIsThePlaneOfARampAndFlagsAnEdge) {
+  const auto scene = parse_scene(R"(<scene name="t"><ground height="0"/>
+      <ramp name="up" start="1 0 0" length="1" width="1" slope="0.2" thickness="0.05"/>
+      <box name="step" position="-1 0 0.04" size="0.4 1 0.08"/></scene>)",
+                                 "t.xml");
+  const foothold::sim::Terrain terrain(scene);
+  const std::array<double, 4> sole{-0.08, 0.11, -0.045, 0.07};
+  // Level ground: exactly 0 and exactly up.
+  auto flat = terrain.sole_support(Eigen::Vector2d(0.0, 0.0), 0.3, sole);
+  ASSERT_TRUE(flat.found);
+  EXPECT_EQ(flat.height, 0.0);
+  EXPECT_EQ(flat.normal, Eigen::Vector3d::UnitZ());
+  EXPECT_EQ(flat.unevenness, 0.0);
+  // On the ramp, turned by a yaw: its plane.
+  const double x = 1.5;
+  auto ramp = terrain.sole_support(Eigen::Vector2d(x, 0.1), 0.4, sole);
+  ASSERT_TRUE(ramp.found);
+  EXPECT_NEAR(ramp.height, (x - 1.0) * std::tan(0.2), 1e-9);
+  EXPECT_NEAR(ramp.normal.x(), -std::sin(0.2), 1e-9);
+  EXPECT_NEAR(ramp.normal.y(), 0.0, 1e-9);
+  EXPECT_LT(ramp.unevenness, 1e-9);
+  // Half over the step's edge (x = -0.8): 8 cm of gap under the sole's low side.
+  auto edge = terrain.sole_support(Eigen::Vector2d(-0.8, 0.0), 0.0, sole);
+  ASSERT_TRUE(edge.found);
+  EXPECT_NEAR(edge.highest, 0.08, 1e-12);
+  EXPECT_EQ(edge.lowest, 0.0);
+  EXPECT_GT(edge.unevenness, 0.02);
+  // Heights: the ramp's top exactly, a point inside a box gives where the ray starts.
+  EXPECT_NEAR(terrain.height_below(1.5, 0.0, 2.0), 0.5 * std::tan(0.2), 1e-12);
+  EXPECT_EQ(terrain.height_below(-1.0, 0.0, 2.0), 0.08);
+  EXPECT_EQ(terrain.height_below(-1.0, 0.0, 0.05), 0.05);
+  EXPECT_EQ(terrain.height_below(5.0, 0.0, 2.0), 0.0);
 }

@@ -28,6 +28,7 @@ struct WalkLog {
   double squared_error = 0.0, max_error = 0.0;
   msg::WalkingStatus last;
   int swing_samples = 0;
+  double max_com_z = -1e9;   // m, measured
 };
 
 class WalkProbe final : public Component {
@@ -39,6 +40,7 @@ class WalkProbe final : public Component {
     if (!s || !status_.fresh()) return UpdateStatus::ok;
     ++log_.samples;
     log_.last = *s;
+    log_.max_com_z = std::max(log_.max_com_z, s->com_measured()[2]);
     log_.swing_samples += s->left().mode() == msg::FOOT_SWING || s->right().mode() == msg::FOOT_SWING;
     if (s->walking()) {
       const double ex = s->com_measured()[0] - s->com_reference()[0];
@@ -95,6 +97,12 @@ std::function<void(Deployment&)> use_seed(int seed) {
   };
 }
 
+/// Another terrain for the plant, the detector and the pattern generator (3D footsteps).
+std::function<void(Deployment&)> use_scene(const std::string& scene) {
+  return [scene](Deployment& d) {
+    for (const char* name : {"plant", "detector", "pattern_generator"}) find(d, name)->parameters["scene"] = {scene, 0};
+  };
+}
 
 // During a run: swaps the solver to hqp_cascade at exactly `tick` (asked half a second
 // before, so the replacement is loaded and configured in time); the reply lands in `reply`.
@@ -151,6 +159,37 @@ TEST(Walk, SolverSwappedFromHcodToCascadeMidWalk) {
   EXPECT_EQ(run.result.stopped_by, "duration") << run.result.verdict;
   EXPECT_LE(run.rms(), 0.01);
   EXPECT_GE(run.log.last.steps(), 9u);
+}
+
+// Past the paper's horizontal surfaces (deploy/walk_slope.xml, walk_stairs.xml): the pattern
+// generator plans 3D footsteps on the scene (height and tilt from the terrain under each
+// sole, steps moved off stair nosings), the CoM height follows the feet. Each course goes up
+// to a plateau and down again; the walk must end on the far side, at the ground's height.
+struct TerrainCourse {
+  const char* deployment;
+  const char* scene;
+  double plateau;   // m above the ground
+  std::uint64_t ticks;   // the deployment's duration
+};
+
+TEST(Walk, SlopesAndStairsUpAndDownWithThreeDFootsteps) {
+  const TerrainCourse courses[] = {{"walk_slope.xml", "sim/scenes/slope_10.xml", 0.139, 30000},
+                                   {"walk_slope.xml", "sim/scenes/slope_15.xml", 0.207, 30000},
+                                   {"walk_stairs.xml", "sim/scenes/stairs_5cm.xml", 0.15, 36000},
+                                   {"walk_stairs.xml", "sim/scenes/stairs_8cm.xml", 0.24, 36000}};
+  for (const TerrainCourse& course : courses) {
+    const WalkRun run = run_walk(course.deployment, course.ticks, use_scene(course.scene));
+    ASSERT_FALSE(run.result.failed) << course.scene << ": " << run.result.failure;
+    EXPECT_EQ(run.result.stopped_by, "duration") << course.scene << ": " << run.result.verdict;
+    // Up on the plateau (the CoM 0.8085 m above it, within 3 cm) and down again.
+    EXPECT_GT(run.log.max_com_z, 0.8085 + course.plateau - 0.03) << course.scene;
+    EXPECT_NEAR(run.log.last.com_measured()[2], 0.8085, 0.02) << course.scene;
+    EXPECT_GT(run.log.last.com_measured()[0], 2.7) << course.scene;   // past the far foot of the course
+    EXPECT_LE(run.rms(), 0.01) << course.scene;
+    std::printf("%s: CoM RMS %.4f m, highest CoM %.3f m, %llu steps, x %.2f m\n", course.scene, run.rms(),
+                run.log.max_com_z, static_cast<unsigned long long>(run.log.last.steps()),
+                run.log.last.com_measured()[0]);
+  }
 }
 
 // Obstacles 4-40 mm high (below the 5 cm step height) in the walking corridor, seeds 1-10,

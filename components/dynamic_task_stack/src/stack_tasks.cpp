@@ -111,7 +111,7 @@ void Waist::write(const TaskContext& context, LevelRows& rows) {
   // z, roll, pitch: rows 2, 3, 4 of the frame Jacobian, consecutive.
   Eigen::Vector3d drift, reference;
   drift << drift6[2], drift6[3], drift6[4];
-  reference << -kp * (waist.translation.z() - height_) - kv * velocity.linear.z(),
+  reference << acceleration_ - kp * (waist.translation.z() - height_) - kv * (velocity.linear.z() - rate_),
       kp * tilt.x() - kv * velocity.angular.x(), kp * tilt.y() - kv * velocity.angular.y();
   rows.add_task(J_.middleRows(2, 3), drift, reference);
 }
@@ -122,11 +122,11 @@ SwingFoot::SwingFoot(const char* name, model::FrameIndex frame, double kp_orient
   set_active(false);
 }
 
-void SwingFoot::set_target(SwingFootTask& trajectory, const Eigen::Vector3d& ankle_target, double yaw,
-                           double landing_time) {
+void SwingFoot::set_target(SwingFootTask& trajectory, const Eigen::Vector3d& ankle_target,
+                           const Eigen::Matrix3d& sole_rotation, double landing_time) {
   trajectory_ = &trajectory;
   target_ = ankle_target;
-  yaw_ = yaw;
+  rotation_ = sole_rotation;
   landing_time_ = landing_time;
 }
 
@@ -143,9 +143,8 @@ void SwingFoot::write(const TaskContext& context, LevelRows& rows) {
     linear.head<2>() = -kp * (placement.translation.head<2>() - target_.head<2>()) - kv * velocity.linear.head<2>();
     linear.z() = -kv * (velocity.linear.z() + descent_velocity_);
   }
-  const Eigen::Matrix3d R_target = Eigen::AngleAxisd(yaw_, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   const double kp = kp_, kv = 2.0 * std::sqrt(kp);
-  const Eigen::Vector3d angular = -kp * orientation_error(placement.rotation, R_target) - kv * velocity.angular;
+  const Eigen::Vector3d angular = -kp * orientation_error(placement.rotation, rotation_) - kv * velocity.angular;
   model::Vector6d reference;
   reference << linear, angular;
   rows.add_task(J_, drift, reference);

@@ -187,6 +187,7 @@ void WalkingStack::set_com_reference(const WalkingTarget* target) {
     com_reference_ = target->com;
     ref_v = target->com_velocity;
     ref_a = target->com_acceleration;
+    if (!ever_walked_) generator_com_z0_ = target->com.z();
     ever_walked_ = true;
   } else if (ever_walked_ && foot(0).mode == FootMode::support && foot(1).mode == FootMode::support) {
     const Eigen::Vector3d mid = 0.5 * (foot_placement(0).translation + foot_placement(1).translation);
@@ -228,7 +229,12 @@ void WalkingStack::build(double time, const WalkingTarget* target) {
 
   supervisor_.retarget(walking_tasks_, time, target);
   set_com_reference(target);
-  waist_task_->set_height(waist_height_);
+  // The waist follows the generator's CoM height, which follows the ground under the feet.
+  if (target)
+    waist_task_->set_height(waist_height_ + (com_reference_.z() - generator_com_z0_), target->com_velocity.z(),
+                            target->com_acceleration.z());
+  else
+    waist_task_->set_height(waist_height_ + (ever_walked_ ? com_reference_.z() - generator_com_z0_ : 0.0));
   posture_task_->set_reference(posture_reference_);
   const TaskContext context{time, model_, data_, q_, v_, dynamics_, maps_, nu, nf};
   formulation_.build(context, problem_);

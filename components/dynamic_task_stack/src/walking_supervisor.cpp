@@ -55,11 +55,15 @@ void WalkingSupervisor::retarget(const WalkingTasks& tasks, double time, const W
       if (foot.in_solver[i]) tasks.contact_forces->add_point(time, foot.point_since[i], unload_left);
     tasks::SwingFoot& swing = *tasks.swing[fi];
     swing.set_active(foot.mode == FootMode::swing);
-    if (swing.active()) swing.set_target(swing_[fi], foot.target, foot.target_yaw, foot.t_land);
+    if (swing.active()) swing.set_target(swing_[fi], foot.target, foot.target_rotation, foot.t_land);
     for (std::size_t i = 0; i < 4; ++i) {
       tasks::FootExtreme& extreme = *tasks.extremes[fi][i];
       extreme.set_active(foot.mode == FootMode::landing && foot.selection.bring_down[i]);
-      if (extreme.active()) extreme.set_ground(foot.target.z() + p_.sole_height);   // the landing height
+      if (!extreme.active()) continue;
+      // The landing height of this corner: the sole's (level) or the tilted sole plane's.
+      extreme.set_ground(foot.target_level
+                             ? foot.target.z() + p_.sole_height
+                             : (foot.target + foot.target_rotation * sole_corner(f, static_cast<int>(i))).z());
     }
   }
 }
@@ -71,6 +75,16 @@ Eigen::Vector3d WalkingSupervisor::sole_corner(int f, int i) const {
 
 Eigen::Vector3d WalkingSupervisor::ankle_target(const Eigen::Isometry3d& sole_pose) const {
   return sole_pose.translation() - sole_pose.linear() * Eigen::Vector3d(0, 0, p_.sole_height);
+}
+
+void WalkingSupervisor::set_landing_target(FootState& foot, const Eigen::Isometry3d& landing) const {
+  foot.target = ankle_target(landing);
+  const Eigen::Matrix3d& R = landing.linear();
+  // A level step (the sole's normal exactly up) is turned by its yaw alone; a step the
+  // generator planned on a slope or a tilted top keeps its whole orientation.
+  foot.target_level = R(0, 2) == 0.0 && R(1, 2) == 0.0;
+  foot.target_rotation =
+      foot.target_level ? Eigen::AngleAxisd(yaw_of(R), Eigen::Vector3d::UnitZ()).toRotationMatrix() : R;
 }
 
 void WalkingSupervisor::add_point(int f, const Eigen::Vector3d& local, double time) {
@@ -288,8 +302,7 @@ void WalkingSupervisor::start_swing(int f, double time, const WalkingTarget& tar
   foot.stepping = true;
   foot.first_case = ContactCase::none;
   foot.selection = ExtremeSelection{};
-  foot.target = ankle_target(target.landing[fi]);
-  foot.target_yaw = yaw_of(target.landing[fi].linear());
+  set_landing_target(foot, target.landing[fi]);
   foot.t_lift = time;
   foot.t_land = std::max(target.landing_time[fi], time + 0.1);
   swing_[fi].start(ankle, foot.target, foot.t_lift, foot.t_land);
@@ -319,8 +332,7 @@ void WalkingSupervisor::update_modes(double time, const WalkingTarget* target,
     start_swing(f, time, *target, ankles[fi]);
   } else if (foot.mode == FootMode::swing && target->has_landing[fi]) {
     // The generator may still move the landing (until its freeze window).
-    foot.target = ankle_target(target->landing[fi]);
-    foot.target_yaw = yaw_of(target->landing[fi].linear());
+    set_landing_target(foot, target->landing[fi]);
     swing_[fi].set_landing(foot.target);
   }
 }

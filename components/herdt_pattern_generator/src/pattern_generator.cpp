@@ -73,6 +73,9 @@ void PatternGeneratorParameters::validate() const {
   require_positive(com_height, "com_height");
   require_positive(gravity, "gravity");
   require(std::isfinite(ground_height), "ground_height", "must be finite");
+  require(std::isfinite(footstep_search_radius) && footstep_search_radius >= 0.0 &&
+              footstep_search_radius <= 0.5,
+          "footstep_search_radius", "must be within [0, 0.5] m");
   require(std::isfinite(step_height) && step_height >= 0.0, "step_height",
           "must be finite and >= 0");
   require_positive(velocity_weight, "velocity_weight");
@@ -201,8 +204,17 @@ HerdtPatternGenerator::HerdtPatternGenerator(const PatternGeneratorParameters& p
   instants_.assign(static_cast<std::size_t>(N), InstantSupport{});
   warm_rows_.assign(static_cast<std::size_t>(m), RowStatus::inactive);
   last_rows_.assign(static_cast<std::size_t>(m), RowStatus::inactive);
+
   solver_.resize(n, 2, m);
   solver_.settings().max_iterations = p.qp_max_iterations;
+  // Footstep search candidates on a 2 cm grid within the radius, nearest first.
+  constexpr double kGrid = 0.02;
+  const int reach = static_cast<int>(std::floor(p.footstep_search_radius / kGrid + 1e-9));
+  for (int i = -reach; i <= reach; ++i)
+    for (int j = -reach; j <= reach; ++j)
+      if ((i != 0 || j != 0) && std::hypot(i, j) <= reach + 1e-9) search_offsets_.emplace_back(kGrid * i, kGrid * j);
+  std::stable_sort(search_offsets_.begin(), search_offsets_.end(),
+                   [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.squaredNorm() < b.squaredNorm(); });
   reset(FootPose{Eigen::Vector2d(0.0, -p.standing_feet_distance / 2.0), 0.0});
 }
 
@@ -240,10 +252,29 @@ void HerdtPatternGenerator::reset(const FootPose& right_foot, double time) {
   reset(left, right_foot, time);
 }
 
+FootPose HerdtPatternGenerator::placed(FootPose pose, Foot foot) const {
+  if (ground_) {
+    (void)ground_->place(pose, foot);
+  } else {
+    pose.z = parameters_.ground_height;
+    pose.normal = Eigen::Vector3d::UnitZ();
+  }
+  return pose;
+}
+
+void HerdtPatternGenerator::set_ground_model(const GroundModel* ground) {
+  ground_ = ground;
+  left_ = placed(left_, Foot::left);
+  right_ = placed(right_, Foot::right);
+  for (int j = 1; j <= num_steps_; ++j)
+    planned_[static_cast<std::size_t>(j)] = placed(planned_[static_cast<std::size_t>(j)], step_foot(j));
+  fill_sample();
+}
+
 void HerdtPatternGenerator::reset(const FootPose& left_foot, const FootPose& right_foot,
                                   double time) {
-  left_ = left_foot;
-  right_ = right_foot;
+  left_ = placed(left_foot, Foot::left);
+  right_ = placed(right_foot, Foot::right);
   const Eigen::Vector2d com =
       (box_center_world(Foot::left, left_) + box_center_world(Foot::right, right_)) / 2.0;
   state_x_ << com.x(), 0.0, 0.0;
@@ -313,9 +344,10 @@ FootPose HerdtPatternGenerator::step_pose(int step) const {
 FootPose HerdtPatternGenerator::parking_pose() const {
   const FootPose support = step_pose(0);
   const double side = support_foot_ == Foot::right ? 1.0 : -1.0;  // the other foot's side
-  return FootPose{support.position + rotate(support.yaw, Eigen::Vector2d(
-                                                             0.0, side * parameters_.standing_feet_distance)),
-                  support.yaw};
+  FootPose park;
+  park.position = support.position + rotate(support.yaw, Eigen::Vector2d(0.0, side * parameters_.standing_feet_distance));
+  park.yaw = support.yaw;
+  return placed(park, other(support_foot_));
 }
 
 void HerdtPatternGenerator::fixed_pair(FootPose& left, FootPose& right) const {
@@ -638,6 +670,59 @@ void HerdtPatternGenerator::build_qp() {
   }
 }
 
+bool HerdtPatternGenerator::search_flat_step(FootPose& step) const {
+  const Foot foot = step_foot(1);
+  FootPose candidate = step;
+  // Candidates must stay reachable from the support foot (the QP's bounds on step 1).
+  const FootPose support = step_pose(0);
+  const Box2d& reach = parameters_.reachability;
+  const bool left = foot == Foot::left;
+  for (const Eigen::Vector2d& offset : search_offsets_) {
+    candidate = step;
+    candidate.position += rotate(step.yaw, offset);
+    const Eigen::Vector2d relative = rotate(-support.yaw, candidate.position - support.position);
+    const double lateral = left ? relative.y() : -relative.y();
+    if (relative.x() < reach.x_min || relative.x() > reach.x_max || lateral < reach.y_min || lateral > reach.y_max)
+      continue;
+    if (ground_->place(candidate, foot)) {
+      step = candidate;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool HerdtPatternGenerator::solve_with_step(const Eigen::Vector2d& position) {
+  const int N = parameters_.horizon, M = num_steps_;
+  C_eq_.setZero();
+  C_eq_(0, 2 * N) = 1.0;
+  C_eq_(1, 2 * N + M) = 1.0;
+  d_eq_ = position;
+  solver_.clear_warm_start();
+  for (int r = 0; r < num_inequalities_; ++r)
+    if (last_rows_[static_cast<std::size_t>(r)] != RowStatus::inactive)
+      solver_.set_warm_start(r, last_rows_[static_cast<std::size_t>(r)]);
+  return solver_.solve(H_, g_, C_eq_, d_eq_, C_in_, lower_, upper_) == QpStatus::optimal;
+}
+
+bool HerdtPatternGenerator::move_step_off_edge() {
+  if (!ground_ || search_offsets_.empty()) return false;
+  FootPose moved = planned_[1];
+  if (ground_->place(moved, step_foot(1))) return false;   // it rests flat where it is
+  if (!search_flat_step(moved) || !solve_with_step(moved.position)) {
+    ++unplaceable_steps_;
+    return false;
+  }
+  ++moved_steps_;
+  solution_ = solver_.x();
+  previous_solution_ = solution_;
+  for (int r = 0; r < num_inequalities_; ++r)
+    last_rows_[static_cast<std::size_t>(r)] = solver_.inequality_status(r);
+  jerk_x_ = solution_(0);
+  jerk_y_ = solution_(parameters_.horizon);
+  return true;
+}
+
 QpStatus HerdtPatternGenerator::solve_qp(bool warm_start) {
   solver_.clear_warm_start();
   if (warm_start) {
@@ -710,8 +795,17 @@ const WalkingSample& HerdtPatternGenerator::update() {
     if (mode_ != Mode::standing) {
       for (int j = 1; j <= M; ++j) {
         if (parking() && j == 1) continue;  // the parking step is fixed
-        planned_[static_cast<std::size_t>(j)].position =
-            Eigen::Vector2d(solution_(2 * N + j - 1), solution_(2 * N + M + j - 1));
+        FootPose& step = planned_[static_cast<std::size_t>(j)];
+        step.position = Eigen::Vector2d(solution_(2 * N + j - 1), solution_(2 * N + M + j - 1));
+        step = placed(step, step_foot(j));
+      }
+      // The next step off an edge: pinned where its sole rests flat, the MPC solved again.
+      if (status == QpStatus::optimal && !landing_frozen_ && !parking() && move_step_off_edge()) {
+        for (int j = 1; j <= M; ++j) {
+          FootPose& step = planned_[static_cast<std::size_t>(j)];
+          step.position = Eigen::Vector2d(solution_(2 * N + j - 1), solution_(2 * N + M + j - 1));
+          step = placed(step, step_foot(j));
+        }
       }
     }
   }
@@ -740,9 +834,12 @@ void HerdtPatternGenerator::fill_sample() {
   const double T = p.sampling_period, h_g = p.com_height / p.gravity;
   WalkingSample& out = sample_;
   out.time = time_;
-  out.com_position << state_x_(0), state_y_(0), p.ground_height + p.com_height;
-  out.com_velocity << state_x_(1), state_y_(1), 0.0;
-  out.com_acceleration << state_x_(2), state_y_(2), 0.0;
+  const double in_interval = interval_elapsed_ * T + tick_in_sample_ * p.control_period;
+  const double ds_time = interval_ds_samples_ * T, length = interval_length_ * T;
+  const Eigen::Vector3d level = ground_level(in_interval, ds_time, length);
+  out.com_position << state_x_(0), state_y_(0), level[0] + p.com_height;
+  out.com_velocity << state_x_(1), state_y_(1), level[1];
+  out.com_acceleration << state_x_(2), state_y_(2), level[2];
   out.zmp << state_x_(0) - h_g * state_x_(2), state_y_(0) - h_g * state_y_(2);
   out.walking = mode_ != Mode::standing;
   out.left_foot = FootReference{left_, 0.0, true};
@@ -754,8 +851,6 @@ void HerdtPatternGenerator::fill_sample() {
     out.phase_time_left = std::numeric_limits<double>::infinity();
     return;
   }
-  const double in_interval = interval_elapsed_ * T + tick_in_sample_ * p.control_period;
-  const double ds_time = interval_ds_samples_ * T, length = interval_length_ * T;
   const Foot swing = other(support_foot_);
   const double sample_time = time_ - tick_in_sample_ * p.control_period;
   const int left_samples = interval_length_ - interval_elapsed_;
@@ -785,8 +880,26 @@ void HerdtPatternGenerator::fill_sample() {
   const FootPose& target = out.swing_target.pose;
   foot.pose.position = foot.pose.position + s * (target.position - foot.pose.position);
   foot.pose.yaw = foot.pose.yaw + s * wrap_angle(target.yaw - foot.pose.yaw);
+  foot.pose.z = foot.pose.z + s * (target.z - foot.pose.z);
   foot.height = p.step_height * 16.0 * sigma * sigma * (1.0 - sigma) * (1.0 - sigma);
   foot.in_contact = false;
+}
+
+Eigen::Vector3d HerdtPatternGenerator::ground_level(double in_interval, double ds_time, double length) const {
+  // The mean of the two soles' heights: in double support both stand; over a single support
+  // the swing foot's share moves from its lift-off height to its landing height (smooth_step:
+  // no jump in the CoM's vertical velocity or acceleration at lift-off and touch-down).
+  if (mode_ == Mode::standing) return Eigen::Vector3d(0.5 * (left_.z + right_.z), 0.0, 0.0);
+  const FootPose& support = step_pose(0);
+  const FootPose& lift = support_foot_ == Foot::left ? right_ : left_;
+  const double landing_z = parking() ? parking_pose().z : planned_[1].z;
+  const double from = 0.5 * (support.z + lift.z), change = 0.5 * (landing_z - lift.z);
+  const double duration = length - ds_time;
+  if (change == 0.0 || in_interval < ds_time || !(duration > 0.0)) return Eigen::Vector3d(from, 0.0, 0.0);
+  const double s = std::clamp((in_interval - ds_time) / duration, 0.0, 1.0);
+  const double rate = 30.0 * s * s * (1.0 - s) * (1.0 - s) / duration;
+  const double curvature = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (duration * duration);
+  return Eigen::Vector3d(from + smooth_step(s) * change, rate * change, curvature * change);
 }
 
 }  // namespace foothold::walking

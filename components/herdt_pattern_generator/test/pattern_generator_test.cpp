@@ -465,8 +465,26 @@ TEST(pattern_generator, infeasible_state_degrades_without_a_jump) {
   EXPECT_TRUE(saw_fallback);
 }
 
+// A ground model for the 3D footstep tests: flat ground up to x = 0.4 m, then a ramp of slope
+// 0.1 (rise per metre); soles whose rectangle (x -0.08..0.11 about the sole frame) crosses the
+// band [0.6, 0.65] m in x do not rest flat (an edge there, as a stair nosing).
+class RampWithAnEdge final : public GroundModel {
+ public:
+  static double height(double x) { return x > 0.4 ? 0.1 * (x - 0.4) : 0.0; }
+  bool place(FootPose& sole, Foot) const override {
+    const double x = sole.position.x();
+    sole.z = height(x);
+    sole.normal = x > 0.4 ? Eigen::Vector3d(-0.1, 0.0, 1.0).normalized() : Eigen::Vector3d::UnitZ();
+    return x + 0.11 < 0.6 || x - 0.08 > 0.65;
+  }
+};
+
 TEST(pattern_generator, update_does_not_allocate) {
-  HerdtPatternGenerator pg{PatternGeneratorParameters{}};
+  PatternGeneratorParameters p;
+  p.footstep_search_radius = 0.15;
+  HerdtPatternGenerator pg{p};
+  const RampWithAnEdge ground;   // the footstep search and the 3D placement included
+  pg.set_ground_model(&ground);
   simulate(pg, [](double) { return walk(0.2); }, 0.5);  // warm-up outside the count
   const double dt = pg.parameters().control_period;
   g_allocations = 0;
@@ -480,6 +498,60 @@ TEST(pattern_generator, update_does_not_allocate) {
   g_count_allocations = false;
   EXPECT_EQ(g_allocations.load(), 0) << "over " << ticks << " ticks";
   EXPECT_FALSE(pg.last_sample().walking);
+}
+
+TEST(pattern_generator, plans_footsteps_in_3d_on_a_ground_model) {
+  PatternGeneratorParameters p;
+  p.footstep_search_radius = 0.15;
+  HerdtPatternGenerator pg{p};
+  const RampWithAnEdge ground;
+  pg.set_ground_model(&ground);
+  pg.reset(FootPose{Vector2d(0.0, -0.095), 0.0});
+  const WalkRun run = simulate(pg, [](double) { return walk(0.1); }, 14.0);
+  ASSERT_GE(run.landings.size(), 12u);
+  int on_ramp = 0;
+  for (const Landing& landing : run.landings) {
+    // Every landing on the terrain's height and tilt, none over the edge band.
+    const FootPose& pose = landing.pose;
+    EXPECT_DOUBLE_EQ(pose.z, RampWithAnEdge::height(pose.position.x())) << "t = " << landing.time;
+    EXPECT_TRUE(pose.position.x() + 0.11 < 0.6 || pose.position.x() - 0.08 > 0.65)
+        << "landed over the edge at x = " << pose.position.x() << ", t = " << landing.time;
+    on_ramp += pose.position.x() > 0.8;
+    if (pose.position.x() > 0.4) {
+      EXPECT_LT(pose.normal.x(), -0.09);
+    }
+  }
+  EXPECT_GE(on_ramp, 2);
+  EXPECT_GE(pg.moved_steps(), 1u);
+  EXPECT_EQ(pg.unplaceable_steps(), 0u);
+  // The CoM height follows the feet: com_height above the mean of the soles' heights in
+  // double support, with a continuous vertical velocity.
+  double previous_velocity = 0.0, largest_jump = 0.0;
+  for (const WalkingSample& s : run.samples) {
+    if (s.phase == SupportPhase::double_support) {
+      EXPECT_NEAR(s.com_position.z(), p.com_height + 0.5 * (s.left_foot.pose.z + s.right_foot.pose.z), 1e-9)
+          << "t = " << s.time;
+    }
+    largest_jump = std::max(largest_jump, std::abs(s.com_velocity.z() - previous_velocity));
+    previous_velocity = s.com_velocity.z();
+  }
+  EXPECT_GT(run.samples.back().com_position.z(), p.com_height + 0.04);
+  EXPECT_LT(largest_jump, 0.01) << "m/s between two ticks";
+}
+
+TEST(pattern_generator, without_a_ground_model_footsteps_are_on_the_ground_plane) {
+  PatternGeneratorParameters p;
+  p.ground_height = 0.02;
+  HerdtPatternGenerator pg{p};
+  const WalkRun run = simulate(pg, [](double) { return walk(0.2); }, 4.0);
+  for (const Landing& landing : run.landings) {
+    EXPECT_EQ(landing.pose.z, 0.02);
+    EXPECT_EQ(landing.pose.normal, Eigen::Vector3d::UnitZ());
+  }
+  for (const WalkingSample& s : run.samples) {
+    EXPECT_EQ(s.com_position.z(), 0.02 + p.com_height);
+    EXPECT_EQ(s.com_velocity.z(), 0.0);
+  }
 }
 
 }  // namespace

@@ -126,26 +126,77 @@ TerrainQuery Terrain::query(const Eigen::Vector3d& point) const {
 }
 
 double Terrain::height_below(double x, double y, double from_z) const {
-  const double height = has_ground_ ? ground_height_ : -std::numeric_limits<double>::infinity();
-  // No solid lies below the lowest point of any box (its bounding sphere) other than the
-  // ground: the march stops there, even when there is no ground to stop it.
-  double floor = height;
-  if (!has_ground_) {
-    floor = std::numeric_limits<double>::infinity();
-    for (const auto& box : boxes_) floor = std::min(floor, box.centre.z() - box.radius);
-  }
-  // March down from `from_z` in 1 mm steps to the first solid, then bisect the last step
-  // (exact to 1e-12 m: the plant places feet on box tops with it).
-  for (double z = from_z; z > floor; z -= 1e-3) {
-    if (query({x, y, z}).distance > 0.0) continue;
-    double inside = z, outside = z + 1e-3;
-    while (outside - inside > 1e-12) {
-      const double mid = 0.5 * (inside + outside);
-      (query({x, y, mid}).distance > 0.0 ? outside : inside) = mid;
-    }
-    return inside;
+  double height = has_ground_ && ground_height_ <= from_z ? ground_height_ : -std::numeric_limits<double>::infinity();
+  if (has_ground_ && ground_height_ > from_z) height = from_z;   // below the ground plane
+  // The vertical line through (x, y) in each box's frame: a + t d, t the world z.
+  const Eigen::Vector3d origin(x, y, 0.0);
+  for (const auto& box : boxes_) {
+    if ((origin.head<2>() - box.centre.head<2>()).norm() > box.radius) continue;
+    const Eigen::Vector3d a = box.rotation.transpose() * (origin - box.centre);
+    const Eigen::Vector3d d = box.rotation.transpose().col(2);
+    double t0 = -std::numeric_limits<double>::infinity(), t1 = std::numeric_limits<double>::infinity();
+    bool hit = true;
+    for (int axis = 0; axis < 3 && hit; ++axis)
+      hit = clip_to_slab(a[axis], d[axis], -box.half[axis], box.half[axis], &t0, &t1);
+    if (hit && t0 <= from_z) height = std::max(height, std::min(t1, from_z));
   }
   return height;
+}
+
+SupportPlane Terrain::sole_support(const Eigen::Vector2d& position, double yaw,
+                                   const std::array<double, 4>& rectangle) const {
+  constexpr int kAlong = 7, kAcross = 5;
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  // Samples in the sole's heading frame (u forward, v left), heights world z.
+  std::array<Eigen::Vector3d, kAlong * kAcross> samples;
+  SupportPlane plane;
+  plane.highest = -std::numeric_limits<double>::infinity();
+  plane.lowest = std::numeric_limits<double>::infinity();
+  int n = 0;
+  for (int i = 0; i < kAlong; ++i) {
+    for (int j = 0; j < kAcross; ++j) {
+      const double u = rectangle[0] + (rectangle[1] - rectangle[0]) * i / (kAlong - 1);
+      const double v = rectangle[2] + (rectangle[3] - rectangle[2]) * j / (kAcross - 1);
+      const double z = height_below(position.x() + c * u - s * v, position.y() + s * u + c * v,
+                                    std::numeric_limits<double>::infinity());
+      if (!std::isfinite(z)) continue;
+      samples[static_cast<std::size_t>(n++)] = Eigen::Vector3d(u, v, z);
+      plane.highest = std::max(plane.highest, z);
+      plane.lowest = std::min(plane.lowest, z);
+    }
+  }
+  if (n < 3) return plane;
+  plane.found = true;
+  if (plane.lowest == plane.highest) {   // a level top: exactly its height, exactly up
+    plane.height = plane.lowest;
+    return plane;
+  }
+  // The tilt by least squares, z = h + a u + b v about the samples' mean.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (int k = 0; k < n; ++k) mean += samples[static_cast<std::size_t>(k)];
+  mean /= n;
+  Eigen::Matrix2d normal_matrix = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector3d d = samples[static_cast<std::size_t>(k)] - mean;
+    normal_matrix += d.head<2>() * d.head<2>().transpose();
+    rhs += d.head<2>() * d.z();
+  }
+  const Eigen::Vector2d slope = normal_matrix.ldlt().solve(rhs);
+  // The fitted tilt, raised until no terrain is above it: a rigid sole rests on the highest
+  // point; the gap under its lowest point is the unevenness.
+  plane.height = -std::numeric_limits<double>::infinity();
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector3d& p = samples[static_cast<std::size_t>(k)];
+    plane.height = std::max(plane.height, p.z() - slope.dot(p.head<2>()));
+  }
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector3d& p = samples[static_cast<std::size_t>(k)];
+    plane.unevenness = std::max(plane.unevenness, plane.height + slope.dot(p.head<2>()) - p.z());
+  }
+  // Normal of z = h + a u + b v in the world: (-a e_u - b e_v + e_z), normalised.
+  plane.normal = Eigen::Vector3d(-slope.x() * c + slope.y() * s, -slope.x() * s - slope.y() * c, 1.0).normalized();
+  return plane;
 }
 
 }  // namespace foothold::sim

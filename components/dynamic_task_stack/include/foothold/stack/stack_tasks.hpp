@@ -75,31 +75,37 @@ class CenterOfMass final : public StackTask {
                   acceleration_ = Eigen::Vector3d::Zero(), com_ = Eigen::Vector3d::Zero();
 };
 
-/// The waist's height held and its roll and pitch zero (rows z, roll, pitch of its frame).
+/// The waist's height tracked (its rate and acceleration fed forward) and its roll and pitch
+/// zero (rows z, roll, pitch of its frame).
 class Waist final : public StackTask {
  public:
   Waist(model::FrameIndex frame, double kp, int nv)
       : StackTask("waist"), frame_(frame), kp_(kp), J_(6, nv) {}
-  void set_height(double height) { height_ = height; }
+  void set_height(double height, double rate = 0.0, double acceleration = 0.0) {
+    height_ = height;
+    rate_ = rate;
+    acceleration_ = acceleration;
+  }
   void write(const TaskContext& context, LevelRows& rows) override;
 
  private:
   model::FrameIndex frame_;
-  double kp_, height_ = 0.0;
+  double kp_, height_ = 0.0, rate_ = 0.0, acceleration_ = 0.0;
   Eigen::MatrixXd J_;
 };
 
 /// A swing foot (section IV-C): the ankle follows eq. (24) through the mid point and down to
 /// the landing target (SwingFootTask) until the landing time, then keeps coming down at
-/// `descent_velocity` while it moves over the target; the sole is kept level and turned to the
-/// target yaw (kp_orientation).
+/// `descent_velocity` while it moves over the target; the sole is turned to the landing
+/// orientation (kp_orientation): level at the landing yaw, or tilted as the ground under a 3D
+/// footstep.
 class SwingFoot final : public StackTask {
  public:
   SwingFoot(const char* name, model::FrameIndex frame, double kp_orientation, double descent_velocity,
             int nv);
   /// The trajectory of eq. (24) and where and when the foot lands.
-  void set_target(SwingFootTask& trajectory, const Eigen::Vector3d& ankle_target, double yaw,
-                  double landing_time);
+  void set_target(SwingFootTask& trajectory, const Eigen::Vector3d& ankle_target,
+                  const Eigen::Matrix3d& sole_rotation, double landing_time);
   void write(const TaskContext& context, LevelRows& rows) override;
 
  private:
@@ -107,7 +113,8 @@ class SwingFoot final : public StackTask {
   double kp_, descent_velocity_;
   SwingFootTask* trajectory_ = nullptr;
   Eigen::Vector3d target_ = Eigen::Vector3d::Zero();
-  double yaw_ = 0.0, landing_time_ = 0.0;
+  Eigen::Matrix3d rotation_ = Eigen::Matrix3d::Identity();
+  double landing_time_ = 0.0;
   Eigen::MatrixXd J_;
 };
 

@@ -109,6 +109,7 @@ class WalkingStack {
     a.value(s.com_reference_);
     a.value(s.stand_point_);
     a.value(s.waist_height_);
+    a.value(s.generator_com_z0_);
     a.value(s.initialised_);
     a.value(s.ever_walked_);
     a.matrix(s.posture_reference_, true);
@@ -148,6 +149,8 @@ class WalkingStack {
   Eigen::Vector3d com_reference_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d stand_point_ = Eigen::Vector3d::Zero();
   double waist_height_ = 0.0;
+  /// The generator's first CoM height: the waist rises and sinks with its CoM (slopes, stairs).
+  double generator_com_z0_ = 0.0;
   bool initialised_ = false, ever_walked_ = false;
 
   hqp::HqpProblem problem_;

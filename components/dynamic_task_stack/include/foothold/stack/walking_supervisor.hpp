@@ -61,7 +61,8 @@ class WalkingSupervisor {
       a.value(foot.selection);
       a.value(foot.pivots);
       a.value(foot.target);
-      a.value(foot.target_yaw);
+      a.value(foot.target_rotation);
+      a.value(foot.target_level);
       a.value(foot.t_lift);
       a.value(foot.t_land);
     }
@@ -78,6 +79,8 @@ class WalkingSupervisor {
   void accept_contacts(double time, const std::vector<ObservedContact>* contacts);
   void release_points(double time, const std::array<std::vector<Eigen::Vector3d>, 2>& reported);
   void add_point(int f, const Eigen::Vector3d& local, double time);
+  /// The swing target of foot f from the generator's landing sole pose.
+  void set_landing_target(FootState& foot, const Eigen::Isometry3d& landing) const;
   /// FootState::in_solver from the modes and pivots; a point entering the solver restarts
   /// its force ramp.
   void select_solver_points(double time);

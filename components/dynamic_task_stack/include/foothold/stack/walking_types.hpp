@@ -108,7 +108,11 @@ struct FootState {
   /// otherwise.
   std::array<int, 2> pivots = {-1, -1};
   Eigen::Vector3d target = Eigen::Vector3d::Zero();   ///< ankle landing target, world
-  double target_yaw = 0.0, t_lift = 0.0, t_land = 0.0;
+  /// The landing sole's orientation, world: the landing yaw, tilted onto the ground under
+  /// the step when the pattern generator plans it tilted (3D footsteps).
+  Eigen::Matrix3d target_rotation = Eigen::Matrix3d::Identity();
+  bool target_level = true;                           ///< target_rotation is a yaw only
+  double t_lift = 0.0, t_land = 0.0;
 
   /// Points in the solver (in_solver).
   int solver_points() const { return static_cast<int>(std::count(in_solver.begin(), in_solver.end(), 1)); }

@@ -80,6 +80,11 @@ struct PatternGeneratorParameters {
   /// s before touch-down during which the landing target no longer moves (a whole multiple
   /// of T; 0: it may move until the landing).
   double landing_freeze_duration = 0.2;
+  /// With a ground model: a next step whose sole would not rest flat (an edge under it: a
+  /// stair nosing, an obstacle's side) moves to the nearest place within this radius (m, on a
+  /// 2 cm grid, within the reachability) where it does, and the MPC is solved again with the
+  /// step pinned there. 0: steps stay where the MPC puts them.
+  double footstep_search_radius = 0.0;
   // Command limits (clamped beyond).
   double max_forward_velocity = 0.3;     ///< m/s, |forward|
   /// m/s, |lateral|: alternating steps gain at most (y_max - y_min) per two steps (0.0875).
@@ -91,10 +96,28 @@ struct PatternGeneratorParameters {
   void validate() const;
 };
 
-/// 2D pose of a sole on the ground.
+/// Pose of a sole on the ground. The MPC plans (x, y) and yaw; the height and the tilt come
+/// from the terrain under the sole (GroundModel: 3D footsteps).
 struct FootPose {
   Eigen::Vector2d position = Eigen::Vector2d::Zero();  ///< m, world
   double yaw = 0.0;                                    ///< rad, about world z
+  double z = 0.0;                                      ///< m, world z of the sole frame
+  /// Unit normal of the ground under the sole, world: the sole frame's z axis (its x axis is
+  /// the heading tilted onto the ground).
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+};
+
+/// The terrain as the generator sees it: where a sole placed at (x, y, yaw) rests. A
+/// simulator's scene, or a height map from perception. Without one the ground is the plane
+/// z = ground_height.
+class GroundModel {
+ public:
+  virtual ~GroundModel() = default;
+  /// Sets `sole.z` and `sole.normal` for the sole of `foot` at sole.position and sole.yaw;
+  /// true when the sole rests flat there (on one plane, not over an edge). Called at every
+  /// MPC sample for each planned step, and for the candidates of a footstep search: must not
+  /// allocate.
+  virtual bool place(FootPose& sole, Foot foot) const = 0;
 };
 
 /// Velocity command in the robot's heading frame.
@@ -123,16 +146,18 @@ struct PlannedStep {
 /// A foot's reference at one control tick.
 struct FootReference {
   FootPose pose;
-  double height = 0.0;       ///< m above the ground (swing foot only)
+  double height = 0.0;       ///< m above pose.z (swing foot only)
   bool in_contact = true;
 };
 
 /// Output of the generator at one control tick (all world frame).
 struct WalkingSample {
   double time = 0.0;                                          ///< s
-  Eigen::Vector3d com_position = Eigen::Vector3d::Zero();     ///< m (z = ground + com_height)
-  Eigen::Vector3d com_velocity = Eigen::Vector3d::Zero();     ///< m/s (z = 0)
-  Eigen::Vector3d com_acceleration = Eigen::Vector3d::Zero(); ///< m/s^2 (z = 0)
+  /// m; z = com_height above the ground level of the feet: the mean of the two soles' z,
+  /// which moves to the landing foot's smoothly over each single support (slopes, stairs)
+  Eigen::Vector3d com_position = Eigen::Vector3d::Zero();
+  Eigen::Vector3d com_velocity = Eigen::Vector3d::Zero();     ///< m/s
+  Eigen::Vector3d com_acceleration = Eigen::Vector3d::Zero(); ///< m/s^2
   Eigen::Vector2d zmp = Eigen::Vector2d::Zero();              ///< m, x - (h/g) xddot (eq. 14)
   SupportPhase phase = SupportPhase::double_support;
   double phase_time_left = 0.0;  ///< s; +infinity while standing
@@ -167,6 +192,10 @@ class HerdtPatternGenerator {
   /// clamped command once per episode, not at every tick.
   bool clamp_episode_started() const { return clamp_episode_started_; }
 
+  /// The terrain under the footsteps (not owned; must outlive the generator; null: the plane
+  /// z = ground_height). The feet on the ground are placed on it at once.
+  void set_ground_model(const GroundModel* ground);
+
   /// Overwrites the CoM state (x, y: position m, velocity m/s, acceleration m/s^2), e.g. from
   /// feedback; the next update() re-solves the MPC from it.
   void set_com_state(const Eigen::Vector3d& x_state, const Eigen::Vector3d& y_state);
@@ -184,6 +213,9 @@ class HerdtPatternGenerator {
   int num_inequalities() const { return num_inequalities_; }
   /// ZMP box of a foot in its own frame (sole shrunk by the margins), m.
   Box2d zmp_box(Foot foot) const;
+  /// Next steps moved off an edge by the footstep search, and searches that found no place.
+  std::uint64_t moved_steps() const { return moved_steps_; }
+  std::uint64_t unplaceable_steps() const { return unplaceable_steps_; }
   /// Jerks (x then y, 2N) and footsteps (x then y, 2M) of the last optimal QP.
   const Eigen::VectorXd& last_solution() const { return solution_; }
   /// Solve statistics of the last QP.
@@ -233,6 +265,8 @@ class HerdtPatternGenerator {
     a.value(g.clamped_);
     a.value(g.clamp_episode_started_);
     a.value(g.samples_since_success_);
+    a.value(g.moved_steps_);
+    a.value(g.unplaceable_steps_);
     a.value(g.interval_changed_);
     a.value(g.first_interval_);
     a.value(g.landing_frozen_);
@@ -259,6 +293,16 @@ class HerdtPatternGenerator {
   FootPose step_pose(int step) const;  // 0: support foot, j: planned step j
   Foot step_foot(int step) const;
   FootPose parking_pose() const;       // the stopping step, beside the support foot
+  FootPose placed(FootPose pose, Foot foot) const;   // z and normal from the ground model
+  /// The footstep search: the nearest place of step 1 where its sole rests flat; false when
+  /// there is none within the radius and the reachability.
+  bool search_flat_step(FootPose& step) const;
+  /// Re-solves the sample's QP with step 1 pinned at `position`; true when optimal.
+  bool solve_with_step(const Eigen::Vector2d& position);
+  /// The next step moved off an edge (search_flat_steps, solve_with_step); true if moved.
+  bool move_step_off_edge();
+  /// Ground level of the CoM (m) and its rate and acceleration at the current time.
+  Eigen::Vector3d ground_level(double in_interval, double ds_time, double length) const;
   double standing_heading() const;     // the mean yaw of the feet on the ground
   /// Rectangle spanned by two parallel feet, in the right foot's frame (inside their hull).
   Box2d double_support_box(const FootPose& left, const FootPose& right) const;
@@ -286,6 +330,9 @@ class HerdtPatternGenerator {
   Eigen::MatrixXd U_;  // N x M selection of eqs. 18-19
   hqp::DenseQpSolver solver_;
   std::vector<hqp::RowStatus> warm_rows_;
+  const GroundModel* ground_ = nullptr;
+  std::vector<Eigen::Vector2d> search_offsets_;   // footstep search, nearest first (heading frame)
+  std::uint64_t moved_steps_ = 0, unplaceable_steps_ = 0;
 
   // Gait state.
   Mode mode_ = Mode::standing;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <vector>
 
 #include "foothold/sim/scene.hpp"
@@ -14,6 +15,19 @@ struct TerrainQuery {
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();   ///< unit, world, out of the terrain
   double friction = 0.8;
   int primitive = -1;                    ///< -1: none, 0: ground plane, 1 + i: box i
+};
+
+/// The plane a sole standing at some place would rest on (world, m), from the terrain heights
+/// under it: Terrain::sole_support.
+struct SupportPlane {
+  double height = 0.0;                   ///< z of the plane below the sole frame's origin, m
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();   ///< unit, world, up
+  /// Largest gap between the plane and the terrain under it, m: 0 on a slope or a flat top;
+  /// an edge under the sole (a stair nosing, an obstacle's side) makes it large.
+  double unevenness = 0.0;
+  /// Highest and lowest terrain heights sampled under the sole, m.
+  double highest = 0.0, lowest = 0.0;
+  bool found = false;                    ///< false: no terrain under the sole
 };
 
 /// An edge of a box's top face: where a sole tilted over an obstacle rests (a sole face
@@ -29,9 +43,16 @@ class Terrain {
   explicit Terrain(const Scene& scene);
   /// The primitive with the smallest signed distance to `point` (world, m).
   TerrainQuery query(const Eigen::Vector3d& point) const;
-  /// Height of the highest terrain surface below (x, y), for placing things (m); the ground
-  /// height, or -inf when there is nothing under the point.
+  /// Height of the highest terrain surface below (x, y) and not above from_z (m; exact: a
+  /// vertical ray against each box); the ground height, or -inf when there is nothing under
+  /// the point. A point inside a box gives from_z.
   double height_below(double x, double y, double from_z) const;
+  /// The plane under a sole at `position` (x, y) heading `yaw` (rad), whose rectangle in its
+  /// own frame is [x_min, x_max] x [y_min, y_max] (`rectangle`, m): the terrain heights on a
+  /// 7 x 5 grid over it (corners included) give the tilt by least squares, and the plane of
+  /// that tilt is raised to the highest of them (no terrain above it). Exact on a plane (the
+  /// ground, a ramp, a tilted top larger than the sole). Allocates nothing.
+  SupportPlane sole_support(const Eigen::Vector2d& position, double yaw, const std::array<double, 4>& rectangle) const;
   /// The four edges of the top face of every box whose top looks up (its normal within 45
   /// degrees of world z); boxes tipped further have none.
   const std::vector<TerrainEdge>& top_edges() const { return top_edges_; }
