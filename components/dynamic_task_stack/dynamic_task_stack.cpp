@@ -103,8 +103,6 @@ class DynamicTaskStack final : public Component {
     d.parameter("torque_limits", p_.torque_limits, p.torque_limits, "torque limits of the URDF as inequality rows");
     d.parameter("step_height", p_.step_height, p.step_height, "swing apex above lift-off/landing, m", {0.0, 1.0});
     d.parameter("hold_below", p_.hold_below, p.hold_below, "eq. 24 holds its value below this time left, s", {0.0, 1.0});
-    d.parameter("landing_velocity", p_.landing_velocity, p.landing_velocity,
-                "downward ankle velocity aimed at the landing time, m/s", {0.0, 1.0});
     d.parameter("descent_velocity", p_.descent_velocity, p.descent_velocity,
                 "downward velocity after the landing time without contact, m/s", {1e-3, 1.0});
     d.parameter("contact_damping", p_.contact_damping, p.contact_damping,

@@ -186,7 +186,7 @@ class HerdtPatternGeneratorComponent final : public Component {
     d.parameter("footstep_margin", footstep_margin_, 0.01,
                 "m added to the sole on every side when the terrain under a step is looked at",
                 {0.0, 0.2});
-    d.parameter("footstep_search_radius", p_.footstep_search_radius, 0.15,
+    d.parameter("footstep_search_radius", p_.footstep_search_radius, 0.1,
                 "m: with a scene, a next step that does not rest flat moves to the nearest place "
                 "within this radius where it does, the MPC solved again with it there (0: off)",
                 {0.0, 0.5});

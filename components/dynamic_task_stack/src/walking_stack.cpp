@@ -46,7 +46,6 @@ void WalkingStackParameters::validate() const {
   non_negative(friction, "friction");
   non_negative(step_height, "step_height");
   non_negative(hold_below, "hold_below");
-  non_negative(landing_velocity, "landing_velocity");
   positive(descent_velocity, "descent_velocity");
   non_negative(contact_damping, "contact_damping");
   non_negative(release_time, "release_time");

@@ -141,7 +141,10 @@ HerdtPatternGenerator::HerdtPatternGenerator(const PatternGeneratorParameters& p
   // The current interval has r >= 1 instants left; step j has instants iff N > r + (j-1) L.
   num_steps_ = std::max(1, (N - 1 + interval_samples_ - 1) / interval_samples_);
   num_variables_ = 2 * N + 2 * num_steps_;
-  num_inequalities_ = 2 * N + 2 * num_steps_ + (p.capture_point_constraint ? 2 : 0);
+  // The capture-point rows: always with capture_point_constraint; with the footstep search,
+  // bounded only when a moved step's plan is checked (unbounded rows never become active).
+  capture_rows_ = p.capture_point_constraint || p.footstep_search_radius > 0.0;
+  num_inequalities_ = 2 * N + 2 * num_steps_ + (capture_rows_ ? 2 : 0);
 
   // Eqs. 15-16: instant i = 1..N (row i-1), jerk j = 0..N-1.
   Pvs_.setZero(N, 3);
@@ -207,8 +210,8 @@ HerdtPatternGenerator::HerdtPatternGenerator(const PatternGeneratorParameters& p
 
   solver_.resize(n, 2, m);
   solver_.settings().max_iterations = p.qp_max_iterations;
-  // Footstep search candidates on a 2 cm grid within the radius, nearest first.
-  constexpr double kGrid = 0.02;
+  // Footstep search candidates on a 1 cm grid within the radius, nearest first.
+  constexpr double kGrid = 0.01;
   const int reach = static_cast<int>(std::floor(p.footstep_search_radius / kGrid + 1e-9));
   for (int i = -reach; i <= reach; ++i)
     for (int j = -reach; j <= reach; ++j)
@@ -617,9 +620,18 @@ void HerdtPatternGenerator::build_qp() {
   for (int i = 0; i < N; ++i)
     support_rows(2 * i, Pzu_.row(i), i + 1, Pzs_.row(i).dot(state_x_),
                  Pzs_.row(i).dot(state_y_), instants_[static_cast<std::size_t>(i)]);
-  if (p.capture_point_constraint)
-    support_rows(2 * N + 2 * M, capture_u_, N, capture_s_.dot(state_x_),
-                 capture_s_.dot(state_y_), instants_[static_cast<std::size_t>(N - 1)]);
+  if (capture_rows_) {
+    const int rc = 2 * N + 2 * M;
+    support_rows(rc, capture_u_, N, capture_s_.dot(state_x_), capture_s_.dot(state_y_),
+                 instants_[static_cast<std::size_t>(N - 1)]);
+    for (int k = 0; k < 2; ++k) {
+      capture_bounds_[static_cast<std::size_t>(k)] = {lower_(rc + k), upper_(rc + k)};
+      if (!p.capture_point_constraint) {
+        lower_(rc + k) = -std::numeric_limits<double>::infinity();
+        upper_(rc + k) = std::numeric_limits<double>::infinity();
+      }
+    }
+  }
 
   // Reachability of step j in the frame of step j - 1 (yaws known): a rotated box.
   const Box2d& reach = p.reachability;
@@ -670,22 +682,23 @@ void HerdtPatternGenerator::build_qp() {
   }
 }
 
-bool HerdtPatternGenerator::search_flat_step(FootPose& step) const {
+bool HerdtPatternGenerator::search_flat_step(FootPose& step, std::size_t& from) const {
   const Foot foot = step_foot(1);
   FootPose candidate = step;
   // Candidates must stay reachable from the support foot (the QP's bounds on step 1).
   const FootPose support = step_pose(0);
   const Box2d& reach = parameters_.reachability;
   const bool left = foot == Foot::left;
-  for (const Eigen::Vector2d& offset : search_offsets_) {
+  for (; from < search_offsets_.size(); ++from) {
     candidate = step;
-    candidate.position += rotate(step.yaw, offset);
+    candidate.position += rotate(step.yaw, search_offsets_[from]);
     const Eigen::Vector2d relative = rotate(-support.yaw, candidate.position - support.position);
     const double lateral = left ? relative.y() : -relative.y();
     if (relative.x() < reach.x_min || relative.x() > reach.x_max || lateral < reach.y_min || lateral > reach.y_max)
       continue;
     if (ground_->place(candidate, foot)) {
       step = candidate;
+      ++from;   // the next search goes on after it
       return true;
     }
   }
@@ -702,14 +715,37 @@ bool HerdtPatternGenerator::solve_with_step(const Eigen::Vector2d& position) {
   for (int r = 0; r < num_inequalities_; ++r)
     if (last_rows_[static_cast<std::size_t>(r)] != RowStatus::inactive)
       solver_.set_warm_start(r, last_rows_[static_cast<std::size_t>(r)]);
-  return solver_.solve(H_, g_, C_eq_, d_eq_, C_in_, lower_, upper_) == QpStatus::optimal;
+  // The moved step's plan must stay catchable: the capture point at the end of the horizon
+  // in the last support (a step moved far puts the ZMP away from the CoM, which it then
+  // pushes the other way).
+  const int rc = 2 * N + 2 * M;
+  for (int k = 0; k < 2; ++k) {
+    lower_(rc + k) = capture_bounds_[static_cast<std::size_t>(k)][0];
+    upper_(rc + k) = capture_bounds_[static_cast<std::size_t>(k)][1];
+  }
+  const bool optimal = solver_.solve(H_, g_, C_eq_, d_eq_, C_in_, lower_, upper_) == QpStatus::optimal;
+  if (!parameters_.capture_point_constraint) {
+    for (int k = 0; k < 2; ++k) {
+      lower_(rc + k) = -std::numeric_limits<double>::infinity();
+      upper_(rc + k) = std::numeric_limits<double>::infinity();
+    }
+  }
+  return optimal;
 }
 
 bool HerdtPatternGenerator::move_step_off_edge() {
   if (!ground_ || search_offsets_.empty()) return false;
-  FootPose moved = planned_[1];
-  if (ground_->place(moved, step_foot(1))) return false;   // it rests flat where it is
-  if (!search_flat_step(moved) || !solve_with_step(moved.position)) {
+  FootPose step = planned_[1];
+  if (ground_->place(step, step_foot(1))) return false;   // it rests flat where it is
+  // The nearest flat places first; the first whose plan is feasible and catchable is kept.
+  std::size_t from = 0;
+  bool moved = false;
+  for (int tries = 0; tries < kMaxStepMoves && !moved; ++tries) {
+    FootPose candidate = planned_[1];
+    if (!search_flat_step(candidate, from)) break;
+    moved = solve_with_step(candidate.position);
+  }
+  if (!moved) {
     ++unplaceable_steps_;
     return false;
   }

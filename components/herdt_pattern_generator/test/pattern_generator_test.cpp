@@ -465,25 +465,35 @@ TEST(pattern_generator, infeasible_state_degrades_without_a_jump) {
   EXPECT_TRUE(saw_fallback);
 }
 
-// A ground model for the 3D footstep tests: flat ground up to x = 0.4 m, then a ramp of slope
-// 0.1 (rise per metre); soles whose rectangle (x -0.08..0.11 about the sole frame) crosses the
-// band [0.6, 0.65] m in x do not rest flat (an edge there, as a stair nosing).
-class RampWithAnEdge final : public GroundModel {
+// A ground model for the 3D footstep tests: stairs of 5 cm rises whose nosings are at x = 0.5,
+// 0.8 and 1.1 m (30 cm treads), a sole (x -0.08..0.11 about its frame) over a nosing does not
+// rest flat; beyond 1.4 m a ramp of slope 0.1 (a tilted step).
+class StairsThenRamp final : public GroundModel {
  public:
-  static double height(double x) { return x > 0.4 ? 0.1 * (x - 0.4) : 0.0; }
+  static constexpr double kNosings[3] = {0.5, 0.8, 1.1};
+  static double height(double x) {
+    double z = 0.0;
+    for (double nosing : kNosings) z += x >= nosing ? 0.05 : 0.0;
+    return x > 1.4 ? z + 0.1 * (x - 1.4) : z;
+  }
+  static bool over_a_nosing(double x) {
+    for (double nosing : kNosings)
+      if (x - 0.08 <= nosing && x + 0.11 >= nosing) return true;
+    return false;
+  }
   bool place(FootPose& sole, Foot) const override {
     const double x = sole.position.x();
     sole.z = height(x);
-    sole.normal = x > 0.4 ? Eigen::Vector3d(-0.1, 0.0, 1.0).normalized() : Eigen::Vector3d::UnitZ();
-    return x + 0.11 < 0.6 || x - 0.08 > 0.65;
+    sole.normal = x > 1.4 ? Eigen::Vector3d(-0.1, 0.0, 1.0).normalized() : Eigen::Vector3d::UnitZ();
+    return !over_a_nosing(x);
   }
 };
 
 TEST(pattern_generator, update_does_not_allocate) {
   PatternGeneratorParameters p;
-  p.footstep_search_radius = 0.15;
+  p.footstep_search_radius = 0.1;
   HerdtPatternGenerator pg{p};
-  const RampWithAnEdge ground;   // the footstep search and the 3D placement included
+  const StairsThenRamp ground;   // the footstep search and the 3D placement included
   pg.set_ground_model(&ground);
   simulate(pg, [](double) { return walk(0.2); }, 0.5);  // warm-up outside the count
   const double dt = pg.parameters().control_period;
@@ -502,26 +512,24 @@ TEST(pattern_generator, update_does_not_allocate) {
 
 TEST(pattern_generator, plans_footsteps_in_3d_on_a_ground_model) {
   PatternGeneratorParameters p;
-  p.footstep_search_radius = 0.15;
+  p.footstep_search_radius = 0.1;
   HerdtPatternGenerator pg{p};
-  const RampWithAnEdge ground;
+  const StairsThenRamp ground;
   pg.set_ground_model(&ground);
   pg.reset(FootPose{Vector2d(0.0, -0.095), 0.0});
-  const WalkRun run = simulate(pg, [](double) { return walk(0.1); }, 14.0);
-  ASSERT_GE(run.landings.size(), 12u);
-  int on_ramp = 0;
+  const WalkRun run = simulate(pg, [](double) { return walk(0.1); }, 22.0);
+  ASSERT_GE(run.landings.size(), 20u);
   for (const Landing& landing : run.landings) {
-    // Every landing on the terrain's height and tilt, none over the edge band.
+    // Every landing on the terrain's height and tilt, none over a nosing.
     const FootPose& pose = landing.pose;
-    EXPECT_DOUBLE_EQ(pose.z, RampWithAnEdge::height(pose.position.x())) << "t = " << landing.time;
-    EXPECT_TRUE(pose.position.x() + 0.11 < 0.6 || pose.position.x() - 0.08 > 0.65)
-        << "landed over the edge at x = " << pose.position.x() << ", t = " << landing.time;
-    on_ramp += pose.position.x() > 0.8;
-    if (pose.position.x() > 0.4) {
+    EXPECT_DOUBLE_EQ(pose.z, StairsThenRamp::height(pose.position.x())) << "t = " << landing.time;
+    EXPECT_FALSE(StairsThenRamp::over_a_nosing(pose.position.x()))
+        << "landed over a nosing at x = " << pose.position.x() << ", t = " << landing.time;
+    if (pose.position.x() > 1.4) {
       EXPECT_LT(pose.normal.x(), -0.09);
     }
   }
-  EXPECT_GE(on_ramp, 2);
+  EXPECT_GT(run.landings.back().pose.position.x(), 1.5) << "up the stairs and onto the ramp";
   EXPECT_GE(pg.moved_steps(), 1u);
   EXPECT_EQ(pg.unplaceable_steps(), 0u);
   // The CoM height follows the feet: com_height above the mean of the soles' heights in
@@ -535,8 +543,47 @@ TEST(pattern_generator, plans_footsteps_in_3d_on_a_ground_model) {
     largest_jump = std::max(largest_jump, std::abs(s.com_velocity.z() - previous_velocity));
     previous_velocity = s.com_velocity.z();
   }
-  EXPECT_GT(run.samples.back().com_position.z(), p.com_height + 0.04);
+  EXPECT_GT(run.samples.back().com_position.z(), p.com_height + 0.15);
   EXPECT_LT(largest_jump, 0.01) << "m/s between two ticks";
+}
+
+// An edge at x = 0.6 m under flat ground: no sole may rest over it, so one stride is 19 cm or
+// more; the walk must go on past it (a step moved far puts the ZMP far ahead of the CoM: a
+// plan that does not stay catchable then pushes the CoM back, and the robot walks backwards).
+class EdgeBand final : public GroundModel {
+ public:
+  static bool over(double x) { return x + 0.11 >= 0.6 && x - 0.08 <= 0.6; }
+  bool place(FootPose& sole, Foot) const override {
+    sole.z = 0.0;
+    sole.normal = Eigen::Vector3d::UnitZ();
+    return !over(sole.position.x());
+  }
+};
+
+TEST(pattern_generator, a_step_moved_far_keeps_the_plan_catchable) {
+  PatternGeneratorParameters p;
+  p.footstep_search_radius = 0.1;
+  HerdtPatternGenerator pg{p};
+  const EdgeBand ground;
+  pg.set_ground_model(&ground);
+  pg.reset(FootPose{Vector2d(0.0, -0.095), 0.0});
+  const WalkRun run = simulate(pg, [](double) { return walk(0.1); }, 14.0);
+  ASSERT_GE(run.landings.size(), 12u);
+  // The search is best effort: a step with no catchable flat place lands where the MPC put
+  // it, and is counted (the plugin warns). Here once at most.
+  int over = 0;
+  for (const Landing& landing : run.landings) over += EdgeBand::over(landing.pose.position.x());
+  EXPECT_LE(over, 1);
+  if (over > 0) {
+    EXPECT_GE(pg.unplaceable_steps(), 1u);
+  }
+  // Never walking backwards: no landing 10 cm behind the previous one (without the capture
+  // check the feet run back at the reachability's limit, 20 cm a step).
+  for (std::size_t k = 1; k < run.landings.size(); ++k)
+    EXPECT_GT(run.landings[k].pose.position.x(), run.landings[k - 1].pose.position.x() - 0.1)
+        << "walked backwards at t = " << run.landings[k].time;
+  EXPECT_GT(run.landings.back().pose.position.x(), 1.0);
+  EXPECT_GE(pg.moved_steps(), 1u);
 }
 
 TEST(pattern_generator, without_a_ground_model_footsteps_are_on_the_ground_plane) {

@@ -11,7 +11,8 @@
 //            landing, the points the detector found, and any found later);
 //   swing    lifted by the pattern generator: no contact; the ankle follows the interpolation
 //            of eq. (24) through the mid point `step_height` above, then down to the landing
-//            target, the sole kept level and turned to the target yaw. Contacts are only
+//            target, the sole turned to the landing's orientation (its yaw, and its tilt when
+//            the pattern generator plans the step on a slope). Contacts are only
 //            accepted once the foot comes down (second phase);
 //   landing  one or two points touch: they enter the solver at once, the swing task stops and
 //            the extremes chosen by eqs. (25)/(26) are brought down by z tasks; each new

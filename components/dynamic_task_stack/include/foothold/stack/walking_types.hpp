@@ -36,7 +36,6 @@ struct WalkingStackParameters {
   bool torque_limits = true;
   double step_height = 0.05;        ///< m above the higher of lift-off and landing
   double hold_below = 0.01;         ///< s: below this time left eq. (24) holds its last value
-  double landing_velocity = 0.05;   ///< m/s down at the landing time (touches, not hovers)
   /// m/s down when the landing time passed without contact; also the foot extremes' speed cap
   double descent_velocity = 0.1;
   double contact_damping = 20.0;    ///< 1/s

@@ -82,8 +82,10 @@ struct PatternGeneratorParameters {
   double landing_freeze_duration = 0.2;
   /// With a ground model: a next step whose sole would not rest flat (an edge under it: a
   /// stair nosing, an obstacle's side) moves to the nearest place within this radius (m, on a
-  /// 2 cm grid, within the reachability) where it does, and the MPC is solved again with the
-  /// step pinned there. 0: steps stay where the MPC puts them.
+  /// 1 cm grid, within the reachability) where it does and where the MPC, solved again with
+  /// the step pinned there, still has a catchable plan (the capture point at the end of the
+  /// horizon in the last support; up to 8 places tried). 0: steps stay where the MPC puts
+  /// them. Adds the two capture-point rows to the QP (unbounded in the plain solves).
   double footstep_search_radius = 0.0;
   // Command limits (clamped beyond).
   double max_forward_velocity = 0.3;     ///< m/s, |forward|
@@ -294,10 +296,12 @@ class HerdtPatternGenerator {
   Foot step_foot(int step) const;
   FootPose parking_pose() const;       // the stopping step, beside the support foot
   FootPose placed(FootPose pose, Foot foot) const;   // z and normal from the ground model
-  /// The footstep search: the nearest place of step 1 where its sole rests flat; false when
-  /// there is none within the radius and the reachability.
-  bool search_flat_step(FootPose& step) const;
-  /// Re-solves the sample's QP with step 1 pinned at `position`; true when optimal.
+  /// The footstep search: the nearest place of step 1 where its sole rests flat, from the
+  /// candidate `from` on (advanced past it); false when there is none within the radius and
+  /// the reachability.
+  bool search_flat_step(FootPose& step, std::size_t& from) const;
+  /// Re-solves the sample's QP with step 1 pinned at `position` and its plan catchable (the
+  /// capture point at the end of the horizon in the last support); true when optimal.
   bool solve_with_step(const Eigen::Vector2d& position);
   /// The next step moved off an edge (search_flat_steps, solve_with_step); true if moved.
   bool move_step_off_edge();
@@ -332,6 +336,9 @@ class HerdtPatternGenerator {
   std::vector<hqp::RowStatus> warm_rows_;
   const GroundModel* ground_ = nullptr;
   std::vector<Eigen::Vector2d> search_offsets_;   // footstep search, nearest first (heading frame)
+  static constexpr int kMaxStepMoves = 8;         // flat places tried in the MPC per sample
+  bool capture_rows_ = false;                     // the QP has the capture-point rows
+  std::array<std::array<double, 2>, 2> capture_bounds_{};   // their bounds this sample
   std::uint64_t moved_steps_ = 0, unplaceable_steps_ = 0;
 
   // Gait state.
