@@ -38,6 +38,11 @@ if(TARGET benchmark::benchmark)
   add_executable(foothold_pattern_generator_bench bench/pattern_generator_bench.cpp)
   target_link_libraries(foothold_pattern_generator_bench PRIVATE foothold::walking
     benchmark::benchmark)
+  if(TARGET foothold::scene)   # the 3D-footstep case needs the scene library (full tree)
+    target_link_libraries(foothold_pattern_generator_bench PRIVATE foothold::scene)
+    target_compile_definitions(foothold_pattern_generator_bench PRIVATE
+      FOOTHOLD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endif()
   target_compile_options(foothold_pattern_generator_bench PRIVATE ${_pg_warnings})
   set_property(GLOBAL APPEND PROPERTY FOOTHOLD_BENCHMARKS foothold_pattern_generator_bench)
 endif()

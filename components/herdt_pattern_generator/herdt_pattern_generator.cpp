@@ -27,8 +27,8 @@
 #include "foothold/plugin.hpp"
 #include "foothold/saved_state_io.hpp"
 #include "foothold/sim/scene.hpp"
-#include "foothold/sim/terrain.hpp"
 #include "foothold/walking/pattern_generator.hpp"
+#include "foothold/walking/scene_ground.hpp"
 
 namespace foothold::components {
 
@@ -37,6 +37,7 @@ namespace {
 using walking::FootPose;
 using walking::HerdtPatternGenerator;
 using walking::PatternGeneratorParameters;
+using walking::SceneGround;
 
 walking::Box2d box_from(const std::vector<double>& v, const char* name) {
   if (v.size() != 4)
@@ -58,43 +59,6 @@ void to_pose(const walking::FootReference& foot, msg::Pose& pose) {
   pose.orientation()[2] = q.y();
   pose.orientation()[3] = q.z();
 }
-
-/// The scene's terrain under the footsteps (3D footsteps): a sole rests on the plane fitted to
-/// the terrain under it (its rectangle grown by `margin` on every side, for the landing's
-/// error); where an edge runs under it (the plane does not fit within `flatness`) or the
-/// plane is steeper than `max_tilt`, it does not rest flat: the step is planned level at the
-/// lowest point under it, as the paper lands on unknown ground, and the task stack's landing
-/// (section IV-D) finds the rest.
-class SceneGround final : public walking::GroundModel {
- public:
-  SceneGround(const sim::Scene& scene, const walking::Box2d& right_sole, double margin, double flatness,
-              double max_tilt)
-      : terrain_(scene),
-        right_{right_sole.x_min - margin, right_sole.x_max + margin, right_sole.y_min - margin,
-               right_sole.y_max + margin},
-        left_{right_[0], right_[1], -right_[3], -right_[2]},
-        flatness_(flatness),
-        cos_max_tilt_(std::cos(max_tilt)) {}
-
-  bool place(FootPose& sole, walking::Foot foot) const override {
-    const sim::SupportPlane plane =
-        terrain_.sole_support(sole.position, sole.yaw, foot == walking::Foot::left ? left_ : right_);
-    if (!plane.found) return false;   // nothing under the sole: keep the last height
-    if (plane.unevenness <= flatness_ && plane.normal.z() >= cos_max_tilt_) {
-      sole.z = plane.height;
-      sole.normal = plane.normal;
-      return true;
-    }
-    sole.z = plane.lowest;
-    sole.normal = Eigen::Vector3d::UnitZ();
-    return false;
-  }
-
- private:
-  sim::Terrain terrain_;
-  std::array<double, 4> right_, left_;
-  double flatness_, cos_max_tilt_;
-};
 
 }  // namespace
 

@@ -7,9 +7,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <string>
 #include <vector>
 
 #include "foothold/walking/pattern_generator.hpp"
+#ifdef FOOTHOLD_SOURCE_DIR   // in the full tree, with the scene library
+#include "foothold/sim/scene.hpp"
+#include "foothold/walking/scene_ground.hpp"
+#endif
 
 namespace {
 
@@ -71,9 +77,45 @@ void BM_MpcSampleUpdate(benchmark::State& state) {
   for (auto _ : state) next_sample(pg, time);
 }
 
+#ifdef FOOTHOLD_SOURCE_DIR
+// The same per sample with 3D footsteps on stairs (sim/scenes/stairs_8cm.xml, straight at
+// 0.1 m/s, the plugin's defaults): the terrain under each planned step and the footstep
+// search with its re-solves included. Counter: moved steps per sample.
+void BM_MpcSampleUpdateOnStairs(benchmark::State& state) {
+  PatternGeneratorParameters p;
+  p.footstep_search_radius = 0.1;
+  const foothold::walking::SceneGround ground(
+      foothold::sim::load_scene(std::string(FOOTHOLD_SOURCE_DIR) + "/sim/scenes/stairs_8cm.xml"), p.right_sole,
+      0.01, 0.005, 0.35);
+  HerdtPatternGenerator pg{p};
+  pg.set_ground_model(&ground);
+  const int ticks = static_cast<int>(p.sampling_period / p.control_period + 0.5);
+  double time = 0.0;
+  std::uint64_t samples = 0;
+  for (auto _ : state) {
+    if (time > 30.0) {   // past the stairs: back to the start
+      state.PauseTiming();
+      pg.reset(foothold::walking::FootPose{Eigen::Vector2d(0.0093, -0.095), 0.0});
+      time = 0.0;
+      state.ResumeTiming();
+    }
+    for (int k = 0; k < ticks; ++k) {
+      pg.set_command(VelocityCommand{0.1, 0, 0, true});
+      pg.update();
+      time += p.control_period;
+    }
+    ++samples;
+  }
+  state.counters["moved_per_sample"] = static_cast<double>(pg.moved_steps()) / static_cast<double>(samples);
+}
+#endif
+
 }  // namespace
 
 BENCHMARK(BM_MpcSolveCold)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MpcSolveWarm)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MpcSampleUpdate)->Unit(benchmark::kMicrosecond);
+#ifdef FOOTHOLD_SOURCE_DIR
+BENCHMARK(BM_MpcSampleUpdateOnStairs)->Unit(benchmark::kMicrosecond);
+#endif
 BENCHMARK_MAIN();
