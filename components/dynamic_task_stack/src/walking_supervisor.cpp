@@ -51,8 +51,10 @@ void WalkingSupervisor::retarget(const WalkingTasks& tasks, double time, const W
     double unload_left = kInfinity;
     if (target && target->swing_foot < 0 && target->next_lift == f && feet_[1 - fi].mode == FootMode::support)
       unload_left = target->time_to_lift;
+    // The ground under the foot: the tilted plane its landing was planned on, else level.
+    const Eigen::Vector3d normal = foot.target_level ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d(foot.target_rotation.col(2));
     for (std::size_t i = 0; i < foot.points.size(); ++i)
-      if (foot.in_solver[i]) tasks.contact_forces->add_point(time, foot.point_since[i], unload_left);
+      if (foot.in_solver[i]) tasks.contact_forces->add_point(time, foot.point_since[i], unload_left, normal);
     tasks::SwingFoot& swing = *tasks.swing[fi];
     swing.set_active(foot.mode == FootMode::swing);
     if (swing.active()) swing.set_target(swing_[fi], foot.target, foot.target_rotation, foot.t_land);

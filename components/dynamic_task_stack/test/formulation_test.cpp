@@ -104,6 +104,49 @@ TEST(ContactForces, ACapRampsInFromEntryAndDownBeforeLiftOff) {
   EXPECT_TRUE(forces.caps().empty());
 }
 
+// On tilted ground (a foot landed on a tilted 3D footstep) the unilateral row and the
+// friction pyramid are taken along the ground's normal; on level ground they are the world-z
+// rows of before, value for value.
+TEST(ContactForces, ThePyramidFollowsTheGroundsNormal) {
+  const double inf = std::numeric_limits<double>::infinity(), mu = 0.3, tilt = 0.4;
+  Fixture fixture;
+  const Eigen::Vector3d n(-std::sin(tilt), 0.0, std::cos(tilt));   // a slope rising along +x
+  tasks::ContactForces forces(mu, 0.03, 0.08, 500.0);
+  forces.add_point(1.0, -inf, inf, n);
+  forces.add_point(1.0, -inf, inf);   // level ground
+  Formulation formulation;
+  formulation.add_level("contacts");
+  formulation.add_task("contacts", forces);
+  hqp::HqpProblem problem;
+  TaskContext context = fixture.context();
+  context.nu = 0;
+  context.nf = 6;
+  formulation.build(context, problem);
+  ASSERT_EQ(problem.levels.size(), 1u);
+  const auto& level = problem.levels[0];
+  ASSERT_EQ(level.A.rows(), 10);   // 1 + 4 rows per point
+  auto feasible = [&](const Eigen::Vector3d& f0, const Eigen::Vector3d& f1) {
+    Eigen::VectorXd x(6);
+    x << f0, f1;
+    const Eigen::VectorXd Ax = level.A * x;
+    for (Eigen::Index r = 0; r < Ax.size(); ++r)
+      if (Ax[r] < level.lower[r] - 1e-9 || Ax[r] > level.upper[r] + 1e-9) return false;
+    return true;
+  };
+  const Eigen::Vector3d up(0, 0, 100);
+  EXPECT_TRUE(feasible(100 * n, up));   // along the normal
+  // Straight up on the slope: 0.4 rad from its normal, beyond atan(0.3) = 0.29 rad.
+  EXPECT_FALSE(feasible(up, up));
+  // 0.25 rad from the normal, towards the slope's uphill: inside the pyramid.
+  const Eigen::Vector3d uphill(std::cos(tilt), 0.0, std::sin(tilt));
+  EXPECT_TRUE(feasible(100 * (std::cos(0.25) * n + std::sin(0.25) * uphill), up));
+  EXPECT_FALSE(feasible(-100 * n, up));   // pulling
+  // The level point: the world-z rows of the paper, exactly.
+  EXPECT_EQ(level.A.row(5).segment(3, 3), Eigen::RowVector3d(0, 0, 1));
+  EXPECT_EQ(level.A.row(6).segment(3, 3), Eigen::RowVector3d(1, 0, -mu));
+  EXPECT_FALSE(feasible(100 * n, Eigen::Vector3d(40, 0, 100)));   // beyond mu on level ground
+}
+
 TEST(WalkingStack, ItsLevelsAreThePapersHierarchy) {
   test::Standing standing;
   WalkingStack stack(standing.model, test::hrp2_parameters());

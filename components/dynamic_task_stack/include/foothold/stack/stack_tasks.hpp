@@ -31,8 +31,9 @@ class Dynamics final : public StackTask {
   void write(const TaskContext& context, LevelRows& rows) override;
 };
 
-/// Eq. (3) for every contact point in the solver: 0 <= f_n <= cap (world z: the paper's
-/// horizontal contacts) and, with friction > 0, the linearised pyramid |f_t| <= mu f_n.
+/// Eq. (3) for every contact point in the solver: 0 <= f_n <= cap and, with friction > 0, the
+/// linearised pyramid |f_t| <= mu f_n, along the ground's normal under the point (world z,
+/// the paper's horizontal contacts, unless the foot landed on a tilted 3D footstep).
 /// The cap is the force transition: a point that enters the solver has its cap ramp from 0
 /// to the robot's weight over `ramp_time`; the points of a foot about to be lifted have theirs
 /// lowered to 0 over its last `unload_time` of double support. A cap at the weight is none.
@@ -40,16 +41,23 @@ class ContactForces final : public StackTask {
  public:
   ContactForces(double friction, double ramp_time, double unload_time, double weight);
   /// Starts the tick's list of points (in the order of the decoupled dynamics' forces).
-  void clear() { caps_.clear(); }
+  void clear() {
+    caps_.clear();
+    normals_.clear();
+  }
   /// A point in the solver since `entered` (s) on a foot whose unloading has `time_left` (s;
-  /// +inf: none) before lift-off.
-  void add_point(double time, double entered, double unload_time_left);
+  /// +inf: none) before lift-off, on ground whose normal (world, unit) is `normal`: its
+  /// normal force and friction pyramid are taken along it.
+  void add_point(double time, double entered, double unload_time_left,
+                 const Eigen::Vector3d& normal = Eigen::Vector3d::UnitZ());
   const std::vector<double>& caps() const { return caps_; }   ///< N, +inf: no cap
   void write(const TaskContext& context, LevelRows& rows) override;
 
  private:
+  void write_tilted_point(int column, double cap, const Eigen::Vector3d& normal, LevelRows& rows) const;
   double friction_, ramp_time_, unload_time_, weight_;
   std::vector<double> caps_;   // per point, N
+  std::vector<Eigen::Vector3d> normals_;   // per point, world
 };
 
 /// The bounds of eq. (8): |tau_j| <= effort limit of joint j, for joints that have one.
