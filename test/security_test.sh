@@ -48,10 +48,16 @@ if [ -n "$cyclone_peer" ]; then
   export CYCLONEDDS_URI="file://$(dirname "$0")/cyclone/cyclone_localhost.xml"
   "$cyclone_peer" read-state 1 3 > "$work/cyclone_read.txt" 2>&1
   cyclone_read=$?
-  "$cyclone_peer" write-command 5.0 4 > /dev/null 2>&1 &
+  "$cyclone_peer" write-command 5.0 15 > /dev/null 2>&1 &
   cyclone_writer=$!
   sleep 2
-  timeout 10 "$foothold" topics "${secure[@]}" --wait 2 > "$work/secure_topics.txt" 2>&1
+  # While Cyclone writes (15 s, longer than the three tries): the tool names a writer once it has its participant's
+  # discovery data, which may come after the writer's under load (then it prints a GUID);
+  # asked again, up to three times, it must name the controller as the only writer.
+  for attempt in 1 2 3; do
+    timeout 10 "$foothold" topics "${secure[@]}" --wait 2 > "$work/secure_topics.txt" 2>&1
+    grep "joint_command" "$work/secure_topics.txt" | grep -q "1 w \[foothold/walk_flat_secure/control\]" && break
+  done
   wait $cyclone_writer
 fi
 wait $t1 $t2 $t3 $t4
