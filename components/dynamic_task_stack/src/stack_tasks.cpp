@@ -57,37 +57,22 @@ void ContactForces::add_point(double time, double entered, double unload_time_le
 }
 
 void ContactForces::write(const TaskContext& context, LevelRows& rows) {
-  const int nu = context.nu;
   for (int k = 0; k < context.nf / 3; ++k) {
-    const Eigen::Vector3d& n = normals_[static_cast<std::size_t>(k)];
-    if (n.x() != 0.0 || n.y() != 0.0) {   // tilted ground: the pyramid about its normal
-      write_tilted_point(nu + 3 * k, caps_[static_cast<std::size_t>(k)], n, rows);
-      continue;
-    }
-    rows.new_row(0.0, caps_[static_cast<std::size_t>(k)])[nu + 3 * k + 2] = 1.0;
-    if (friction_ > 0.0) {
-      for (int axis = 0; axis < 2; ++axis) {
-        for (double sign : {1.0, -1.0}) {
-          auto cone = rows.new_row(-kInfinity, 0.0);   // sign f_t - mu f_n <= 0
-          cone[nu + 3 * k + axis] = sign;
-          cone[nu + 3 * k + 2] = -friction_;
-        }
+    const auto index = static_cast<std::size_t>(k);
+    const Eigen::Vector3d& n = normals_[index];
+    const int column = context.nu + 3 * k;
+    auto normal_row = rows.new_row(0.0, caps_[index]);   // 0 <= n . f <= cap
+    for (int i = 0; i < 3; ++i) normal_row[column + i] = n[i];
+    if (!(friction_ > 0.0)) continue;
+    // Tangents: world x projected on the ground (the ground is never a wall: a footstep's
+    // tilt is bounded), and n x t1. On level ground: world x and y.
+    const Eigen::Vector3d t1 = (Eigen::Vector3d::UnitX() - n.x() * n).normalized();
+    const Eigen::Vector3d t2 = n.cross(t1);
+    for (const Eigen::Vector3d* t : {&t1, &t2}) {
+      for (double sign : {1.0, -1.0}) {
+        auto cone = rows.new_row(-kInfinity, 0.0);   // sign t . f - mu n . f <= 0
+        for (int i = 0; i < 3; ++i) cone[column + i] = sign * (*t)[i] - friction_ * n[i];
       }
-    }
-  }
-}
-
-void ContactForces::write_tilted_point(int column, double cap, const Eigen::Vector3d& n, LevelRows& rows) const {
-  auto normal_row = rows.new_row(0.0, cap);   // 0 <= n . f <= cap
-  for (int i = 0; i < 3; ++i) normal_row[column + i] = n[i];
-  if (!(friction_ > 0.0)) return;
-  // Tangents: world x projected on the ground, and n x t1.
-  const Eigen::Vector3d t1 = (Eigen::Vector3d::UnitX() - n.x() * n).normalized();
-  const Eigen::Vector3d t2 = n.cross(t1);
-  for (const Eigen::Vector3d* t : {&t1, &t2}) {
-    for (double sign : {1.0, -1.0}) {
-      auto cone = rows.new_row(-kInfinity, 0.0);   // sign t . f - mu n . f <= 0
-      for (int i = 0; i < 3; ++i) cone[column + i] = sign * (*t)[i] - friction_ * n[i];
     }
   }
 }

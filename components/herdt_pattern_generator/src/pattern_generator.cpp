@@ -255,29 +255,40 @@ void HerdtPatternGenerator::reset(const FootPose& right_foot, double time) {
   reset(left, right_foot, time);
 }
 
-FootPose HerdtPatternGenerator::placed(FootPose pose, Foot foot) const {
-  if (ground_) {
-    (void)ground_->place(pose, foot);
-  } else {
-    pose.z = parameters_.ground_height;
-    pose.normal = Eigen::Vector3d::UnitZ();
+bool HerdtPatternGenerator::place(FootPose& pose, Foot foot) const {
+  if (ground_) return ground_->place(pose, foot);
+  pose.z = parameters_.ground_height;
+  pose.normal = Eigen::Vector3d::UnitZ();
+  return true;
+}
+
+bool HerdtPatternGenerator::take_planned_steps() {
+  const int N = parameters_.horizon, M = num_steps_;
+  bool first_flat = true;
+  for (int j = 1; j <= M; ++j) {
+    if (parking() && j == 1) continue;  // the parking step is fixed
+    FootPose& step = planned_[static_cast<std::size_t>(j)];
+    step.position = Eigen::Vector2d(solution_(2 * N + j - 1), solution_(2 * N + M + j - 1));
+    const bool flat = place(step, step_foot(j));
+    if (j == 1) first_flat = flat;
   }
-  return pose;
+  return first_flat;
 }
 
 void HerdtPatternGenerator::set_ground_model(const GroundModel* ground) {
   ground_ = ground;
-  left_ = placed(left_, Foot::left);
-  right_ = placed(right_, Foot::right);
-  for (int j = 1; j <= num_steps_; ++j)
-    planned_[static_cast<std::size_t>(j)] = placed(planned_[static_cast<std::size_t>(j)], step_foot(j));
+  place(left_, Foot::left);
+  place(right_, Foot::right);
+  for (int j = 1; j <= num_steps_; ++j) place(planned_[static_cast<std::size_t>(j)], step_foot(j));
   fill_sample();
 }
 
 void HerdtPatternGenerator::reset(const FootPose& left_foot, const FootPose& right_foot,
                                   double time) {
-  left_ = placed(left_foot, Foot::left);
-  right_ = placed(right_foot, Foot::right);
+  left_ = left_foot;
+  right_ = right_foot;
+  place(left_, Foot::left);
+  place(right_, Foot::right);
   const Eigen::Vector2d com =
       (box_center_world(Foot::left, left_) + box_center_world(Foot::right, right_)) / 2.0;
   state_x_ << com.x(), 0.0, 0.0;
@@ -350,7 +361,8 @@ FootPose HerdtPatternGenerator::parking_pose() const {
   FootPose park;
   park.position = support.position + rotate(support.yaw, Eigen::Vector2d(0.0, side * parameters_.standing_feet_distance));
   park.yaw = support.yaw;
-  return placed(park, other(support_foot_));
+  place(park, other(support_foot_));
+  return park;
 }
 
 void HerdtPatternGenerator::fixed_pair(FootPose& left, FootPose& right) const {
@@ -735,8 +747,6 @@ bool HerdtPatternGenerator::solve_with_step(const Eigen::Vector2d& position) {
 
 bool HerdtPatternGenerator::move_step_off_edge() {
   if (!ground_ || search_offsets_.empty()) return false;
-  FootPose step = planned_[1];
-  if (ground_->place(step, step_foot(1))) return false;   // it rests flat where it is
   // The nearest flat places first; the first whose plan is feasible and catchable is kept.
   std::size_t from = 0;
   bool moved = false;
@@ -806,7 +816,7 @@ void HerdtPatternGenerator::apply_fallback() {
 }
 
 const WalkingSample& HerdtPatternGenerator::update() {
-  const int N = parameters_.horizon, M = num_steps_;
+  const int N = parameters_.horizon;
   sample_.sample_boundary = tick_in_sample_ == 0;
   if (tick_in_sample_ == 0) {
     start_sample();
@@ -829,20 +839,10 @@ const WalkingSample& HerdtPatternGenerator::update() {
       apply_fallback();
     }
     if (mode_ != Mode::standing) {
-      for (int j = 1; j <= M; ++j) {
-        if (parking() && j == 1) continue;  // the parking step is fixed
-        FootPose& step = planned_[static_cast<std::size_t>(j)];
-        step.position = Eigen::Vector2d(solution_(2 * N + j - 1), solution_(2 * N + M + j - 1));
-        step = placed(step, step_foot(j));
-      }
+      const bool flat = take_planned_steps();
       // The next step off an edge: pinned where its sole rests flat, the MPC solved again.
-      if (status == QpStatus::optimal && !landing_frozen_ && !parking() && move_step_off_edge()) {
-        for (int j = 1; j <= M; ++j) {
-          FootPose& step = planned_[static_cast<std::size_t>(j)];
-          step.position = Eigen::Vector2d(solution_(2 * N + j - 1), solution_(2 * N + M + j - 1));
-          step = placed(step, step_foot(j));
-        }
-      }
+      if (!flat && status == QpStatus::optimal && !landing_frozen_ && !parking() && move_step_off_edge())
+        take_planned_steps();
     }
   }
   fill_sample();
@@ -872,7 +872,9 @@ void HerdtPatternGenerator::fill_sample() {
   out.time = time_;
   const double in_interval = interval_elapsed_ * T + tick_in_sample_ * p.control_period;
   const double ds_time = interval_ds_samples_ * T, length = interval_length_ * T;
-  const Eigen::Vector3d level = ground_level(in_interval, ds_time, length);
+  // Where the swinging (or next) foot lands: the parking step or the next planned one.
+  const FootPose landing = mode_ == Mode::standing ? FootPose{} : parking() ? parking_pose() : planned_[1];
+  const Eigen::Vector3d level = ground_level(in_interval, ds_time, length, landing.z);
   out.com_position << state_x_(0), state_y_(0), level[0] + p.com_height;
   out.com_velocity << state_x_(1), state_y_(1), level[1];
   out.com_acceleration << state_x_(2), state_y_(2), level[2];
@@ -891,7 +893,7 @@ void HerdtPatternGenerator::fill_sample() {
   const double sample_time = time_ - tick_in_sample_ * p.control_period;
   const int left_samples = interval_length_ - interval_elapsed_;
   out.has_swing_target = true;
-  out.swing_target = PlannedStep{swing, parking() ? parking_pose() : planned_[1],
+  out.swing_target = PlannedStep{swing, landing,
                                  time_ + interval_time_left()};
   for (int j = 1; j <= num_steps_; ++j) {
     if (left_samples + (j - 1) * interval_samples_ >= p.horizon) break;
@@ -921,14 +923,14 @@ void HerdtPatternGenerator::fill_sample() {
   foot.in_contact = false;
 }
 
-Eigen::Vector3d HerdtPatternGenerator::ground_level(double in_interval, double ds_time, double length) const {
+Eigen::Vector3d HerdtPatternGenerator::ground_level(double in_interval, double ds_time, double length,
+                                                    double landing_z) const {
   // The mean of the two soles' heights: in double support both stand; over a single support
   // the swing foot's share moves from its lift-off height to its landing height (smooth_step:
   // no jump in the CoM's vertical velocity or acceleration at lift-off and touch-down).
   if (mode_ == Mode::standing) return Eigen::Vector3d(0.5 * (left_.z + right_.z), 0.0, 0.0);
   const FootPose& support = step_pose(0);
   const FootPose& lift = support_foot_ == Foot::left ? right_ : left_;
-  const double landing_z = parking() ? parking_pose().z : planned_[1].z;
   const double from = 0.5 * (support.z + lift.z), change = 0.5 * (landing_z - lift.z);
   const double duration = length - ds_time;
   if (change == 0.0 || in_interval < ds_time || !(duration > 0.0)) return Eigen::Vector3d(from, 0.0, 0.0);

@@ -465,6 +465,19 @@ TEST(pattern_generator, infeasible_state_degrades_without_a_jump) {
   EXPECT_TRUE(saw_fallback);
 }
 
+PatternGeneratorParameters with_footstep_search() {
+  PatternGeneratorParameters p;
+  p.footstep_search_radius = 0.1;   // the plugin's default
+  return p;
+}
+
+/// Straight ahead at 0.1 m/s for `duration` s on `ground`, from standing at the origin.
+WalkRun walk_on(HerdtPatternGenerator& pg, const GroundModel& ground, double duration) {
+  pg.set_ground_model(&ground);
+  pg.reset(FootPose{Vector2d(0.0, -0.095), 0.0});
+  return simulate(pg, [](double) { return walk(0.1); }, duration);
+}
+
 // A ground model for the 3D footstep tests: stairs of 5 cm rises whose nosings are at x = 0.5,
 // 0.8 and 1.1 m (30 cm treads), a sole (x -0.08..0.11 about its frame) over a nosing does not
 // rest flat; beyond 1.4 m a ramp of slope 0.1 (a tilted step).
@@ -490,9 +503,7 @@ class StairsThenRamp final : public GroundModel {
 };
 
 TEST(pattern_generator, update_does_not_allocate) {
-  PatternGeneratorParameters p;
-  p.footstep_search_radius = 0.1;
-  HerdtPatternGenerator pg{p};
+  HerdtPatternGenerator pg{with_footstep_search()};
   const StairsThenRamp ground;   // the footstep search and the 3D placement included
   pg.set_ground_model(&ground);
   simulate(pg, [](double) { return walk(0.2); }, 0.5);  // warm-up outside the count
@@ -511,13 +522,10 @@ TEST(pattern_generator, update_does_not_allocate) {
 }
 
 TEST(pattern_generator, plans_footsteps_in_3d_on_a_ground_model) {
-  PatternGeneratorParameters p;
-  p.footstep_search_radius = 0.1;
+  const PatternGeneratorParameters p = with_footstep_search();
   HerdtPatternGenerator pg{p};
   const StairsThenRamp ground;
-  pg.set_ground_model(&ground);
-  pg.reset(FootPose{Vector2d(0.0, -0.095), 0.0});
-  const WalkRun run = simulate(pg, [](double) { return walk(0.1); }, 22.0);
+  const WalkRun run = walk_on(pg, ground, 22.0);
   ASSERT_GE(run.landings.size(), 20u);
   for (const Landing& landing : run.landings) {
     // Every landing on the terrain's height and tilt, none over a nosing.
@@ -561,13 +569,10 @@ class EdgeBand final : public GroundModel {
 };
 
 TEST(pattern_generator, a_step_moved_far_keeps_the_plan_catchable) {
-  PatternGeneratorParameters p;
-  p.footstep_search_radius = 0.1;
+  const PatternGeneratorParameters p = with_footstep_search();
   HerdtPatternGenerator pg{p};
   const EdgeBand ground;
-  pg.set_ground_model(&ground);
-  pg.reset(FootPose{Vector2d(0.0, -0.095), 0.0});
-  const WalkRun run = simulate(pg, [](double) { return walk(0.1); }, 14.0);
+  const WalkRun run = walk_on(pg, ground, 14.0);
   ASSERT_GE(run.landings.size(), 12u);
   // The search is best effort: a step with no catchable flat place lands where the MPC put
   // it, and is counted (the plugin warns). Here once at most.

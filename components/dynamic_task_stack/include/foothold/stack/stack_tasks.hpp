@@ -54,7 +54,6 @@ class ContactForces final : public StackTask {
   void write(const TaskContext& context, LevelRows& rows) override;
 
  private:
-  void write_tilted_point(int column, double cap, const Eigen::Vector3d& normal, LevelRows& rows) const;
   double friction_, ramp_time_, unload_time_, weight_;
   std::vector<double> caps_;   // per point, N
   std::vector<Eigen::Vector3d> normals_;   // per point, world

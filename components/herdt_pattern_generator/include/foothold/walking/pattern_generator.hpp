@@ -295,7 +295,12 @@ class HerdtPatternGenerator {
   FootPose step_pose(int step) const;  // 0: support foot, j: planned step j
   Foot step_foot(int step) const;
   FootPose parking_pose() const;       // the stopping step, beside the support foot
-  FootPose placed(FootPose pose, Foot foot) const;   // z and normal from the ground model
+  /// z and normal of `pose` from the ground model (or the plane ground_height); true when
+  /// the sole rests flat there.
+  bool place(FootPose& pose, Foot foot) const;
+  /// The planned steps from the last solution, placed on the ground; true when step 1 rests
+  /// flat.
+  bool take_planned_steps();
   /// The footstep search: the nearest place of step 1 where its sole rests flat, from the
   /// candidate `from` on (advanced past it); false when there is none within the radius and
   /// the reachability.
@@ -303,10 +308,12 @@ class HerdtPatternGenerator {
   /// Re-solves the sample's QP with step 1 pinned at `position` and its plan catchable (the
   /// capture point at the end of the horizon in the last support); true when optimal.
   bool solve_with_step(const Eigen::Vector2d& position);
-  /// The next step moved off an edge (search_flat_steps, solve_with_step); true if moved.
+  /// The next step, which does not rest flat, moved off its edge (search_flat_step,
+  /// solve_with_step); true if moved.
   bool move_step_off_edge();
-  /// Ground level of the CoM (m) and its rate and acceleration at the current time.
-  Eigen::Vector3d ground_level(double in_interval, double ds_time, double length) const;
+  /// Ground level of the CoM (m) and its rate and acceleration at the current time, the
+  /// swinging foot landing at height `landing_z`.
+  Eigen::Vector3d ground_level(double in_interval, double ds_time, double length, double landing_z) const;
   double standing_heading() const;     // the mean yaw of the feet on the ground
   /// Rectangle spanned by two parallel feet, in the right foot's frame (inside their hull).
   Box2d double_support_box(const FootPose& left, const FootPose& right) const;
