@@ -3,9 +3,9 @@
      turn, over seeded random obstacles) with another robot: JVRC-1 (AIST/LIRMM, BSD-2), read
      from ../shared/robots/jvrc1/jvrc1.urdf (not part of this repository: this deployment
      needs it). Same components, code and walking set-up as walk_obstacles.xml (step height
-     7 cm, CoM gain 20); the robot's own numbers are those of walk_flat_jvrc1.xml. Its URDF
-     has mesh feet, so the sole is given here: a 0.22 m x 0.12 m rectangle 0.1 m below the
-     ankle (our estimate from its foot link's inertia; the meshes are not available), and it
+     7 cm, CoM gain 20); the robot's own numbers are those of walk_flat_jvrc1.xml. Its feet,
+     sole and posture are in sim/robots/jvrc1/robot.xml (the URDF has mesh feet: the sole is
+     our estimate), from which the pattern generator takes its sole, stance and CoM height; it
      has no rotor data, so every joint gets 0.1 kg m^2 of reflected inertia. -->
 <deployment name="walk_obstacles_jvrc1" period="0.001" mode="lockstep" duration="26" root=".."
             xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
@@ -37,10 +37,7 @@
       <param name="schedule" value="1.0 0.1 0 0; 21.0 0.1 0 0.1"/>
     </component>
     <component name="pattern_generator" plugin="herdt_pattern_generator">
-      <param name="com_height" value="0.856"/>
-      <param name="initial_right_foot" value="0.0444 -0.096 0"/>
-      <param name="right_sole" value="-0.09 0.13 -0.06 0.06"/>
-      <param name="standing_feet_distance" value="0.192"/>
+      <param name="robot" value="sim/robots/jvrc1/robot.xml"/>
       <param name="step_height" value="0.07"/>
     </component>
     <component name="detector" plugin="fcl_contact_detector">

@@ -23,8 +23,7 @@
   </process>
   <process name="control" priority="80">
     <component name="pattern_generator" plugin="herdt_pattern_generator">
-      <param name="com_height" value="0.8085"/>
-      <param name="initial_right_foot" value="0.0093 -0.095 0"/>
+      <param name="robot" value="sim/robots/hrp2/robot.xml"/>
       <!-- A restarted controller plans from where the robot stands, not from its start. -->
       <param name="initial_feet" value="measured"/>
     </component>

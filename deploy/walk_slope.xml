@@ -30,8 +30,7 @@
       <param name="schedule" value="1.0 $(velocity) 0 0"/>
     </component>
     <component name="pattern_generator" plugin="herdt_pattern_generator">
-      <param name="com_height" value="0.8085"/>
-      <param name="initial_right_foot" value="0.0093 -0.095 0"/>
+      <param name="robot" value="sim/robots/hrp2/robot.xml"/>
       <param name="step_height" value="0.07"/>
       <param name="scene" value="$(scene)"/>
     </component>

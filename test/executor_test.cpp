@@ -537,11 +537,39 @@ class WalkProbe final : public Component {
 };
 }  // namespace
 
+// Without a robot description, the generator's robot numbers must be given: an error names
+// the first one missing, before the first tick; given them all, no robot is needed.
+TEST(PatternGeneratorComponent, WithoutARobotItsStanceMustBeGivenAndTheErrorNamesIt) {
+  const auto deployment = [](const std::string& params) {
+    return "<deployment name=\"pg\" period=\"0.001\" duration=\"0.01\">\n<process name=\"p\">\n"
+           "<component name=\"pattern_generator\" plugin=\"herdt_pattern_generator\">" + params +
+           "</component>\n</process>\n</deployment>";
+  };
+  Executor bare(parse_deployment(deployment(""), "pg.xml", "/tmp"), quiet_local());
+  try {
+    bare.setup();
+    FAIL() << "a generator without a robot or its stance was configured";
+  } catch (const std::exception& error) {
+    const std::string what = error.what();
+    EXPECT_NE(what.find("'right_sole'"), std::string::npos) << what;
+    EXPECT_NE(what.find("'robot'"), std::string::npos) << what;
+  }
+  Executor given(parse_deployment(deployment("<param name=\"right_sole\" value=\"-0.08 0.11 -0.045 0.07\"/>"
+                                             "<param name=\"com_height\" value=\"0.8\"/>"
+                                             "<param name=\"standing_feet_distance\" value=\"0.19\"/>"
+                                             "<param name=\"initial_right_foot\" value=\"0 -0.095 0\"/>"),
+                                  "pg.xml", "/tmp"),
+                 quiet_local());
+  given.setup();
+  EXPECT_FALSE(given.run().failed);
+}
+
 TEST(PatternGeneratorComponent, WalksAtTheCommandedVelocityInALockstepRun) {
   const std::string xml =
       "<deployment name=\"walk\" period=\"0.001\" duration=\"10\">\n<process name=\"p\">\n"
       "<component name=\"command\" plugin=\"forward_command\"/>\n"
-      "<component name=\"pattern_generator\" plugin=\"herdt_pattern_generator\"/>\n"
+      "<component name=\"pattern_generator\" plugin=\"herdt_pattern_generator\">\n"
+      "<param name=\"robot\" value=\"" + source("sim/robots/hrp2/robot.xml") + "\"/></component>\n"
       "<component name=\"probe\" plugin=\"walk_probe\"/>\n</process>\n</deployment>";
   WalkLog log;
   log.com_x.reserve(10000);

@@ -357,6 +357,7 @@ class DynamicTaskStack final : public Component {
     for (int k = 0; k < 3; ++k) {
       s.com_measured()[static_cast<std::size_t>(k)] = stack_->com()[k];
       s.com_reference()[static_cast<std::size_t>(k)] = stack_->com_reference()[k];
+      s.com_velocity_measured()[static_cast<std::size_t>(k)] = stack_->com_velocity()[k];
     }
     fill_foot(1, s.left());
     fill_foot(0, s.right());

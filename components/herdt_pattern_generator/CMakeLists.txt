@@ -56,5 +56,5 @@ target_compile_options(foothold_walk_plot PRIVATE ${_pg_warnings})
 # The plugin needs the whole foothold tree (runtime, messages).
 if(COMMAND foothold_add_plugin AND TARGET foothold::runtime)
   foothold_add_plugin(herdt_pattern_generator SOURCES herdt_pattern_generator.cpp
-    LIBRARIES foothold_walking foothold::scene)
+    LIBRARIES foothold_walking foothold::scene foothold::model)
 endif()

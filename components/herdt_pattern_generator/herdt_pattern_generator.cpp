@@ -3,7 +3,7 @@
 //
 // Ports:  walking_command (in, WalkingCommand, asynchronous, may be absent: the robot
 //         stands), walking_status (in, WalkingStatus, delay 1, asynchronous: read only with
-//         initial_feet = measured)  ->  walking_reference (out, WalkingReference).
+//         initial_feet = measured or com_feedback > 0)  ->  walking_reference (out, WalkingReference).
 // initial_feet = measured: the first plan starts from the feet and the CoM that the task
 // stack measures (walking_status), not from initial_right_foot, so that a controller
 // restarted after the robot walked away from its start plans from where the robot stands.
@@ -12,7 +12,10 @@
 // whole multiple of it. Bad input: a command beyond the limits is clamped (reported once per
 // episode, status warning); a non-finite command is ignored, the last valid one holds, and
 // counted (status warning); a failed MPC solve follows the previous plan (status warning).
-// No CoM feedback: the generator runs open loop (its own state), as Herdt et al. do.
+// By default the generator runs open loop (its own state), as Herdt et al. do; com_feedback
+// moves its CoM state toward walking_status's measured one at each MPC sample.
+// The robot's numbers (sole, CoM height, standing feet) come from the `robot` description
+// unless given (model::standing_stance).
 // With `scene`, footsteps are planned in 3D on its terrain (SceneGround): height and tilt of
 // each step from the terrain under its sole, the CoM height following the feet, a next step
 // over an edge moved to the nearest flat place (a warning when none is feasible).
@@ -24,6 +27,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "foothold/model/robot_description.hpp"
 #include "foothold/plugin.hpp"
 #include "foothold/saved_state_io.hpp"
 #include "foothold/sim/scene.hpp"
@@ -79,8 +83,11 @@ class HerdtPatternGeneratorComponent final : public Component {
     d.parameter("start_double_support_duration", p_.start_double_support_duration,
                 p.start_double_support_duration,
                 "double support before the first step, s (whole multiple of T)", {1e-3, 10.0});
-    d.parameter("com_height", p_.com_height, p.com_height, "CoM height above the ground, m",
-                {0.05, 5.0});
+    d.parameter("robot", robot_, "",
+                "robot description (or URDF): the sole, the standing feet and the CoM height of its "
+                "posture, base at the origin (model::standing_stance), for the parameters left unset");
+    d.parameter("com_height", p_.com_height, 0.0,
+                "CoM height above the ground, m (0: the robot's, standing in its posture)", {0.0, 5.0});
     d.parameter("gravity", p_.gravity, p.gravity, "m/s^2", {0.1, 100.0});
     d.parameter("ground_height", p_.ground_height, p.ground_height, "world z of the ground, m");
     d.parameter("step_height", p_.step_height, p.step_height, "swing-foot apex, m", {0.0, 1.0});
@@ -96,10 +103,9 @@ class HerdtPatternGeneratorComponent final : public Component {
     d.parameter("standing_zmp_weight", p_.standing_zmp_weight, p.standing_zmp_weight,
                 "beta while standing and stopping", {0.0, 1e6});
     d.parameter("jerk_weight", p_.jerk_weight, p.jerk_weight, "gamma, CoM jerk", {0.0, 1e6});
-    d.parameter("right_sole", right_sole_,
-                {p.right_sole.x_min, p.right_sole.x_max, p.right_sole.y_min, p.right_sole.y_max},
-                "right sole in its frame: x_min x_max y_min y_max, m (left: mirrored)",
-                {-1.0, 1.0}, 4);
+    d.parameter("right_sole", right_sole_, {},
+                "right sole in its frame: x_min x_max y_min y_max, m (left: mirrored; empty: the "
+                "robot's)", {-1.0, 1.0});
     d.parameter("zmp_margin_x", p_.zmp_margin_x, p.zmp_margin_x,
                 "ZMP security margin per side along the foot, m", {0.0, 1.0});
     d.parameter("zmp_margin_y", p_.zmp_margin_y, p.zmp_margin_y,
@@ -111,9 +117,8 @@ class HerdtPatternGeneratorComponent final : public Component {
                 {-2.0, 2.0}, 4);
     d.parameter("max_step_yaw", p_.max_step_yaw, p.max_step_yaw,
                 "|yaw change| between consecutive steps, rad", {0.0, 1.5});
-    d.parameter("standing_feet_distance", p_.standing_feet_distance,
-                p.standing_feet_distance, "lateral distance of the feet when standing, m",
-                {0.0, 2.0});
+    d.parameter("standing_feet_distance", p_.standing_feet_distance, 0.0,
+                "lateral distance of the feet when standing, m (0: the robot's posture)", {0.0, 2.0});
     d.parameter("stopping_steps", stopping_steps_, p.stopping_steps,
                 "free steps at zero velocity before the last one after a stop", {0, 10});
     d.parameter("landing_freeze_duration", p_.landing_freeze_duration,
@@ -134,8 +139,9 @@ class HerdtPatternGeneratorComponent final : public Component {
     d.parameter("zero_velocity_threshold", p_.zero_velocity_threshold,
                 p.zero_velocity_threshold, "below it a command means stand, m/s and rad/s",
                 {1e-9, 1.0});
-    d.parameter("initial_right_foot", initial_right_foot_, {0.0, -p.standing_feet_distance / 2, 0.0},
-                "standing right sole: x y (m) yaw (rad); the left one beside it", {-1e3, 1e3}, 3);
+    d.parameter("initial_right_foot", initial_right_foot_, {},
+                "standing right sole: x y (m) yaw (rad), the left one beside it (empty: the robot's "
+                "posture, base at the origin)", {-1e3, 1e3});
     d.parameter("scene", scene_, "",
                 "terrain scene file the footsteps are planned on (3D footsteps: height and tilt of "
                 "each step from the terrain under its sole); empty: the plane z = ground_height");
@@ -154,6 +160,10 @@ class HerdtPatternGeneratorComponent final : public Component {
                 "m: with a scene, a next step that does not rest flat moves to the nearest place "
                 "within this radius where it does, the MPC solved again with it there (0: off)",
                 {0.0, 0.5});
+    d.parameter("com_feedback", com_feedback_, 0.0,
+                "at each MPC sample while walking, the plan's CoM position and velocity move this "
+                "fraction of the way to the measured ones (walking_status; 0: open loop)",
+                {0.0, 1.0});
     d.parameter("initial_feet", initial_feet_, "configured",
                 "where the first plan starts: configured (initial_right_foot) or measured (the "
                 "feet and CoM of the first walking_status: a restart away from the start)",
@@ -166,6 +176,7 @@ class HerdtPatternGeneratorComponent final : public Component {
     p_.stopping_steps = static_cast<int>(stopping_steps_);
     p_.qp_max_iterations = static_cast<int>(qp_max_iterations_);
     p_.control_period = context.period();
+    take_robot_stance(context);
     p_.right_sole = box_from(right_sole_, "right_sole");
     p_.reachability = box_from(reachability_, "reachability");
     generator_.reset();
@@ -177,6 +188,8 @@ class HerdtPatternGeneratorComponent final : public Component {
           footstep_margin_, footstep_flatness_, max_footstep_tilt_);
       generator_->set_ground_model(ground_.get());
     }
+    if (initial_right_foot_.size() != 3)
+      throw std::invalid_argument("parameter 'initial_right_foot' needs 3 values: x y yaw");
     initial_right_ = FootPose{Eigen::Vector2d(initial_right_foot_[0], initial_right_foot_[1]),
                               initial_right_foot_[2]};
   }
@@ -221,6 +234,7 @@ class HerdtPatternGeneratorComponent final : public Component {
       }
     }
 
+    if (com_feedback_ > 0.0 && generator_->at_sample_boundary()) feed_back_com();
     const walking::WalkingSample& s = generator_->update();
     if (s.sample_boundary && s.mpc_status != walking::MpcStatus::optimal &&
         generator_->failed_solves() != failure_reported_) {
@@ -321,6 +335,49 @@ class HerdtPatternGeneratorComponent final : public Component {
     return true;
   }
 
+  /// The parameters left unset (right_sole, com_height, standing_feet_distance,
+  /// initial_right_foot) from the robot standing in its posture; without `robot`, an error
+  /// naming the first one unset.
+  void take_robot_stance(const ConfigureContext& context) {
+    const bool unset = right_sole_.empty() || p_.com_height == 0.0 || p_.standing_feet_distance == 0.0 ||
+                       initial_right_foot_.empty();
+    if (!unset) return;
+    if (robot_.empty()) {
+      const char* first = right_sole_.empty() ? "right_sole" : p_.com_height == 0.0 ? "com_height"
+                          : p_.standing_feet_distance == 0.0 ? "standing_feet_distance" : "initial_right_foot";
+      throw std::invalid_argument(std::string("parameter '") + first +
+                                  "' is not set and no 'robot' description gives it");
+    }
+    const model::StandingStance stance =
+        model::standing_stance(model::read_robot_parameter(robot_, context.resolve_path(robot_)));
+    if (!stance.sole.axis_aligned())
+      throw std::invalid_argument("robot '" + robot_ + "': the sole box is rotated in the foot frame; give right_sole");
+    if (right_sole_.empty()) {
+      const Eigen::Vector3d& c = stance.sole.centre;
+      const Eigen::Vector3d& s = stance.sole.size;
+      right_sole_ = {c.x() - s.x() / 2, c.x() + s.x() / 2, c.y() - s.y() / 2, c.y() + s.y() / 2};
+    }
+    if (p_.com_height == 0.0) p_.com_height = stance.com_height;
+    if (p_.standing_feet_distance == 0.0) p_.standing_feet_distance = stance.feet_distance;
+    if (initial_right_foot_.empty())
+      initial_right_foot_ = {stance.right_foot.x(), stance.right_foot.y(), stance.right_foot.z()};
+  }
+
+  /// The plan's CoM state moved toward the measured one (com_feedback), while walking and
+  /// when the measurement is finite.
+  void feed_back_com() {
+    const msg::WalkingStatus* s = status_in_.get();
+    if (!s || !generator_->last_sample().walking) return;
+    Eigen::Vector3d x = generator_->com_state_x(), y = generator_->com_state_y();
+    const auto& c = s->com_measured();
+    const auto& v = s->com_velocity_measured();
+    if (!std::isfinite(c[0]) || !std::isfinite(c[1]) || !std::isfinite(v[0]) || !std::isfinite(v[1]))
+      return;
+    x.head<2>() += com_feedback_ * (Eigen::Vector2d(c[0], v[0]) - x.head<2>());
+    y.head<2>() += com_feedback_ * (Eigen::Vector2d(c[1], v[1]) - y.head<2>());
+    generator_->set_com_state(x, y);
+  }
+
   InputPort<msg::WalkingCommand> command_in_;
   InputPort<msg::WalkingStatus> status_in_;
   OutputPort<msg::WalkingReference> reference_out_;
@@ -328,8 +385,9 @@ class HerdtPatternGeneratorComponent final : public Component {
   std::int64_t horizon_ = 16, velocity_window_ = 16, stopping_steps_ = 1,
                qp_max_iterations_ = 200;
   std::vector<double> right_sole_, reachability_, initial_right_foot_;
-  std::string initial_feet_, scene_;
+  std::string initial_feet_, scene_, robot_;
   std::int64_t scene_seed_ = -1;
+  double com_feedback_ = 0.0;
   double footstep_flatness_ = 0.005, max_footstep_tilt_ = 0.35, footstep_margin_ = 0.01;
   std::unique_ptr<SceneGround> ground_;   // before generator_: the generator points to it
   bool waiting_reported_ = false;

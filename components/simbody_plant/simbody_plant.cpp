@@ -117,7 +117,7 @@ class SimbodyPlant final : public Component {
     options_.initial_joints.clear();
     const std::string posture =
         model::described_posture(description, posture_.empty() ? "" : context.resolve_path(posture_));
-    if (!posture.empty()) options_.initial_joints = plant::load_posture(posture);
+    if (!posture.empty()) options_.initial_joints = model::read_posture(posture);
     // The robot's drives, written once beside its links, unless the deployment says otherwise.
     const std::string& robot = description.urdf;
     model::JointDrives drives = model::joint_drives(robot, joint_damping_, rotor_inertia_);

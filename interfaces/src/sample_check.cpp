@@ -118,7 +118,8 @@ const char* check_sample(const msg::WalkingReference& s) {
 const char* check_sample(const msg::WalkingStatus& s) {
   Check c;
   c.require(std::isfinite(s.sim_time()), "non-finite sim_time");
-  c.require(finite(s.com_measured()) && finite(s.com_reference()), "non-finite CoM");
+  c.require(finite(s.com_measured()) && finite(s.com_reference()) &&
+                finite(s.com_velocity_measured()), "non-finite CoM");
   for (const msg::FootStatus* f : {&s.left(), &s.right()}) {
     c.require(in_range(f->mode(), msg::FOOT_LANDING), "foot mode out of range");
     c.require(in_range(f->first_case(), msg::LANDING_PATCH), "foot first_case out of range");

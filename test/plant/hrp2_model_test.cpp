@@ -50,7 +50,7 @@ TEST(Hrp2Model, MassAndHalfSittingCentreOfMass) {
   EXPECT_NEAR(model.total_mass(), 58.0, 3.0);
   Eigen::VectorXd q = Eigen::VectorXd::Zero(model.nq());
   q[6] = 1.0;   // identity quaternion (x, y, z, w)
-  const auto posture = foothold::plant::load_posture(kPosture);
+  const auto posture = foothold::model::read_posture(kPosture);
   EXPECT_EQ(posture.size(), 30u);
   for (const auto& [name, angle] : posture) q[7 + model.joint_index(name)] = angle;
   auto data = foothold::model::make_data(model);
@@ -74,7 +74,7 @@ TEST(Hrp2Model, MassAndHalfSittingCentreOfMass) {
 TEST(Hrp2Model, SoleContactPointsAndStandingHeight) {
   foothold::plant::PlantOptions options;
   options.feet = foothold::model::read_robot_description(source("sim/robots/hrp2/robot.xml")).feet;
-  options.initial_joints = foothold::plant::load_posture(kPosture);
+  options.initial_joints = foothold::model::read_posture(kPosture);
   foothold::sim::Scene flat;
   flat.has_ground = true;
   foothold::plant::PlantCore plant(kUrdf, flat, options);
@@ -97,13 +97,47 @@ TEST(Hrp2Model, SoleContactPointsAndStandingHeight) {
   EXPECT_GT(plant.base_position().z(), 0.6);   // the waist
 }
 
+// The stance the pattern generator starts from (model::standing_stance, this project's
+// kinematics) is where the plant (Simbody) starts the robot: the CoM height above the soles,
+// the right foot's place and the feet's distance.
+TEST(Hrp2Model, TheStandingStanceIsWhereThePlantStartsTheRobot) {
+  const auto description = foothold::model::read_robot_description(source("sim/robots/hrp2/robot.xml"));
+  const foothold::model::StandingStance stance = foothold::model::standing_stance(description);
+  foothold::plant::PlantOptions options;
+  options.feet = description.feet;
+  options.initial_joints = foothold::model::read_posture(description.posture);
+  foothold::sim::Scene flat;
+  flat.has_ground = true;
+  foothold::plant::PlantCore plant(kUrdf, flat, options);
+  EXPECT_NEAR(stance.com_height, plant.center_of_mass().z(), 1e-9);
+  // The mean of each sole's contact points is its centre (a symmetric grid).
+  Eigen::Vector3d centre[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  int count[2] = {0, 0};
+  for (std::size_t i = 0; i < plant.contact_points().size(); ++i) {
+    const int foot = plant.contact_points()[i].foot;
+    if (foot < 0) continue;
+    centre[foot] += plant.contact_samples()[i].position;
+    ++count[foot];
+  }
+  ASSERT_GT(count[0], 0);
+  ASSERT_GT(count[1], 0);
+  centre[0] /= count[0];
+  centre[1] /= count[1];
+  EXPECT_NEAR(stance.right_foot.z(), 0.0, 1e-9);   // yaw
+  EXPECT_NEAR(centre[0].x(), stance.right_foot.x() + stance.sole.centre.x(), 1e-9);
+  EXPECT_NEAR(centre[0].y(), stance.right_foot.y() + stance.sole.centre.y(), 1e-9);
+  // The left sole mirrors the right one about the left foot's frame.
+  EXPECT_NEAR(centre[1].y() - centre[0].y(), stance.feet_distance - 2 * stance.sole.centre.y(), 1e-9);
+  EXPECT_NEAR(stance.feet_distance, 0.19, 1e-3);   // HRP-2 half-sitting
+}
+
 TEST(Hrp2Model, BadPostureFilesNameFileLineOrJoint) {
   const std::string path = ::testing::TempDir() + "/bad_posture.txt";
   std::ofstream(path) << "# comment\nRLEG_JOINT3 0.5\nRLEG_JOINT2 abc\n";
   try {
-    foothold::plant::load_posture(path);
+    foothold::model::read_posture(path);
     FAIL();
-  } catch (const foothold::plant::PlantError& e) {
+  } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find(path + ":3:"), std::string::npos) << e.what();
   }
   foothold::plant::PlantOptions options;

@@ -10,6 +10,7 @@
 #include <memory>
 #include <new>
 
+#include "foothold/model/robot_description.hpp"
 #include "foothold/model/robot_model.hpp"
 #include "foothold/plant/plant_core.hpp"
 #include "test_support.hpp"
@@ -26,7 +27,7 @@ TEST(PlantPhysics, EnergyIsConservedWithoutContactAndDamping) {
     options.contact = false;
     options.integrator = integrator;
     options.accuracy = 1e-10;
-    options.initial_joints = plant::load_posture(test::source("sim/robots/hrp2/half_sitting.txt"));
+    options.initial_joints = model::read_posture(test::source("sim/robots/hrp2/half_sitting.txt"));
     plant::PlantCore core(test::hrp2_urdf(), test::flat_scene(), options);
     std::vector<double> torque(static_cast<std::size_t>(core.joint_count()));
     for (std::size_t j = 0; j < torque.size(); ++j) torque[j] = (j % 2 ? 0.3 : -0.2);
@@ -247,7 +248,7 @@ TEST(PlantPhysics, FootOnARampSticksBelowTheFrictionAngleAndSlidesAbove) {
 
 TEST(PlantPhysics, FallMonitorNamesTheLinkOrTheHeight) {
   plant::PlantOptions options;
-  options.initial_joints = plant::load_posture(test::source("sim/robots/hrp2/half_sitting.txt"));
+  options.initial_joints = model::read_posture(test::source("sim/robots/hrp2/half_sitting.txt"));
   options.joint_damping = {2.0};
   options.rotor_inertia = {0.05};
   plant::PlantCore core(test::hrp2_urdf(), test::flat_scene(), options);

@@ -12,6 +12,7 @@
 #include <new>
 #include <sstream>
 
+#include "foothold/model/robot_description.hpp"
 #include "foothold/model/robot_model.hpp"
 #include "foothold/plant/plant_core.hpp"
 #include "foothold/runtime/executor.hpp"
@@ -113,7 +114,7 @@ TEST(PlantStand, StandFlatDeploymentHoldsTheHalfSittingPostureFile) {
   for (double v; in >> v;) posture.push_back(v);
   const auto model = foothold::model::RobotModel::from_urdf_file(test::hrp2_urdf());
   ASSERT_EQ(posture.size(), static_cast<std::size_t>(model.nj()));
-  for (const auto& [joint, angle] : plant::load_posture(test::source("sim/robots/hrp2/half_sitting.txt")))
+  for (const auto& [joint, angle] : model::read_posture(test::source("sim/robots/hrp2/half_sitting.txt")))
     EXPECT_DOUBLE_EQ(posture[static_cast<std::size_t>(model.joint_index(joint))], angle) << joint;
 }
 

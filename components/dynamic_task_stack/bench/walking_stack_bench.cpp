@@ -42,7 +42,7 @@ struct Robot {
   Eigen::VectorXd q, v;
   Robot() {
     q = model::neutral_configuration(model);
-    const auto posture = plant::load_posture(kSource + "/sim/robots/hrp2/half_sitting.txt");
+    const auto posture = model::read_posture(kSource + "/sim/robots/hrp2/half_sitting.txt");
     for (int j = 0; j < model.nj(); ++j) {
       const auto it = posture.find(model.joints()[static_cast<std::size_t>(j)].name);
       if (it != posture.end()) q[7 + j] = it->second;

@@ -97,11 +97,11 @@ void CenterOfMass::write(const TaskContext& context, LevelRows& rows) {
   com_ = model::center_of_mass(context.model, context.data);
   const auto& Jcom = model::com_jacobian(context.model, context.data);
   const Eigen::Vector3d com_drift = model::com_drift(context.model, context.data);
-  const Eigen::Vector3d com_velocity = Jcom * context.v;
+  com_velocity_ = Jcom * context.v;
   const double kp = kp_, kv = 2.0 * std::sqrt(kp);
   Eigen::Vector2d reference, drift;
   for (int k = 0; k < 2; ++k) {
-    reference[k] = acceleration_[k] - kp * (com_[k] - position_[k]) - kv * (com_velocity[k] - velocity_[k]);
+    reference[k] = acceleration_[k] - kp * (com_[k] - position_[k]) - kv * (com_velocity_[k] - velocity_[k]);
     drift[k] = com_drift[k];
   }
   rows.add_task(Jcom.topRows(2), drift, reference);

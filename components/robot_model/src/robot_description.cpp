@@ -2,10 +2,16 @@
 
 #include <tinyxml2.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <set>
 #include <sstream>
 #include <stdexcept>
+
+#include "foothold/model/robot_model.hpp"
 
 namespace foothold::model {
 namespace {
@@ -119,6 +125,60 @@ RobotDescription read_robot_parameter(const std::string& value, const std::strin
   if (value.empty())
     throw std::invalid_argument("parameter 'robot' is required: a robot description or a URDF");
   return read_robot_description(resolved);
+}
+
+std::map<std::string, double> read_posture(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) fail(path, 0, "cannot open the posture file");
+  std::map<std::string, double> posture;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    line = line.substr(0, line.find('#'));
+    std::istringstream words(line);
+    std::string joint, angle_text, extra;
+    if (!(words >> joint)) continue;
+    if (!(words >> angle_text) || (words >> extra))
+      fail(path, number, "expected \"joint_name angle_rad\", got \"" + line + "\"");
+    char* end = nullptr;
+    const double angle = std::strtod(angle_text.c_str(), &end);
+    if (*end != '\0' || !std::isfinite(angle))
+      fail(path, number, "angle \"" + angle_text + "\" of joint '" + joint + "' is not a finite number");
+    if (!posture.emplace(joint, angle).second) fail(path, number, "joint '" + joint + "' is listed twice");
+  }
+  return posture;
+}
+
+StandingStance standing_stance(const RobotDescription& robot) {
+  const std::vector<std::string> feet = described_feet(robot, "");
+  const RobotModel model = RobotModel::from_urdf_file(robot.urdf);
+  Eigen::VectorXd q = neutral_configuration(model);
+  if (!robot.posture.empty()) {
+    for (const auto& [joint, angle] : read_posture(robot.posture)) {
+      const auto& names = model.joint_names();
+      if (std::find(names.begin(), names.end(), joint) == names.end())
+        fail(robot.posture, 0, "joint '" + joint + "' is not a joint of " + robot.urdf);
+      q[model.joints()[static_cast<std::size_t>(model.joint_index(joint))].idx_q] = angle;
+    }
+  }
+  RobotData data = make_data(model);
+  forward_kinematics(model, data, q);
+  StandingStance stance;
+  stance.sole = foot_sole(robot.urdf, feet, robot.sole_box);
+  const SE3& right = frame_placement(data, model.frame_index(feet[0]));
+  const SE3& left = frame_placement(data, model.frame_index(feet[1]));
+  const auto sole_bottom = [&](const SE3& foot, const SoleBox& sole) {
+    double lowest = INFINITY;   // the lowest corner of the sole's bottom face
+    for (const Eigen::Vector2d& c : sole.corners())
+      lowest = std::min(lowest, (foot.rotation * Eigen::Vector3d(c.x(), c.y(), sole.height()) + foot.translation).z());
+    return lowest;
+  };
+  const double ground = std::min(sole_bottom(right, stance.sole), sole_bottom(left, stance.sole.mirrored()));
+  const double yaw = std::atan2(right.rotation(1, 0), right.rotation(0, 0));
+  stance.right_foot = Eigen::Vector3d(right.translation.x(), right.translation.y(), yaw);
+  stance.feet_distance =
+      (Eigen::Vector2d(-std::sin(yaw), std::cos(yaw))).dot((left.translation - right.translation).head<2>());
+  stance.com_height = center_of_mass(model, data).z() - ground;
+  return stance;
 }
 
 }  // namespace foothold::model

@@ -29,7 +29,7 @@ void stand(benchmark::State& bench, const std::string& scene_file) {
   using namespace foothold;
   plant::PlantOptions options;
   options.feet = model::read_robot_description(source("sim/robots/hrp2/robot.xml")).feet;
-  options.initial_joints = plant::load_posture(source("sim/robots/hrp2/half_sitting.txt"));
+  options.initial_joints = model::read_posture(source("sim/robots/hrp2/half_sitting.txt"));
   options.rotor_inertia = kRotor;
   options.joint_damping = kDamping;
   plant::PlantCore core(source("sim/robots/hrp2/hrp2.urdf"), sim::load_scene(source(scene_file)), options);

@@ -43,31 +43,6 @@ Eigen::Matrix3d to_eigen(const urdf::Rotation& r) {
 
 }  // namespace
 
-std::map<std::string, double> load_posture(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw PlantError(path + ":0: cannot open the posture file");
-  std::map<std::string, double> posture;
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    line = line.substr(0, line.find('#'));
-    std::istringstream words(line);
-    std::string joint, angle_text, extra;
-    if (!(words >> joint)) continue;
-    if (!(words >> angle_text) || (words >> extra))
-      throw PlantError(path + ":" + std::to_string(number) +
-                       ": expected \"joint_name angle_rad\", got \"" + line + "\"");
-    char* end = nullptr;
-    const double angle = std::strtod(angle_text.c_str(), &end);
-    if (*end != '\0' || !std::isfinite(angle))
-      throw PlantError(path + ":" + std::to_string(number) + ": angle \"" + angle_text +
-                       "\" of joint '" + joint + "' is not a finite number");
-    if (!posture.emplace(joint, angle).second)
-      throw PlantError(path + ":" + std::to_string(number) + ": joint '" + joint +
-                       "' is listed twice");
-  }
-  return posture;
-}
-
 // Joint torques + damping + penalty contact, evaluated at every realize(Dynamics). Writes the
 // per-point results into the plant's preallocated buffers (the Custom force API is const;
 // the plant owns the buffers and reads them only between evaluations).

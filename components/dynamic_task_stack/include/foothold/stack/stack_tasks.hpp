@@ -72,14 +72,16 @@ class CenterOfMass final : public StackTask {
   explicit CenterOfMass(double kp) : StackTask("com"), kp_(kp) {}
   void set_reference(const Eigen::Vector3d& position, const Eigen::Vector3d& velocity,
                      const Eigen::Vector3d& acceleration);
-  /// The CoM measured when the rows were last written.
+  /// The CoM and its velocity measured when the rows were last written.
   const Eigen::Vector3d& measured() const { return com_; }
+  const Eigen::Vector3d& measured_velocity() const { return com_velocity_; }
   void write(const TaskContext& context, LevelRows& rows) override;
 
  private:
   double kp_;
   Eigen::Vector3d position_ = Eigen::Vector3d::Zero(), velocity_ = Eigen::Vector3d::Zero(),
-                  acceleration_ = Eigen::Vector3d::Zero(), com_ = Eigen::Vector3d::Zero();
+                  acceleration_ = Eigen::Vector3d::Zero(), com_ = Eigen::Vector3d::Zero(),
+                  com_velocity_ = Eigen::Vector3d::Zero();
 };
 
 /// The waist's height tracked (its rate and acceleration fed forward) and its roll and pitch

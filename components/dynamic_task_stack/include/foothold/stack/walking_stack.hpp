@@ -83,6 +83,7 @@ class WalkingStack {
   const FootState& foot(int f) const { return supervisor_.foot(f); }
   const WalkingCounters& counters() const { return supervisor_.counters(); }
   const Eigen::Vector3d& com() const { return com_task_->measured(); }
+  const Eigen::Vector3d& com_velocity() const { return com_task_->measured_velocity(); }
   const Eigen::Vector3d& com_reference() const { return com_reference_; }
   const model::SE3& foot_placement(int f) const;
   const DecoupledDynamics& dynamics() const { return dynamics_; }

@@ -17,8 +17,13 @@
 // description is expected is a description with only its URDF.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
+
+#include <Eigen/Core>
+
+#include "foothold/model/sole.hpp"
 
 namespace foothold::model {
 
@@ -37,6 +42,23 @@ RobotDescription read_robot_description(const std::string& path);
 /// The same for a component's `robot` parameter: `value` as written in the deployment (empty:
 /// an error naming the parameter), `resolved` the path it names.
 RobotDescription read_robot_parameter(const std::string& value, const std::string& resolved);
+
+/// Joint angles of a posture file: one "joint_name angle_rad" per line, '#' comments. Throws
+/// std::invalid_argument "file:line: what" (a missing angle, a non-finite one, a joint twice).
+std::map<std::string, double> read_posture(const std::string& path);
+
+/// The robot standing in its described posture (neutral without one) with its base at the
+/// origin, unrotated, and its lowest sole point on the plane z = 0: where the plant starts it
+/// by default. What a walking pattern generator needs to start from it.
+struct StandingStance {
+  SoleBox sole;                                             ///< the right foot's (model::foot_sole)
+  Eigen::Vector3d right_foot = Eigen::Vector3d::Zero();    ///< x, y (m), yaw (rad) of the right foot frame
+  double feet_distance = 0.0;  ///< m, the left foot frame's y in the right one's
+  double com_height = 0.0;     ///< m, the CoM above the lowest sole point
+};
+/// Throws std::invalid_argument naming the file, the link or the joint (no feet described, a
+/// posture joint the URDF does not have, a sole that is not a box).
+StandingStance standing_stance(const RobotDescription& robot);
 
 /// The component's `feet` parameter (link names separated by spaces) if it is set, else the
 /// description's; throws naming the parameter and the file when neither gives them.

@@ -138,8 +138,6 @@ struct FootWrench {
   bool in_contact = false;
 };
 
-/// Reads "joint angle" lines ('#' comments). Throws PlantError("file:line: ...").
-std::map<std::string, double> load_posture(const std::string& path);
 
 class PlantCore {
  public:
