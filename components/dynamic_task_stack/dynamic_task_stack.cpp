@@ -138,17 +138,7 @@ class DynamicTaskStack final : public Component {
     model::JointDrives drives = model::joint_drives(robot, joint_damping_, rotor_inertia_);
     p_.joint_damping = std::move(drives.damping);
     model_ = std::make_unique<model::RobotModel>(model::load_with_rotor_inertia(robot, drives.rotor_inertia));
-    const std::vector<std::string> names = model::described_feet(description, feet_);
-    if (names.size() != 2) throw std::invalid_argument("parameter 'feet': give two links, right then left");
-    p_.feet = {names[0], names[1]};
-    p_.waist = model::described_waist(description, waist_);
-    // The sole every component uses (model::foot_sole), the right foot's; the stack mirrors it.
-    const model::SoleBox sole = model::foot_sole(robot, names, model::described_sole(description, sole_box_));
-    if (!sole.axis_aligned())
-      throw std::invalid_argument("the sole box of '" + names[0] + "' is rotated in the foot frame; the stack "
-                                  "needs an axis-aligned sole");
-    p_.sole_corners = sole.corners();
-    p_.sole_height = sole.height();
+    p_.take_robot(description, feet_, waist_, sole_box_);
     stack_ = std::make_unique<stack::WalkingStack>(*model_, p_);   // validates
     q_.setZero(model_->nq());
     v_.setZero(model_->nv());

@@ -32,8 +32,7 @@ const std::vector<double> kRotor = {0.3, 0.3, 0.05, 0.05, 0.2, 0.2, 0.1, 0.1, 0.
 stack::WalkingStackParameters hrp2_parameters() {
   const model::RobotDescription robot = model::read_robot_description(kSource + "/sim/robots/hrp2/robot.xml");
   stack::WalkingStackParameters parameters;
-  parameters.feet = {robot.feet[0], robot.feet[1]};
-  parameters.waist = robot.waist;
+  parameters.take_robot(robot);
   return parameters;
 }
 
@@ -41,12 +40,8 @@ struct Robot {
   model::RobotModel model = model::load_with_rotor_inertia(kSource + "/sim/robots/hrp2/hrp2.urdf", kRotor);
   Eigen::VectorXd q, v;
   Robot() {
-    q = model::neutral_configuration(model);
-    const auto posture = model::read_posture(kSource + "/sim/robots/hrp2/half_sitting.txt");
-    for (int j = 0; j < model.nj(); ++j) {
-      const auto it = posture.find(model.joints()[static_cast<std::size_t>(j)].name);
-      if (it != posture.end()) q[7 + j] = it->second;
-    }
+    const std::string posture = kSource + "/sim/robots/hrp2/half_sitting.txt";
+    q = model::posture_configuration(model, model::read_posture(posture), posture);
     v = Eigen::VectorXd::Zero(model.nv());
   }
 };

@@ -28,6 +28,21 @@ std::array<SoleGeometry, 2> make_soles(const WalkingStackParameters& p) {
 
 }  // namespace
 
+void WalkingStackParameters::take_robot(const model::RobotDescription& robot, const std::string& feet_links,
+                                        const std::string& waist_link, const std::vector<double>& sole_box) {
+  const std::vector<std::string> names = model::described_feet(robot, feet_links);
+  if (names.size() != 2) throw std::invalid_argument("parameter 'feet': give two links, right then left");
+  feet = {names[0], names[1]};
+  waist = model::described_waist(robot, waist_link);
+  // The sole every component uses (model::foot_sole), the right foot's; the stack mirrors it.
+  const model::SoleBox sole = model::foot_sole(robot.urdf, names, model::described_sole(robot, sole_box));
+  if (!sole.axis_aligned())
+    throw std::invalid_argument("the sole box of '" + names[0] + "' is rotated in the foot frame; the stack "
+                                "needs an axis-aligned sole");
+  sole_corners = sole.corners();
+  sole_height = sole.height();
+}
+
 void WalkingStackParameters::validate() const {
   auto positive = [](double value, const char* name) {
     require(std::isfinite(value) && value > 0.0, std::string("parameter '") + name + "' must be > 0");
@@ -54,6 +69,8 @@ void WalkingStackParameters::validate() const {
   positive(sole_tolerance, "sole_tolerance");
   for (const auto& c : sole_corners)
     require(c.allFinite(), "parameter 'sole_corners' has a non-finite value");
+  require(!(sole_corners[0] == sole_corners[1] && sole_corners[1] == sole_corners[2]),
+          "parameter 'sole_corners' is not set (take_robot() sets it from the robot description)");
   positive(min_support_area, "min_support_area");
   require(!std::isnan(min_center_depth), "parameter 'min_center_depth' must not be NaN");
   {
@@ -68,7 +85,7 @@ void WalkingStackParameters::validate() const {
                                                  std::to_string(centre_depth) + " m: no foot could ever stand");
   }
   positive(rank_threshold, "rank_threshold");
-  require(std::isfinite(sole_height), "parameter 'sole_height' must be finite");
+  require(std::isfinite(sole_height), "parameter 'sole_height' is not set or not finite (take_robot() sets it)");
 }
 
 WalkingStack::WalkingStack(const model::RobotModel& model, const WalkingStackParameters& parameters)

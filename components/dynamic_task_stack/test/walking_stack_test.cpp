@@ -352,6 +352,20 @@ TEST(WalkingStack, BadParametersNameTheField) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("min_center_depth"), std::string::npos) << e.what();
   }
+  // The robot has no defaults: parameters without take_robot() name what is missing.
+  p = WalkingStackParameters();
+  p.feet = test::hrp2_parameters().feet;
+  p.waist = test::hrp2_parameters().waist;
+  try {
+    WalkingStack stack(s.model, p);
+    FAIL() << "accepted a stack without a sole";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("sole_corners"), std::string::npos) << e.what();
+  }
+  // take_robot(): HRP-2's sole is its foot's URDF collision box.
+  EXPECT_NEAR(test::hrp2_parameters().sole_height, -0.105, 1e-12);
+  EXPECT_NEAR(test::hrp2_parameters().sole_corners[0].x(), 0.11, 1e-12);
+  EXPECT_NEAR(test::hrp2_parameters().sole_corners[2].y(), -0.045, 1e-12);
 }
 
 TEST(WalkingStack, PointsTheDetectorNoLongerReportsLeaveTheSolver) {

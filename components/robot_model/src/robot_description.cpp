@@ -148,18 +148,24 @@ std::map<std::string, double> read_posture(const std::string& path) {
   return posture;
 }
 
+Eigen::VectorXd posture_configuration(const RobotModel& model, const std::map<std::string, double>& posture,
+                                      const std::string& source) {
+  Eigen::VectorXd q = neutral_configuration(model);
+  const auto& names = model.joint_names();
+  for (const auto& [joint, angle] : posture) {
+    if (std::find(names.begin(), names.end(), joint) == names.end())
+      throw std::invalid_argument(source + ": joint '" + joint + "' is not a joint of the robot model '" +
+                                  model.name() + "'");
+    q[model.joints()[static_cast<std::size_t>(model.joint_index(joint))].idx_q] = angle;
+  }
+  return q;
+}
+
 StandingStance standing_stance(const RobotDescription& robot) {
   const std::vector<std::string> feet = described_feet(robot, "");
   const RobotModel model = RobotModel::from_urdf_file(robot.urdf);
-  Eigen::VectorXd q = neutral_configuration(model);
-  if (!robot.posture.empty()) {
-    for (const auto& [joint, angle] : read_posture(robot.posture)) {
-      const auto& names = model.joint_names();
-      if (std::find(names.begin(), names.end(), joint) == names.end())
-        fail(robot.posture, 0, "joint '" + joint + "' is not a joint of " + robot.urdf);
-      q[model.joints()[static_cast<std::size_t>(model.joint_index(joint))].idx_q] = angle;
-    }
-  }
+  const Eigen::VectorXd q = robot.posture.empty() ? neutral_configuration(model)
+                                                  : posture_configuration(model, read_posture(robot.posture), robot.posture);
   RobotData data = make_data(model);
   forward_kinematics(model, data, q);
   StandingStance stance;

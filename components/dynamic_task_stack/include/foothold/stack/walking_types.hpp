@@ -12,17 +12,19 @@
 #include <Eigen/Geometry>
 
 #include "foothold/foot.hpp"
+#include "foothold/model/robot_description.hpp"
 #include "foothold/stack/foot_rotation.hpp"
 
 namespace foothold::stack {
 
 struct WalkingStackParameters {
+  // The robot: no defaults (take_robot() sets them from a robot description).
   std::array<std::string, 2> feet;   ///< foot links: index 0 and 1 (right, left)
   std::string waist;                 ///< waist link
   /// Sole corners of foot 0 (x, y in its frame, consecutive around the sole); foot 1 mirrored.
-  std::array<Eigen::Vector2d, 4> sole_corners = {Eigen::Vector2d(0.11, 0.07), Eigen::Vector2d(-0.08, 0.07),
-                                                 Eigen::Vector2d(-0.08, -0.045), Eigen::Vector2d(0.11, -0.045)};
-  double sole_height = -0.105;      ///< z of the sole in the foot frame, m
+  std::array<Eigen::Vector2d, 4> sole_corners = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(),
+                                                 Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  double sole_height = std::numeric_limits<double>::quiet_NaN();   ///< z of the sole in the foot frame, m
   double kp_com = 10.0;             ///< 1/s^2 (paper: 10)
   double kp_waist = 1000.0;         ///< 1/s^2 (paper: 1000)
   double kp_foot_orientation = 300.0;   ///< swing sole orientation, 1/s^2
@@ -60,6 +62,11 @@ struct WalkingStackParameters {
   /// joint): added to the nonlinear effects b so that eq. (8) compensates it.
   std::vector<double> joint_damping = {0.0};
 
+  /// The feet, the waist and the sole (model::foot_sole) from a robot description; the
+  /// arguments, when not empty, win over it (the plugin's feet, waist and sole_box). Throws
+  /// std::invalid_argument naming the file, the link or the parameter.
+  void take_robot(const model::RobotDescription& robot, const std::string& feet_links = "",
+                  const std::string& waist_link = "", const std::vector<double>& sole_box = {});
   /// Throws std::invalid_argument naming the field.
   void validate() const;
 };

@@ -47,6 +47,12 @@ RobotDescription read_robot_parameter(const std::string& value, const std::strin
 /// std::invalid_argument "file:line: what" (a missing angle, a non-finite one, a joint twice).
 std::map<std::string, double> read_posture(const std::string& path);
 
+class RobotModel;
+/// The neutral configuration with the posture's joint angles (base at the origin, unrotated).
+/// Throws std::invalid_argument naming `source` and a joint the model does not have.
+Eigen::VectorXd posture_configuration(const RobotModel& model, const std::map<std::string, double>& posture,
+                                      const std::string& source);
+
 /// The robot standing in its described posture (neutral without one) with its base at the
 /// origin, unrotated, and its lowest sole point on the plane z = 0: where the plant starts it
 /// by default. What a walking pattern generator needs to start from it.
