@@ -2,7 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
+#include "foothold/component.hpp"
+#include "foothold/parameters.hpp"
 #include "foothold/runtime/plugin_loader.hpp"
 
 using namespace foothold::runtime;
@@ -59,4 +62,24 @@ TEST(PluginLoader, LoadsAShippedPluginAndSharesTheLibrary) {
   a->declare(declarations);
   ASSERT_EQ(declarations.ports().size(), 2u);
   EXPECT_EQ(declarations.ports()[0].type_name, "foothold::msg::RobotState");
+}
+
+// Declared defaults are shown (describe, the component READMEs) as the shortest text that
+// reads back as the same double, and parsing that text gives the value back exactly.
+TEST(Declarations, DefaultsAreTheShortestTextThatRoundTrips) {
+  foothold::Declarations declarations;
+  double tenth = 0, third = 0, tiny = 0;
+  std::vector<double> list;
+  declarations.parameter("tenth", tenth, 0.1, "a tenth");
+  declarations.parameter("third", third, 1.0 / 3.0, "a third");
+  declarations.parameter("tiny", tiny, 1e-9, "tiny");
+  declarations.parameter("list", list, {0.3, -0.045, 2.0}, "a list");
+  const auto& specs = declarations.parameters();
+  EXPECT_EQ(specs[0].default_text, "0.1");
+  EXPECT_EQ(specs[2].default_text, "1e-09");
+  EXPECT_EQ(specs[3].default_text, "0.3 -0.045 2");
+  EXPECT_EQ(std::stod(specs[1].default_text), 1.0 / 3.0);   // exact, all 16 digits kept
+  EXPECT_EQ(foothold::real_text(1.0 / 3.0), specs[1].default_text);
+  foothold::assign_parameter(specs[1], specs[1].default_text);
+  EXPECT_EQ(third, 1.0 / 3.0);
 }

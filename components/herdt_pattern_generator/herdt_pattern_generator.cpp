@@ -180,6 +180,9 @@ class HerdtPatternGeneratorComponent final : public Component {
     p_.right_sole = box_from(right_sole_, "right_sole");
     p_.reachability = box_from(reachability_, "reachability");
     generator_.reset();
+    // The footstep search needs a terrain: without a scene it is off, and the QP has no
+    // capture-point rows for it.
+    if (scene_.empty()) p_.footstep_search_radius = 0.0;
     generator_.emplace(p_);  // validates (names the parameter) and preallocates
     ground_.reset();
     if (!scene_.empty()) {

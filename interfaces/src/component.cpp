@@ -1,4 +1,5 @@
 #include "foothold/component.hpp"
+#include "foothold/parameters.hpp"
 
 #include <cstdio>
 #include <sstream>
@@ -50,20 +51,10 @@ const ParameterSpec* Declarations::find_parameter(const std::string& name) const
   return nullptr;
 }
 
-namespace {
-template <class T>
-std::string as_text(const T& value) {
-  std::ostringstream out;
-  out.precision(17);
-  out << value;
-  return out.str();
-}
-}  // namespace
-
 void Declarations::parameter(const std::string& name, double& value, double default_value,
                              const std::string& description, Range range) {
   value = default_value;
-  add_parameter({name, ParameterType::real, description, as_text(default_value), range, {}, 0,
+  add_parameter({name, ParameterType::real, description, real_text(default_value), range, {}, 0,
                  &value});
 }
 
@@ -71,7 +62,7 @@ void Declarations::parameter(const std::string& name, std::int64_t& value,
                              std::int64_t default_value, const std::string& description,
                              Range range) {
   value = default_value;
-  add_parameter({name, ParameterType::integer, description, as_text(default_value), range, {},
+  add_parameter({name, ParameterType::integer, description, std::to_string(default_value), range, {},
                  0, &value});
 }
 
@@ -97,7 +88,7 @@ void Declarations::parameter(const std::string& name, std::vector<double>& value
   value = default_value;
   std::string text;
   for (std::size_t i = 0; i < default_value.size(); ++i)
-    text += (i ? " " : "") + as_text(default_value[i]);
+    text += (i ? " " : "") + real_text(default_value[i]);
   add_parameter({name, ParameterType::real_list, description, text, range, {}, list_size,
                  &value});
 }

@@ -1,6 +1,7 @@
 #include "foothold/parameters.hpp"
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
@@ -103,17 +104,22 @@ void assign_parameter(const ParameterSpec& spec, const std::string& text) {
   }
 }
 
+std::string real_text(double value) {
+  char text[32];
+  const auto end = std::to_chars(text, text + sizeof text, value).ptr;   // shortest round trip
+  return std::string(text, end);
+}
+
 std::string parameter_text(const ParameterSpec& spec) {
   std::ostringstream out;
-  out.precision(17);
   switch (spec.type) {
-    case ParameterType::real: out << *std::get<double*>(spec.target); break;
+    case ParameterType::real: out << real_text(*std::get<double*>(spec.target)); break;
     case ParameterType::integer: out << *std::get<std::int64_t*>(spec.target); break;
     case ParameterType::boolean: out << (*std::get<bool*>(spec.target) ? "true" : "false"); break;
     case ParameterType::text: out << *std::get<std::string*>(spec.target); break;
     case ParameterType::real_list: {
       const auto& values = *std::get<std::vector<double>*>(spec.target);
-      for (std::size_t i = 0; i < values.size(); ++i) out << (i ? " " : "") << values[i];
+      for (std::size_t i = 0; i < values.size(); ++i) out << (i ? " " : "") << real_text(values[i]);
       break;
     }
   }

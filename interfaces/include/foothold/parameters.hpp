@@ -40,4 +40,7 @@ void assign_parameter(const ParameterSpec& spec, const std::string& text);
 /// The current value of the bound member, as text (round-trips through assign_parameter).
 std::string parameter_text(const ParameterSpec& spec);
 
+/// The shortest text that reads back as exactly `value` (0.1, not 0.10000000000000001).
+std::string real_text(double value);
+
 }  // namespace foothold

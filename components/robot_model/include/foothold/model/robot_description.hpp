@@ -2,7 +2,7 @@
 // controller needs: which links are the feet (right, then left) and the waist, the sole when
 // the feet's collision boxes are not it, and the standing posture. The drives (joint damping,
 // rotor inertia) are in the URDF itself (joint_drives, robot_model.hpp). Written once in a
-// small file beside the URDF and read by the plant, the stack and the detector, which take
+// small file beside the URDF and read by the plant, the stack, the detector and the pattern generator, which take
 // its values unless their own parameter is set:
 //
 //   <robot_description urdf="hrp2.urdf">        <!-- relative to this file -->
