@@ -3,7 +3,7 @@
 //
 // Ports:  walking_command (in, WalkingCommand, asynchronous, may be absent: the robot
 //         stands), walking_status (in, WalkingStatus, delay 1, asynchronous: read only with
-//         initial_feet = measured or com_feedback > 0)  ->  walking_reference (out, WalkingReference).
+//         initial_feet = measured)  ->  walking_reference (out, WalkingReference).
 // initial_feet = measured: the first plan starts from the feet and the CoM that the task
 // stack measures (walking_status), not from initial_right_foot, so that a controller
 // restarted after the robot walked away from its start plans from where the robot stands.
@@ -12,8 +12,7 @@
 // whole multiple of it. Bad input: a command beyond the limits is clamped (reported once per
 // episode, status warning); a non-finite command is ignored, the last valid one holds, and
 // counted (status warning); a failed MPC solve follows the previous plan (status warning).
-// By default the generator runs open loop (its own state), as Herdt et al. do; com_feedback
-// moves its CoM state toward walking_status's measured one at each MPC sample.
+// No CoM feedback: the generator runs open loop (its own state), as Herdt et al. do.
 // The robot's numbers (sole, CoM height, standing feet) come from the `robot` description
 // unless given (model::standing_stance).
 // With `scene`, footsteps are planned in 3D on its terrain (SceneGround): height and tilt of
@@ -160,10 +159,6 @@ class HerdtPatternGeneratorComponent final : public Component {
                 "m: with a scene, a next step that does not rest flat moves to the nearest place "
                 "within this radius where it does, the MPC solved again with it there (0: off)",
                 {0.0, 0.5});
-    d.parameter("com_feedback", com_feedback_, 0.0,
-                "at each MPC sample while walking, the plan's CoM position and velocity move this "
-                "fraction of the way to the measured ones (walking_status; 0: open loop)",
-                {0.0, 1.0});
     d.parameter("initial_feet", initial_feet_, "configured",
                 "where the first plan starts: configured (initial_right_foot) or measured (the "
                 "feet and CoM of the first walking_status: a restart away from the start)",
@@ -171,30 +166,33 @@ class HerdtPatternGeneratorComponent final : public Component {
   }
 
   void configure(const ConfigureContext& context) override {
-    p_.horizon = static_cast<int>(horizon_);
-    p_.velocity_window = static_cast<int>(velocity_window_);
-    p_.stopping_steps = static_cast<int>(stopping_steps_);
-    p_.qp_max_iterations = static_cast<int>(qp_max_iterations_);
-    p_.control_period = context.period();
-    take_robot_stance(context);
-    p_.right_sole = box_from(right_sole_, "right_sole");
-    p_.reachability = box_from(reachability_, "reachability");
-    generator_.reset();
+    // The generator's parameters from the declared ones (left as set: a second configure
+    // derives them again).
+    PatternGeneratorParameters p = p_;
+    p.horizon = static_cast<int>(horizon_);
+    p.velocity_window = static_cast<int>(velocity_window_);
+    p.stopping_steps = static_cast<int>(stopping_steps_);
+    p.qp_max_iterations = static_cast<int>(qp_max_iterations_);
+    p.control_period = context.period();
+    std::vector<double> right_sole = right_sole_, right_foot = initial_right_foot_;
+    take_robot_stance(context, p, right_sole, right_foot);
+    p.right_sole = box_from(right_sole, "right_sole");
+    p.reachability = box_from(reachability_, "reachability");
     // The footstep search needs a terrain: without a scene it is off, and the QP has no
     // capture-point rows for it.
-    if (scene_.empty()) p_.footstep_search_radius = 0.0;
-    generator_.emplace(p_);  // validates (names the parameter) and preallocates
+    if (scene_.empty()) p.footstep_search_radius = 0.0;
+    generator_.reset();
+    generator_.emplace(p);  // validates (names the parameter) and preallocates
     ground_.reset();
     if (!scene_.empty()) {
       ground_ = std::make_unique<SceneGround>(
-          sim::load_scene(context.resolve_path(scene_), sim::SceneOverrides{scene_seed_}), p_.right_sole,
+          sim::load_scene(context.resolve_path(scene_), sim::SceneOverrides{scene_seed_}), p.right_sole,
           footstep_margin_, footstep_flatness_, max_footstep_tilt_);
       generator_->set_ground_model(ground_.get());
     }
-    if (initial_right_foot_.size() != 3)
+    if (right_foot.size() != 3)
       throw std::invalid_argument("parameter 'initial_right_foot' needs 3 values: x y yaw");
-    initial_right_ = FootPose{Eigen::Vector2d(initial_right_foot_[0], initial_right_foot_[1]),
-                              initial_right_foot_[2]};
+    initial_right_ = FootPose{Eigen::Vector2d(right_foot[0], right_foot[1]), right_foot[2]};
   }
 
   void activate() override {
@@ -237,7 +235,6 @@ class HerdtPatternGeneratorComponent final : public Component {
       }
     }
 
-    if (com_feedback_ > 0.0 && generator_->at_sample_boundary()) feed_back_com();
     const walking::WalkingSample& s = generator_->update();
     if (s.sample_boundary && s.mpc_status != walking::MpcStatus::optimal &&
         generator_->failed_solves() != failure_reported_) {
@@ -341,13 +338,14 @@ class HerdtPatternGeneratorComponent final : public Component {
   /// The parameters left unset (right_sole, com_height, standing_feet_distance,
   /// initial_right_foot) from the robot standing in its posture; without `robot`, an error
   /// naming the first one unset.
-  void take_robot_stance(const ConfigureContext& context) {
-    const bool unset = right_sole_.empty() || p_.com_height == 0.0 || p_.standing_feet_distance == 0.0 ||
-                       initial_right_foot_.empty();
+  void take_robot_stance(const ConfigureContext& context, PatternGeneratorParameters& p,
+                         std::vector<double>& right_sole, std::vector<double>& right_foot) const {
+    const bool unset = right_sole.empty() || p.com_height == 0.0 || p.standing_feet_distance == 0.0 ||
+                       right_foot.empty();
     if (!unset) return;
     if (robot_.empty()) {
-      const char* first = right_sole_.empty() ? "right_sole" : p_.com_height == 0.0 ? "com_height"
-                          : p_.standing_feet_distance == 0.0 ? "standing_feet_distance" : "initial_right_foot";
+      const char* first = right_sole.empty() ? "right_sole" : p.com_height == 0.0 ? "com_height"
+                          : p.standing_feet_distance == 0.0 ? "standing_feet_distance" : "initial_right_foot";
       throw std::invalid_argument(std::string("parameter '") + first +
                                   "' is not set and no 'robot' description gives it");
     }
@@ -355,30 +353,14 @@ class HerdtPatternGeneratorComponent final : public Component {
         model::standing_stance(model::read_robot_parameter(robot_, context.resolve_path(robot_)));
     if (!stance.sole.axis_aligned())
       throw std::invalid_argument("robot '" + robot_ + "': the sole box is rotated in the foot frame; give right_sole");
-    if (right_sole_.empty()) {
+    if (right_sole.empty()) {
       const Eigen::Vector3d& c = stance.sole.centre;
       const Eigen::Vector3d& s = stance.sole.size;
-      right_sole_ = {c.x() - s.x() / 2, c.x() + s.x() / 2, c.y() - s.y() / 2, c.y() + s.y() / 2};
+      right_sole = {c.x() - s.x() / 2, c.x() + s.x() / 2, c.y() - s.y() / 2, c.y() + s.y() / 2};
     }
-    if (p_.com_height == 0.0) p_.com_height = stance.com_height;
-    if (p_.standing_feet_distance == 0.0) p_.standing_feet_distance = stance.feet_distance;
-    if (initial_right_foot_.empty())
-      initial_right_foot_ = {stance.right_foot.x(), stance.right_foot.y(), stance.right_foot.z()};
-  }
-
-  /// The plan's CoM state moved toward the measured one (com_feedback), while walking and
-  /// when the measurement is finite.
-  void feed_back_com() {
-    const msg::WalkingStatus* s = status_in_.get();
-    if (!s || !generator_->last_sample().walking) return;
-    Eigen::Vector3d x = generator_->com_state_x(), y = generator_->com_state_y();
-    const auto& c = s->com_measured();
-    const auto& v = s->com_velocity_measured();
-    if (!std::isfinite(c[0]) || !std::isfinite(c[1]) || !std::isfinite(v[0]) || !std::isfinite(v[1]))
-      return;
-    x.head<2>() += com_feedback_ * (Eigen::Vector2d(c[0], v[0]) - x.head<2>());
-    y.head<2>() += com_feedback_ * (Eigen::Vector2d(c[1], v[1]) - y.head<2>());
-    generator_->set_com_state(x, y);
+    if (p.com_height == 0.0) p.com_height = stance.com_height;
+    if (p.standing_feet_distance == 0.0) p.standing_feet_distance = stance.feet_distance;
+    if (right_foot.empty()) right_foot = {stance.right_foot.x(), stance.right_foot.y(), stance.right_foot.z()};
   }
 
   InputPort<msg::WalkingCommand> command_in_;
@@ -390,7 +372,6 @@ class HerdtPatternGeneratorComponent final : public Component {
   std::vector<double> right_sole_, reachability_, initial_right_foot_;
   std::string initial_feet_, scene_, robot_;
   std::int64_t scene_seed_ = -1;
-  double com_feedback_ = 0.0;
   double footstep_flatness_ = 0.005, max_footstep_tilt_ = 0.35, footstep_margin_ = 0.01;
   std::unique_ptr<SceneGround> ground_;   // before generator_: the generator points to it
   bool waiting_reported_ = false;

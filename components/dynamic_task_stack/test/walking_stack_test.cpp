@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <random>
 #include <sstream>
 
 #include "foothold/hqp/cascade.hpp"
@@ -451,4 +452,23 @@ TEST(WalkingStack, ARolledOffCornerIsReplacedByThePointsStillTouching) {
   }
   EXPECT_TRUE(has_mid);
   EXPECT_FALSE(has_toe);
+}
+
+// The CoM velocity the stack publishes (walking_status.com_velocity_measured) is the time
+// derivative of the CoM it publishes: a central difference along a random motion.
+TEST(WalkingStack, TheMeasuredCoMVelocityIsTheCoMsDerivative) {
+  Standing s;
+  std::mt19937_64 rng(7);
+  const Eigen::VectorXd v = model::random_velocity(s.model, rng, 0.5);
+  WalkingStack stack(s.model, test::hrp2_parameters());
+  stack.update(0.0, s.q, v, nullptr, nullptr);
+  const Eigen::Vector3d velocity = stack.com_velocity();
+  const double dt = 1e-6;
+  model::RobotData data = model::make_data(s.model);
+  model::forward_kinematics(s.model, data, model::integrate(s.model, s.q, v, dt));
+  const Eigen::Vector3d ahead = model::center_of_mass(s.model, data);
+  model::forward_kinematics(s.model, data, model::integrate(s.model, s.q, v, -dt));
+  const Eigen::Vector3d behind = model::center_of_mass(s.model, data);
+  ASSERT_GT(velocity.norm(), 0.05);   // the motion moves the CoM
+  EXPECT_LT((velocity - (ahead - behind) / (2 * dt)).norm(), 1e-6) << velocity.transpose();
 }

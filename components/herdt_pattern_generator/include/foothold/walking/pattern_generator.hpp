@@ -204,11 +204,6 @@ class HerdtPatternGenerator {
 
   /// One control period: the reference at the current time, then the state advanced by dt.
   const WalkingSample& update();
-  /// True when the next update() solves an MPC sample (where feedback enters the plan).
-  bool at_sample_boundary() const { return tick_in_sample_ == 0; }
-  /// The CoM state the next update() starts from (x, y: position, velocity, acceleration).
-  const Eigen::Vector3d& com_state_x() const { return state_x_; }
-  const Eigen::Vector3d& com_state_y() const { return state_y_; }
 
   const PatternGeneratorParameters& parameters() const { return parameters_; }
   const WalkingSample& last_sample() const { return sample_; }
